@@ -1,0 +1,1 @@
+"""Flight check: fly planned paths in JSBSim."""

@@ -1,0 +1,1 @@
+"""Offline multi-objective UAV path planner (no flight dynamics here)."""
