@@ -1,0 +1,128 @@
+"""Real-terrain loaders: ``.npz``/``.npy`` grids, ESRI ASCII grids, the matplotlib Jacksboro DEM.
+
+Grid files are in projected metres; local coordinates put the south-west node at (0, 0).
+Nothing is downloaded: the Jacksboro DEM is the sample file inside the matplotlib package.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from planner.geodesy import geodetic_to_local, local_to_geodetic
+from planner.terrain import Terrain, TerrainError
+
+JACKSBORO_FILE = "jacksboro_fault_dem.npz"
+
+
+def _grid(z_north_up: np.ndarray, dx_m: float, dy_m: float, name: str, lat=None, lon=None) -> Terrain:
+    """Rows given north-to-south (raster order) -> a Terrain with y increasing north."""
+    if not (np.isfinite(dx_m) and np.isfinite(dy_m) and dx_m > 0 and dy_m > 0):
+        raise TerrainError(f"{name}: grid spacing must be positive, got dx={dx_m}, dy={dy_m}")
+    z = np.asarray(z_north_up, dtype=np.float64)[::-1]
+    if z.ndim != 2:
+        raise TerrainError(f"{name}: heights must be a 2-D array, got {z.ndim}-D")
+    ny, nx = z.shape
+    return Terrain(np.arange(nx) * dx_m, np.arange(ny) * dy_m, z, name, lat, lon)
+
+
+def load_npz(path: Path, name: str | None = None) -> Terrain:
+    """``.npz`` with ``z_m`` (rows north to south), ``dx_m``, ``dy_m`` and optionally
+    ``origin_lat_deg``/``origin_lon_deg`` (geodetic position of the south-west node)."""
+    path = Path(path)
+    name = name or path.stem
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            missing = [k for k in ("z_m", "dx_m", "dy_m") if k not in data.files]
+            if missing:
+                raise TerrainError(f"{path}: missing array(s) {', '.join(missing)}")
+            z, dx, dy = data["z_m"], float(data["dx_m"]), float(data["dy_m"])
+            lat = float(data["origin_lat_deg"]) if "origin_lat_deg" in data.files else None
+            lon = float(data["origin_lon_deg"]) if "origin_lon_deg" in data.files else None
+    except (OSError, ValueError) as exc:
+        if isinstance(exc, TerrainError):
+            raise
+        raise TerrainError(f"{path}: cannot read as .npz ({exc})") from None
+    return _grid(z, dx, dy, name, lat, lon)
+
+
+def load_npy(path: Path, spacing_m: float, name: str | None = None) -> Terrain:
+    """Bare ``.npy`` height array (rows north to south) with a square spacing in metres."""
+    path = Path(path)
+    try:
+        z = np.load(path, allow_pickle=False)
+    except (OSError, ValueError) as exc:
+        raise TerrainError(f"{path}: cannot read as .npy ({exc})") from None
+    return _grid(z, spacing_m, spacing_m, name or path.stem)
+
+
+def load_esri_ascii(path: Path, name: str | None = None) -> Terrain:
+    """ESRI ASCII grid (``ncols, nrows, xll*, yll*, cellsize[, NODATA_value]``) in metres."""
+    path = Path(path)
+    try:
+        lines = path.read_text().splitlines()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise TerrainError(f"{path}: cannot read ({exc})") from None
+    header, body_start = {}, 0
+    for body_start, line in enumerate(lines):
+        parts = line.split()
+        if len(parts) == 2 and parts[0][0].isalpha():
+            header[parts[0].lower()] = parts[1]
+        else:
+            break
+    for key in ("ncols", "nrows", "cellsize"):
+        if key not in header:
+            raise TerrainError(f"{path}: header lacks '{key}'")
+    try:
+        ncols, nrows, cell = int(header["ncols"]), int(header["nrows"]), float(header["cellsize"])
+        z = np.array(" ".join(lines[body_start:]).split(), dtype=np.float64)
+    except ValueError as exc:
+        raise TerrainError(f"{path}: malformed number ({exc})") from None
+    if z.size != ncols * nrows:
+        raise TerrainError(f"{path}: {z.size} heights, header says {nrows} x {ncols}")
+    z = z.reshape(nrows, ncols)
+    if "nodata_value" in header and np.any(z == float(header["nodata_value"])):
+        raise TerrainError(f"{path}: grid has NODATA cells; fill or crop them first")
+    return _grid(z, cell, cell, name or path.stem)
+
+
+def jacksboro_terrain(crop: tuple[int, int, int, int] | None = None, decimate: int = 1) -> Terrain:
+    """The Jacksboro-fault DEM (USGS, 3 arc-second, 344 x 403 nodes) in local metres.
+
+    The lon/lat raster is resampled (bilinear) onto a regular metre grid of the same node
+    count, centred on the raster centre, through the tangent-plane projection of
+    :mod:`planner.geodesy` (exact; its distance error is < 0.05 m over this extent).
+    ``crop = (row0, row1, col0, col1)`` selects raster rows (north to south) and columns
+    before resampling; ``decimate`` keeps every n-th node afterwards.
+    """
+    from matplotlib import cbook
+
+    with np.load(cbook.get_sample_data(JACKSBORO_FILE, asfileobj=False), allow_pickle=False) as d:
+        elev = d["elevation"].astype(np.float64)
+        dlon, dlat = float(d["dx"]), float(d["dy"])
+        lon_w, lat_n = float(d["xmin"]), float(d["ymin"])  # ymin is the north edge in this file
+    # Node centres: the file's bounds are cell edges.
+    lat = lat_n - (np.arange(elev.shape[0]) + 0.5) * dlat
+    lon = lon_w + (np.arange(elev.shape[1]) + 0.5) * dlon
+    if crop is not None:
+        r0, r1, c0, c1 = crop
+        if not (0 <= r0 < r1 <= elev.shape[0] and 0 <= c0 < c1 <= elev.shape[1]):
+            raise TerrainError(f"jacksboro: crop {crop} outside the raster {elev.shape}")
+        elev, lat, lon = elev[r0:r1, c0:c1], lat[r0:r1], lon[c0:c1]
+    lat, elev = lat[::-1], elev[::-1]  # south to north
+    lat0, lon0 = 0.5 * (lat[0] + lat[-1]), 0.5 * (lon[0] + lon[-1])
+    # Largest metre rectangle inside the (slightly trapezoidal) projected raster.
+    xw, _ = geodetic_to_local(lat[[0, -1]], lon[[0, 0]], lat0, lon0)
+    xe, _ = geodetic_to_local(lat[[0, -1]], lon[[-1, -1]], lat0, lon0)
+    _, ys = geodetic_to_local(lat[[0, 0]], lon[[0, -1]], lat0, lon0)
+    _, yn = geodetic_to_local(lat[[-1, -1]], lon[[0, -1]], lat0, lon0)
+    x = np.linspace(xw.max(), xe.min(), lon.size)
+    y = np.linspace(ys.max(), yn.min(), lat.size)
+    xx, yy = np.meshgrid(x, y)
+    qlat, qlon = local_to_geodetic(xx, yy, lat0, lon0)
+    # Bilinear lookup in the regular lon/lat raster.
+    raster = Terrain(lon, lat, elev, "jacksboro-raster")
+    z = raster.height_m(qlon, qlat)
+    terrain = Terrain(x, y, z, "jacksboro", float(lat0), float(lon0))
+    return terrain.decimated(decimate) if decimate > 1 else terrain
