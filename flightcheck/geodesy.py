@@ -1,92 +1,107 @@
 """Scenario metres (x east, y north, z up ASL) <-> WGS84 geodetic latitude, longitude, height.
 
-The map is the ellipsoidal sinusoidal projection about the scenario origin: y is the
-meridian arc length from the origin's latitude and x is the distance along the parallel
-from the origin's meridian, x = N(lat) cos(lat) (lon - lon0).  It is exact to invert
-(Newton on the meridian arc), has unit scale along every parallel and along the central
-meridian, and over 50 km at 45 deg its angular distortion is below 0.5 deg, which the
-velocity transform below accounts for.  Heights are not projected: z is JSBSim's
-`h-sl` directly, so terrain heights in the DEM and in JSBSim agree.
-JSBSim's `lat-geod` is geodetic; `lat-gc` (geocentric) differs by up to 11.5' and is not used.
+The horizontal map must be the one the DEM loaders use, `planner.geodesy`: the
+orthographic projection onto the ellipsoid's tangent plane at the scenario origin, of the
+point's foot on the ellipsoid.  This module is a scalar (``math``-only) version of it for
+the flight loop, where a numpy call per step would cost more than the JSBSim step itself;
+tests check it against `planner.geodesy`.  Heights are not projected: z is JSBSim's
+`h-sl`.  JSBSim's `lat-geod` is geodetic; `lat-gc` (geocentric, up to 11.5' off) is not used.
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 A_M = 6378137.0                    # WGS84 semi-major axis
 F = 1.0 / 298.257223563            # WGS84 flattening
+B_M = A_M * (1.0 - F)
 E2 = F * (2.0 - F)                 # first eccentricity squared
-_E4, _E6 = E2 * E2, E2 * E2 * E2
-# Meridian arc series coefficients (Snyder 1987, eq. 3-21).
-_M0 = 1.0 - E2 / 4.0 - 3.0 * _E4 / 64.0 - 5.0 * _E6 / 256.0
-_M2 = 3.0 * E2 / 8.0 + 3.0 * _E4 / 32.0 + 45.0 * _E6 / 1024.0
-_M4 = 15.0 * _E4 / 256.0 + 45.0 * _E6 / 1024.0
-_M6 = 35.0 * _E6 / 3072.0
 
 
-def meridian_arc_m(lat_rad: float) -> float:
-    """Distance along the meridian from the equator to `lat_rad`, m."""
-    s = math.sin
-    return A_M * (_M0 * lat_rad - _M2 * s(2 * lat_rad) + _M4 * s(4 * lat_rad) - _M6 * s(6 * lat_rad))
+def ecef_surface(lat_rad: float, lon_rad: float) -> tuple[float, float, float]:
+    """ECEF (m) of the point on the ellipsoid at geodetic (lat, lon)."""
+    sl, cl = math.sin(lat_rad), math.cos(lat_rad)
+    n = A_M / math.sqrt(1.0 - E2 * sl * sl)
+    return n * cl * math.cos(lon_rad), n * cl * math.sin(lon_rad), n * (1.0 - E2) * sl
 
 
-def radii_m(lat_rad: float) -> tuple[float, float]:
-    """Meridian radius rho and prime-vertical radius N at `lat_rad`, m."""
-    w2 = 1.0 - E2 * math.sin(lat_rad) ** 2
-    n = A_M / math.sqrt(w2)
-    return n * (1.0 - E2) / w2, n
+def enu_axes(lat_rad: float, lon_rad: float):
+    """East, north, up unit vectors (ECEF components) at geodetic (lat, lon)."""
+    sl, cl, so, co = math.sin(lat_rad), math.cos(lat_rad), math.sin(lon_rad), math.cos(lon_rad)
+    return (-so, co, 0.0), (-sl * co, -sl * so, cl), (cl * co, cl * so, sl)
+
+
+def _dot(a, b) -> float:
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
 @dataclass(frozen=True)
 class LocalFrame:
-    """Map frame about (origin_lat_deg, origin_lon_deg); see module docstring."""
+    """Tangent-plane map about (origin_lat_deg, origin_lon_deg); see module docstring."""
 
     origin_lat_deg: float
     origin_lon_deg: float
+    _p0: tuple = field(init=False, repr=False, compare=False)
+    _axes: tuple = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
-        if not -80.0 <= self.origin_lat_deg <= 80.0:
-            raise ValueError(f"origin_lat_deg must be within +-80 deg, got {self.origin_lat_deg}")
+        if not -89.0 <= self.origin_lat_deg <= 89.0:
+            raise ValueError(f"origin_lat_deg must be within +-89 deg, got {self.origin_lat_deg}")
         if not -180.0 <= self.origin_lon_deg <= 180.0:
             raise ValueError(f"origin_lon_deg must be within +-180 deg, got {self.origin_lon_deg}")
-
-    @property
-    def _arc0_m(self) -> float:
-        return meridian_arc_m(math.radians(self.origin_lat_deg))
-
-    def to_geodetic(self, x_m: float, y_m: float) -> tuple[float, float]:
-        """Map (x, y) in m -> (geodetic latitude, longitude) in degrees."""
-        target = self._arc0_m + y_m
-        lat = math.radians(self.origin_lat_deg) + y_m / A_M
-        for _ in range(8):
-            rho, _n = radii_m(lat)
-            step = (target - meridian_arc_m(lat)) / rho
-            lat += step
-            if abs(step) < 1e-13:
-                break
-        _rho, n = radii_m(lat)
-        lon = math.radians(self.origin_lon_deg) + x_m / (n * math.cos(lat))
-        return math.degrees(lat), math.degrees(lon)
+        lat0, lon0 = math.radians(self.origin_lat_deg), math.radians(self.origin_lon_deg)
+        object.__setattr__(self, "_p0", ecef_surface(lat0, lon0))
+        object.__setattr__(self, "_axes", enu_axes(lat0, lon0))
 
     def to_map(self, lat_deg: float, lon_deg: float) -> tuple[float, float]:
         """(Geodetic latitude, longitude) in degrees -> map (x, y) in m."""
-        lat = math.radians(lat_deg)
-        _rho, n = radii_m(lat)
-        dlon = math.radians(lon_deg - self.origin_lon_deg)
-        return n * math.cos(lat) * dlon, meridian_arc_m(lat) - self._arc0_m
+        p = ecef_surface(math.radians(lat_deg), math.radians(lon_deg))
+        d = (p[0] - self._p0[0], p[1] - self._p0[1], p[2] - self._p0[2])
+        return _dot(d, self._axes[0]), _dot(d, self._axes[1])
 
-    def map_velocity(self, lat_deg, lon_deg, h_m, v_north, v_east) -> tuple[float, float]:
-        """Ground velocity in local north/east (m/s) -> rate of change of map (x, y), m/s."""
-        lat = math.radians(lat_deg)
-        rho, n = radii_m(lat)
-        dlon = math.radians(lon_deg - self.origin_lon_deg)
-        vy = v_north * rho / (rho + h_m)
-        return v_east * n / (n + h_m) - math.sin(lat) * dlon * vy, vy
+    def to_geodetic(self, x_m: float, y_m: float) -> tuple[float, float]:
+        """Map (x, y) in m -> (geodetic latitude, longitude) in degrees.
 
-    def true_velocity(self, lat_deg, lon_deg, h_m, vx, vy) -> tuple[float, float]:
-        """Inverse of `map_velocity`: map rates -> (v_north, v_east) in m/s."""
-        lat = math.radians(lat_deg)
-        rho, n = radii_m(lat)
-        dlon = math.radians(lon_deg - self.origin_lon_deg)
-        return vy * (rho + h_m) / rho, (vx + math.sin(lat) * dlon * vy) * (n + h_m) / n
+        The plane's normal through (x, y) meets the ellipsoid where a quadratic in the offset
+        s along "up" vanishes; the root nearer the plane is taken in its stable form.
+        """
+        e, n, u = self._axes
+        base = [self._p0[i] + x_m * e[i] + y_m * n[i] for i in range(3)]
+        w = (1.0 / A_M**2, 1.0 / A_M**2, 1.0 / B_M**2)
+        qa = sum(w[i] * u[i] * u[i] for i in range(3))
+        qb = 2.0 * sum(w[i] * base[i] * u[i] for i in range(3))
+        qc = sum(w[i] * base[i] * base[i] for i in range(3)) - 1.0
+        s = -2.0 * qc / (qb + math.sqrt(qb * qb - 4.0 * qa * qc))
+        p = [base[i] + s * u[i] for i in range(3)]
+        lat = math.atan2(p[2], math.hypot(p[0], p[1]) * (1.0 - E2))
+        return math.degrees(lat), math.degrees(math.atan2(p[1], p[0]))
+
+    def velocity_matrix(self, lat_deg: float, lon_deg: float):
+        """2x3 matrix taking local (north, east, down) velocity to map (vx, vy), m/s.
+
+        The map is linear in ECEF, so map rates are the ECEF velocity projected on the
+        origin's east and north axes (the foot-point projection drops the small change of
+        the normal with height, < 1e-3 relative below 6 km).
+        """
+        e_l, n_l, u_l = enu_axes(math.radians(lat_deg), math.radians(lon_deg))
+        e0, n0 = self._axes[0], self._axes[1]
+        return ((_dot(n_l, e0), _dot(e_l, e0), -_dot(u_l, e0)),
+                (_dot(n_l, n0), _dot(e_l, n0), -_dot(u_l, n0)))
+
+    def map_velocity(self, lat_deg, lon_deg, v_north, v_east, v_down=0.0) -> tuple[float, float]:
+        """Local NED ground velocity (m/s) -> map rates (vx, vy), m/s."""
+        (a, b, c), (d, e, f) = self.velocity_matrix(lat_deg, lon_deg)
+        return a * v_north + b * v_east + c * v_down, d * v_north + e * v_east + f * v_down
+
+    def true_heading_rad(self, lat_deg: float, lon_deg: float, map_heading_rad: float) -> float:
+        """True heading (from north, clockwise) of a horizontal map direction at a point."""
+        (a, b, _c), (d, e, _f) = self.velocity_matrix(lat_deg, lon_deg)
+        tx, ty = math.sin(map_heading_rad), math.cos(map_heading_rad)
+        det = a * e - b * d
+        v_north, v_east = (e * tx - b * ty) / det, (a * ty - d * tx) / det
+        return math.atan2(v_east, v_north)
+
+    def map_heading_rad(self, lat_deg: float, lon_deg: float, true_heading_rad: float) -> float:
+        """Map heading (from +y, clockwise) of a true heading at a point."""
+        vx, vy = self.map_velocity(lat_deg, lon_deg, math.cos(true_heading_rad), math.sin(true_heading_rad))
+        return math.atan2(vx, vy)

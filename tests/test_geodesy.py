@@ -1,10 +1,12 @@
-"""Map <-> geodetic transform: round trip, scale and agreement with JSBSim's own geodesy."""
+"""Map <-> geodetic transform: round trip, agreement with planner.geodesy (the DEM's map),
+metric scale, velocity transform, and agreement with JSBSim's own position."""
 import math
 
 import numpy as np
 import pytest
 
-from flightcheck.geodesy import A_M, LocalFrame, meridian_arc_m, radii_m
+from flightcheck.geodesy import LocalFrame
+from planner import geodesy as planner_geodesy
 
 
 @pytest.mark.parametrize("lat0", [0.0, 45.0, -33.9, 67.0])
@@ -14,45 +16,55 @@ def test_round_trip_below_a_decimetre_over_50_km(lat0):
     for x, y in rng.uniform(-50_000.0, 50_000.0, size=(200, 2)):
         lat, lon = frame.to_geodetic(x, y)
         x2, y2 = frame.to_map(lat, lon)
-        assert math.hypot(x2 - x, y2 - y) < 1e-3
+        assert math.hypot(x2 - x, y2 - y) < 1e-6
 
 
-def test_meridian_arc_matches_numerical_integral():
-    # Quarter meridian of WGS84 is 10 001 965.729 m (known value).
-    assert meridian_arc_m(math.pi / 2) == pytest.approx(10_001_965.729, abs=0.01)
-    lat = np.linspace(0.0, 0.9, 20001)
-    rho = np.array([radii_m(v)[0] for v in lat])
-    integral = np.sum(0.5 * (rho[1:] + rho[:-1]) * np.diff(lat))
-    assert meridian_arc_m(0.9) == pytest.approx(integral, abs=1e-3)
+def test_same_map_as_the_dem_loaders():
+    # The terrain grid is laid out with planner.geodesy; a different projection would put
+    # the aircraft over the wrong terrain (tens of metres at 20 km).
+    frame = LocalFrame(33.2, -98.2)
+    rng = np.random.default_rng(5)
+    xy = rng.uniform(-50_000.0, 50_000.0, size=(50, 2))
+    lat_p, lon_p = planner_geodesy.local_to_geodetic(xy[:, 0], xy[:, 1], 33.2, -98.2)
+    for (x, y), la, lo in zip(xy, lat_p, lon_p):
+        lat, lon = frame.to_geodetic(x, y)
+        assert (lat, lon) == pytest.approx((la, lo), abs=1e-10)
 
 
 def test_distances_are_metres():
-    # One arc-minute of latitude at 45 deg is about 1852 m; a parallel step is N cos(lat) dlon.
+    # Along the origin's meridian and parallel the tangent plane is true to ~s^3/(6 R^2):
+    # one arc-minute of latitude at 45 deg is rho(45) * pi / 10800 = 1852.20 m of meridian arc.
     frame = LocalFrame(45.0, 0.0)
     _x, y = frame.to_map(45.0 + 1.0 / 60.0, 0.0)
-    assert y == pytest.approx(1852.0, rel=2e-3)
-    x, _y = frame.to_map(45.0, 1.0)
-    assert x == pytest.approx(radii_m(math.radians(45.0))[1] * math.cos(math.radians(45.0)) * math.pi / 180)
-    assert x == pytest.approx(78_847.0, rel=1e-3)
-    assert A_M * math.pi / 180 == pytest.approx(111_319.5, rel=1e-6)
+    assert y == pytest.approx(1852.20, abs=0.02)
 
 
-def test_velocity_transform_round_trip_and_matches_finite_difference():
+def test_velocity_transform_matches_finite_difference():
     frame = LocalFrame(45.0, 7.0)
     lat, lon = frame.to_geodetic(30_000.0, -20_000.0)
-    vx, vy = frame.map_velocity(lat, lon, 1500.0, 20.0, -10.0)
-    vn, ve = frame.true_velocity(lat, lon, 1500.0, vx, vy)
-    assert (vn, ve) == pytest.approx((20.0, -10.0), abs=1e-9)
-    # Move 1 s along (vn, ve) on the ellipsoid at h = 0 and compare with map displacement.
-    rho, n = radii_m(math.radians(lat))
+    # 1 s of flight at 20 m/s north and 10 m/s west, on the ellipsoid.
+    w2 = 1.0 - 0.00669437999014 * math.sin(math.radians(lat)) ** 2
+    n = 6378137.0 / math.sqrt(w2)
+    rho = n * (1 - 0.00669437999014) / w2
     lat2 = lat + math.degrees(20.0 / rho)
     lon2 = lon + math.degrees(-10.0 / (n * math.cos(math.radians(lat))))
     x1, y1 = frame.to_map(lat, lon)
     x2, y2 = frame.to_map(lat2, lon2)
-    vx0, vy0 = frame.map_velocity(lat, lon, 0.0, 20.0, -10.0)
-    assert (x2 - x1, y2 - y1) == pytest.approx((vx0, vy0), abs=2e-3)
+    assert frame.map_velocity(lat, lon, 20.0, -10.0) == pytest.approx((x2 - x1, y2 - y1), abs=2e-3)
+
+
+def test_heading_conversions_invert_each_other():
+    frame = LocalFrame(60.0, 20.0)
+    lat, lon = frame.to_geodetic(40_000.0, 10_000.0)
+    for h in np.linspace(-3.0, 3.0, 13):
+        true_h = frame.true_heading_rad(lat, lon, h)
+        assert frame.map_heading_rad(lat, lon, true_h) == pytest.approx(h, abs=1e-9)
+    # 40 km east of the origin at 60 deg, map north is rotated from true north by the
+    # meridian convergence, dlon sin(lat) = 0.0109 rad to first order.
+    convergence = math.radians(lon - 20.0) * math.sin(math.radians(lat))
+    assert frame.true_heading_rad(lat, lon, 0.0) == pytest.approx(convergence, abs=1e-5)
 
 
 def test_origin_outside_range_is_rejected():
     with pytest.raises(ValueError, match="origin_lat_deg"):
-        LocalFrame(85.0, 0.0)
+        LocalFrame(90.0, 0.0)
