@@ -1,0 +1,212 @@
+"""Load a JSBSim model by name, spin its rotor up with the airframe frozen, and trim it.
+
+Models are looked up first in the project's `aircraft/` folder (our Aerosonde), then in
+the jsbsim package (its shipped `c172p`, ...); engines and systems not found beside the
+model come from the jsbsim package.  JSBSim writes no files here: output is disabled and
+no script or output directive is loaded.
+"""
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import jsbsim
+import numpy as np
+from scipy.optimize import least_squares
+
+from flightcheck import properties as P
+from flightcheck.errors import FlightCheckError
+
+PROJECT_AIRCRAFT_DIR = Path(__file__).resolve().parents[1] / "aircraft"
+SPIN_UP_S = 2.0          # frozen-airframe rotor spin-up before trimming, s
+SETTLE_S = 2.0           # frozen steps per trim evaluation: servo lag (50 ms) and rotor settle
+SEA_LEVEL_RHO = 1.225    # kg/m^3, ISA
+
+
+def available_aircraft() -> list[str]:
+    """Names accepted by `load_fdm`: the project's models, then the jsbsim package's."""
+    ours = sorted(p.name for p in PROJECT_AIRCRAFT_DIR.iterdir() if (p / f"{p.name}.xml").is_file())
+    theirs_dir = Path(jsbsim.get_default_root_dir()) / "aircraft"
+    theirs = sorted(p.name for p in theirs_dir.iterdir() if (p / f"{p.name}.xml").is_file())
+    return ours + [n for n in theirs if n not in ours]
+
+
+def _aircraft_dir(name: str) -> Path:
+    for base in (PROJECT_AIRCRAFT_DIR, Path(jsbsim.get_default_root_dir()) / "aircraft"):
+        if (base / name / f"{name}.xml").is_file():
+            return base
+    raise FlightCheckError(f"unknown aircraft {name!r}; available: {', '.join(available_aircraft())}")
+
+
+def load_fdm(name: str, rate_hz: float) -> jsbsim.FGFDMExec:
+    """A fresh FGFDMExec with aircraft `name` loaded, output off, all used properties checked."""
+    if not isinstance(name, str) or not name or "/" in name or name.startswith("."):
+        raise FlightCheckError(f"aircraft must be a model name such as 'aerosonde', got {name!r}")
+    if not 20.0 <= rate_hz <= 1000.0:
+        raise FlightCheckError(f"rate_hz must be within 20..1000, got {rate_hz}")
+    root = Path(jsbsim.get_default_root_dir())
+    fdm = jsbsim.FGFDMExec(root_dir=str(root), pm=None)
+    fdm.set_debug_level(0)
+    fdm.disable_output()
+    fdm.set_aircraft_path(str(_aircraft_dir(name)))
+    fdm.set_engine_path(str(root / "engine"))
+    fdm.set_systems_path(str(root / "systems"))
+    if not fdm.load_model(name):
+        raise FlightCheckError(f"JSBSim could not load aircraft {name!r} from {_aircraft_dir(name) / name}")
+    fdm.disable_output()
+    fdm.set_dt(1.0 / rate_hz)
+    P.check_properties(fdm)
+    return fdm
+
+
+@dataclass(frozen=True)
+class TrimPoint:
+    """A trimmed steady flight condition; angles in rad, controls normalised."""
+
+    airspeed_mps: float
+    gamma_rad: float
+    bank_rad: float
+    turn_rate_rad_s: float
+    alpha_rad: float
+    beta_rad: float
+    theta_rad: float
+    throttle: float
+    elevator: float
+    aileron: float
+    rudder: float
+    max_residual: float      # largest |acceleration| left, in g or rad/s^2
+    success: bool
+
+
+def freeze(fdm, frozen: bool, saved: tuple | None = None) -> tuple:
+    """Hold (frozen=True) or restore the airframe's integrators; returns what to restore."""
+    if frozen:
+        saved = tuple(fdm[n] for n in P.INTEGRATORS)
+        for n in P.INTEGRATORS:
+            fdm[n] = 0
+        return saved
+    for n, v in zip(P.INTEGRATORS, saved):
+        fdm[n] = v
+    return saved
+
+
+def set_condition(fdm, airspeed_mps, gamma_rad, bank_rad, alpha_rad, beta_rad, heading_rad=None):
+    """Write an initial condition (speed, angles, steady-turn body rates) and run_ic."""
+    fdm[P.IC_VT_FPS] = P.m_to_ft(airspeed_mps)
+    fdm[P.IC_GAMMA_RAD] = gamma_rad
+    fdm[P.IC_PHI_RAD] = bank_rad
+    fdm[P.IC_ALPHA_RAD] = alpha_rad
+    fdm[P.IC_BETA_RAD] = beta_rad
+    if heading_rad is not None:
+        fdm[P.IC_PSI_RAD] = heading_rad
+    psidot = P.G0_MPS2 * math.tan(bank_rad) / (airspeed_mps * math.cos(gamma_rad))
+    for _ in range(2):      # theta depends on the angles; the rates depend on theta
+        fdm[P.IC_P_RAD_S], fdm[P.IC_Q_RAD_S], fdm[P.IC_R_RAD_S] = _turn_rates(fdm, psidot, bank_rad)
+        fdm.run_ic()
+    return psidot
+
+
+def _turn_rates(fdm, psidot, bank_rad):
+    theta = fdm[P.THETA_RAD]
+    return (-psidot * math.sin(theta), psidot * math.sin(bank_rad) * math.cos(theta),
+            psidot * math.cos(bank_rad) * math.cos(theta))
+
+
+def set_controls(fdm, throttle, elevator, aileron, rudder):
+    fdm[P.THROTTLE_CMD] = throttle
+    fdm[P.ELEVATOR_CMD] = elevator
+    fdm[P.AILERON_CMD] = aileron
+    fdm[P.RUDDER_CMD] = rudder
+    for n in (P.PITCH_TRIM_CMD, P.ROLL_TRIM_CMD, P.YAW_TRIM_CMD):
+        fdm[n] = 0.0
+
+
+def start_engines(fdm, throttle: float = 0.5) -> None:
+    """Start every engine and spin the rotor up for SPIN_UP_S with the airframe frozen.
+
+    A small electric propeller at 0 rpm makes JSBSim compute torque = power / omega, a
+    reaction torque of thousands of rad/s^2 on the first powered step; frozen, the rotor
+    reaches its equilibrium speed without the airframe feeling it.
+    """
+    fdm[P.MIXTURE_CMD] = 1.0
+    fdm[P.SET_RUNNING] = -1
+    fdm[P.THROTTLE_CMD] = throttle
+    saved = freeze(fdm, True)
+    for _ in range(int(SPIN_UP_S / fdm.get_delta_t())):
+        fdm.run()
+    freeze(fdm, False, saved)
+
+
+def _residual(fdm, settle_steps):
+    for _ in range(settle_steps):
+        fdm.run()
+    g_fps2 = P.m_to_ft(P.G0_MPS2)
+    return np.array([fdm[P.UDOT_FPS2] / g_fps2, fdm[P.VDOT_FPS2] / g_fps2, fdm[P.WDOT_FPS2] / g_fps2,
+                     fdm[P.PDOT_RAD_S2], fdm[P.QDOT_RAD_S2], fdm[P.RDOT_RAD_S2]])
+
+
+def trim(fdm, airspeed_mps: float, gamma_rad: float = 0.0, bank_rad: float = 0.0,
+         throttle: float | None = None, heading_rad: float | None = None, tol: float = 2e-3) -> TrimPoint:
+    """Trim for steady flight at `airspeed_mps`, path angle `gamma_rad`, bank `bank_rad`.
+
+    Unknowns alpha, beta, elevator, aileron, rudder and throttle; with `throttle` given,
+    gamma_rad is the sixth unknown instead (used for the steepest climb and descent).
+    Residuals are the six body accelerations, evaluated with the airframe frozen after the
+    rotor and servos settle.  The FDM is left in the trimmed state with integrators on.
+    """
+    settle = max(1, int(SETTLE_S / fdm.get_delta_t()))
+    free_gamma = throttle is not None
+    saved = freeze(fdm, True)
+
+    def unpack(z):
+        a, b, de, da, dr, last = z
+        return (a, b, de, da, dr, throttle, last) if free_gamma else (a, b, de, da, dr, last, gamma_rad)
+
+    def fun(z):
+        a, b, de, da, dr, thr, gam = unpack(z)
+        set_condition(fdm, airspeed_mps, gam, bank_rad, a, b, heading_rad)
+        set_controls(fdm, thr, de, da, dr)
+        return _residual(fdm, settle)
+
+    z0 = np.array([0.05, 0.0, 0.0, 0.0, 0.0, 0.0 if free_gamma else 0.5])
+    lo = [-0.2, -0.2, -1.0, -1.0, -1.0, -0.6 if free_gamma else 0.0]
+    hi = [0.4, 0.2, 1.0, 1.0, 1.0, 0.6 if free_gamma else 1.0]
+    sol = least_squares(fun, z0, bounds=(lo, hi), diff_step=1e-3, xtol=1e-10, ftol=1e-12, max_nfev=200)
+    a, b, de, da, dr, thr, gam = unpack(sol.x)
+    psidot = set_condition(fdm, airspeed_mps, gam, bank_rad, a, b, heading_rad)
+    set_controls(fdm, thr, de, da, dr)
+    res = np.max(np.abs(_residual(fdm, settle)))
+    freeze(fdm, False, saved)
+    return TrimPoint(airspeed_mps, gam, bank_rad, psidot, a, b, fdm[P.THETA_RAD], thr, de, da, dr,
+                     float(res), bool(res < tol and np.isfinite(res)))
+
+
+def prepare(name: str, rate_hz: float, lat_deg: float, lon_deg: float, h_sl_m: float,
+            terrain_m: float) -> jsbsim.FGFDMExec:
+    """Load `name`, place it at a geodetic position over the given terrain, start engines."""
+    fdm = load_fdm(name, rate_hz)
+    fdm[P.IC_LAT_GEOD_DEG] = lat_deg
+    fdm[P.IC_LON_DEG] = lon_deg
+    fdm[P.IC_H_SL_FT] = P.m_to_ft(h_sl_m)
+    fdm[P.IC_TERRAIN_FT] = P.m_to_ft(terrain_m)
+    fdm[P.IC_VT_FPS] = P.m_to_ft(25.0)
+    fdm.run_ic()
+    fdm[P.TERRAIN_ASL_FT] = P.m_to_ft(terrain_m)
+    start_engines(fdm)
+    return fdm
+
+
+def max_lift_coefficient(fdm, airspeed_mps: float) -> tuple[float, float]:
+    """(CL_max, alpha at CL_max) of the loaded model, by sweeping alpha frozen at zero controls."""
+    saved = freeze(fdm, True)
+    best = (-np.inf, 0.0)
+    for alpha in np.radians(np.arange(0.0, 30.01, 0.5)):
+        set_condition(fdm, airspeed_mps, 0.0, 0.0, alpha, 0.0)
+        set_controls(fdm, fdm[P.THROTTLE_CMD], 0.0, 0.0, 0.0)
+        fdm.run()
+        cl = fdm[P.LIFT_LBS] / (fdm[P.QBAR_PSF] * fdm[P.WING_AREA_SQFT])
+        best = max(best, (cl, float(alpha)))
+    freeze(fdm, False, saved)
+    return best
