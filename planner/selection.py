@@ -1,0 +1,220 @@
+"""Steps 2 and 3 of the hybrid planner: clustering of the front (paper 5.2) and local search (5.3).
+
+Local search, batched. The paper perturbs one clustered solution at a time, replaces it by the first
+perturbation that improves its composite objective, and stops after ``H`` consecutive perturbations
+without improvement. Here every round perturbs *all* still-active solutions at once, ``batch`` times
+each, and the evaluator sees one array. Each solution then takes the *first* improving feasible
+perturbation of its batch (in draw order) and discards the rest, so the sequence of accepted points
+is exactly that of the sequential procedure fed the same perturbations; the perturbations after the
+first improvement are speculative evaluations, counted in ``n_evaluations``. A solution's batch is
+cut to the perturbations it has left before reaching ``H``, so each search stops exactly where the
+sequential one would.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+from scipy.cluster.hierarchy import cut_tree, linkage
+from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
+
+from planner.operators import nonuniform_mutation
+
+Evaluate = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+
+def non_dominated(F: np.ndarray) -> np.ndarray:
+    """Sorted indices of the rows of ``F`` (n, n_obj) that no other row dominates."""
+    if len(F) == 0:
+        return np.zeros(0, dtype=int)
+    return np.sort(NonDominatedSorting().do(np.asarray(F, float), only_non_dominated_front=True))
+
+
+def _normalise(F: np.ndarray, f_min: np.ndarray, f_max: np.ndarray) -> np.ndarray:
+    span = np.where(f_max > f_min, f_max - f_min, 1.0)
+    return (F - f_min) / span
+
+
+def cluster_front(F: np.ndarray, k: int = 10) -> np.ndarray:
+    """Indices of ``k`` well-dispersed representatives of the front ``F`` (n, 2), sorted by f1.
+
+    Agglomerative clustering (average linkage) in objective space normalised to [0, 1], merged down
+    to ``k`` clusters; fewer when ``F`` has fewer distinct points. The clusters holding the f1- and
+    f2-minima keep that extreme solution; every other cluster keeps the member nearest its centroid.
+    Of identical objective vectors only the first is considered.
+    """
+    if k < 1:
+        raise ValueError(f"k must be >= 1, got {k}")
+    F = np.asarray(F, float)
+    if len(F) == 0:
+        return np.zeros(0, dtype=int)
+    _, first = np.unique(F, axis=0, return_index=True)
+    distinct = np.sort(first)
+    Z = _normalise(F[distinct], F.min(axis=0), F.max(axis=0))
+    if len(distinct) <= k:
+        chosen = distinct
+    else:
+        labels = cut_tree(linkage(Z, method="average"), n_clusters=k)[:, 0]
+        extremes = {int(np.lexsort((Z[:, 1], Z[:, 0]))[0]), int(np.lexsort((Z[:, 0], Z[:, 1]))[0])}
+        chosen = []
+        for label in np.unique(labels):
+            members = np.flatnonzero(labels == label)
+            in_cluster = sorted(extremes.intersection(members.tolist()))
+            if in_cluster:
+                pick = in_cluster[0]
+            else:
+                centre = Z[members].mean(axis=0)
+                pick = members[np.argmin(np.linalg.norm(Z[members] - centre, axis=1))]
+            chosen.append(distinct[pick])
+        chosen = np.array(chosen)
+    return chosen[np.lexsort((F[chosen, 1], F[chosen, 0]))]
+
+
+def composite_weights(F: np.ndarray, f_min: np.ndarray, f_max: np.ndarray) -> np.ndarray:
+    """Eq. (5): weights (n, 2) from each solution's distance to the worst value of each objective.
+
+    The f1-minimum gets all its weight on f1, the f2-minimum on f2. A solution at the worst of both
+    (a one-point front) gets equal weights.
+    """
+    closeness = 1.0 - _normalise(np.asarray(F, float), f_min, f_max)
+    total = closeness.sum(axis=1, keepdims=True)
+    equal = np.full_like(closeness, 1.0 / closeness.shape[1])
+    return np.where(total > 0.0, closeness / np.where(total > 0.0, total, 1.0), equal)
+
+
+def composite(F: np.ndarray, w: np.ndarray, f_min: np.ndarray, f_max: np.ndarray) -> np.ndarray:
+    """Weighted sum of the objectives normalised by the front's range (the search direction of Fig. 4)."""
+    return np.sum(w * _normalise(F, f_min, f_max), axis=-1)
+
+
+@dataclass(frozen=True)
+class LocalSearchSettings:
+    """``h_max`` is the paper's H (10,000 there); ``batch`` perturbations per solution per round;
+    ``progress`` is the ``t/T_max`` at which eq. (4) is applied (0.99: mean step 1 % of the range);
+    ``max_evaluations`` caps the total work (None: no cap)."""
+
+    h_max: int = 10_000
+    batch: int = 10
+    progress: float = 0.99
+    b: float = 1.0
+    p_mutation: float | None = None
+    max_evaluations: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.h_max < 1:
+            raise ValueError(f"h_max must be >= 1, got {self.h_max}")
+        if self.batch < 1:
+            raise ValueError(f"batch must be >= 1, got {self.batch}")
+        if not 0.0 <= self.progress < 1.0:
+            raise ValueError(f"progress must be in [0, 1), got {self.progress}")
+        if self.max_evaluations is not None and self.max_evaluations < 0:
+            raise ValueError(f"max_evaluations must be >= 0 or None, got {self.max_evaluations}")
+
+
+@dataclass(frozen=True)
+class LocalSearchResult:
+    """Start and end of each search (k rows each) and the non-dominated set of the ends.
+
+    ``X_start``/``X_end (k, n_var)``, ``F_* (k, 2)``, ``G_* (k, n_con)``, ``weights (k, 2)``,
+    ``composite_start``/``composite_end (k,)``, ``n_accepted (k,)`` accepted moves,
+    ``front`` indices into the ends that are non-dominated among the ends (sorted by f1).
+    """
+
+    X_start: np.ndarray
+    F_start: np.ndarray
+    G_start: np.ndarray
+    X_end: np.ndarray
+    F_end: np.ndarray
+    G_end: np.ndarray
+    weights: np.ndarray
+    composite_start: np.ndarray
+    composite_end: np.ndarray
+    n_accepted: np.ndarray
+    front: np.ndarray
+    n_evaluations: int
+    wall_time_s: float
+
+
+def _feasible(G: np.ndarray) -> np.ndarray:
+    return np.all(G <= 0.0, axis=1) if G.shape[1] else np.ones(len(G), dtype=bool)
+
+
+def local_search(
+    evaluate: Evaluate,
+    xl: np.ndarray,
+    xu: np.ndarray,
+    X: np.ndarray,
+    F: np.ndarray,
+    G: np.ndarray,
+    f_min: np.ndarray,
+    f_max: np.ndarray,
+    settings: LocalSearchSettings,
+    rng: np.random.Generator,
+    repair: Callable[[np.ndarray], np.ndarray] | None = None,
+) -> LocalSearchResult:
+    """Improve each feasible start ``X`` (k, n_var) along its eq. (5) composite; see the module doc.
+
+    ``f_min``/``f_max`` (2,) are the objective ranges of the NSGA-II front (eq. 5). A perturbation is
+    accepted when it is feasible and its composite is strictly smaller. ``repair`` (optional, pure
+    array function) is applied to every perturbation before it is evaluated.
+    """
+    start = time.perf_counter()
+    X0, F0, G0 = (np.array(a, dtype=float) for a in (X, F, G))
+    if not np.all(_feasible(G0)):
+        raise ValueError("local_search needs feasible start solutions")
+    f_min, f_max = np.asarray(f_min, float), np.asarray(f_max, float)
+    k, n_var = X0.shape
+    w = composite_weights(F0, f_min, f_max)
+    Xc, Fc, Gc = X0.copy(), F0.copy(), G0.copy()
+    cur = composite(Fc, w, f_min, f_max)
+    misses = np.zeros(k, dtype=int)
+    accepted = np.zeros(k, dtype=int)
+    prob_var = 1.0 / n_var if settings.p_mutation is None else settings.p_mutation
+    budget = np.inf if settings.max_evaluations is None else settings.max_evaluations
+    n_eval = 0
+    while n_eval < budget:
+        active = np.flatnonzero(misses < settings.h_max)
+        if len(active) == 0:
+            break
+        # each active solution gets up to `batch` perturbations, never more than it has left
+        count = np.minimum(settings.batch, settings.h_max - misses[active])
+        count = _trim_to_budget(count, budget - n_eval)
+        owner = np.repeat(active, count)
+        slot = np.arange(len(owner)) - np.repeat(np.cumsum(count) - count, count)
+        trial = nonuniform_mutation(Xc[owner], xl, xu, settings.progress, settings.b, prob_var,
+                                    rng, at_least_once=True)
+        if repair is not None:
+            trial = np.clip(repair(trial), xl, xu)
+        Ft, Gt = evaluate(trial)
+        Ft, Gt = np.asarray(Ft, float), np.asarray(Gt, float).reshape(len(trial), -1)
+        n_eval += len(trial)
+        good = _feasible(Gt) & (composite(Ft, w[owner], f_min, f_max) < cur[owner])
+        # first improving perturbation per owner, in draw order
+        pos = np.where(good, slot, np.iinfo(np.int64).max)
+        best = np.full(k, np.iinfo(np.int64).max)
+        np.minimum.at(best, owner, pos)
+        take = np.flatnonzero(good & (slot == best[owner]))
+        winners = owner[take]
+        Xc[winners], Fc[winners], Gc[winners] = trial[take], Ft[take], Gt[take]
+        cur[winners] = composite(Fc[winners], w[winners], f_min, f_max)
+        accepted[winners] += 1
+        misses[active] += count
+        misses[winners] = 0
+    order = non_dominated(Fc)
+    front = order[np.lexsort((Fc[order, 1], Fc[order, 0]))]
+    return LocalSearchResult(
+        X_start=X0, F_start=F0, G_start=G0, X_end=Xc, F_end=Fc, G_end=Gc, weights=w,
+        composite_start=composite(F0, w, f_min, f_max), composite_end=cur, n_accepted=accepted,
+        front=front, n_evaluations=n_eval, wall_time_s=time.perf_counter() - start,
+    )
+
+
+def _trim_to_budget(count: np.ndarray, left: float) -> np.ndarray:
+    """Cut the per-solution counts so their sum does not exceed the remaining evaluation budget."""
+    if count.sum() <= left:
+        return count
+    cum = np.cumsum(count)
+    return np.clip(count - np.maximum(cum - int(left), 0), 0, None)

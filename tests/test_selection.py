@@ -1,0 +1,135 @@
+"""Clustering of the front (paper 5.2) and the batched local search (5.3)."""
+
+import numpy as np
+import pytest
+
+from fronts import zdt1
+from planner.operators import nonuniform_mutation
+from planner.selection import (
+    LocalSearchSettings, cluster_front, composite, composite_weights, local_search, non_dominated,
+)
+
+
+def _convex_front(n=60):
+    f1 = np.linspace(0.0, 1.0, n) ** 2  # uneven spacing, dense near f1 = 0
+    return np.c_[f1 * 300.0 + 270.0, (1.0 - np.sqrt(f1)) * 8.0 + 12.0]
+
+
+def test_cluster_front_returns_k_including_both_extremes():
+    F = _convex_front()
+    idx = cluster_front(F, k=10)
+    assert len(idx) == 10 and len(set(idx.tolist())) == 10
+    assert np.argmin(F[:, 0]) in idx and np.argmin(F[:, 1]) in idx
+    assert np.all(np.diff(F[idx, 0]) > 0)  # sorted by f1
+    # dispersed: no two representatives closer than the original spacing at the dense end
+    Z = (F[idx] - F.min(0)) / np.ptp(F, 0)
+    gaps = np.linalg.norm(np.diff(Z, axis=0), axis=1)
+    assert gaps.min() > 0.03
+
+
+def test_cluster_front_fewer_points_and_duplicates():
+    F = np.array([[1.0, 3.0], [2.0, 2.0], [2.0, 2.0], [3.0, 1.0]])
+    assert cluster_front(F, k=10).tolist() == [0, 1, 3]
+    assert cluster_front(F, k=2).tolist() == [0, 3]
+    assert cluster_front(np.zeros((0, 2)), k=5).tolist() == []
+    with pytest.raises(ValueError, match="k must be"):
+        cluster_front(F, k=0)
+
+
+def test_composite_weights_eq5():
+    f_min, f_max = np.array([0.0, 0.0]), np.array([10.0, 4.0])
+    F = np.array([[0.0, 4.0], [10.0, 0.0], [5.0, 1.0], [10.0, 4.0]])
+    w = composite_weights(F, f_min, f_max)
+    # (5, 1): closeness (0.5, 0.75) -> weights (0.4, 0.6)
+    np.testing.assert_allclose(w, [[1, 0], [0, 1], [0.4, 0.6], [0.5, 0.5]])
+    np.testing.assert_allclose(composite(F[2:3], w[2:3], f_min, f_max), [0.4 * 0.5 + 0.6 * 0.25])
+
+
+def _zdt1_with_constraint(X):
+    F, _ = zdt1(X)
+    return F, (F[:, :1] - 0.9)  # feasible only for f1 <= 0.9
+
+
+def _starts(rng, k=6):
+    X = rng.uniform(0.0, 0.05, size=(k, 30))
+    X[:, 0] = np.linspace(0.05, 0.85, k)
+    F, G = _zdt1_with_constraint(X)
+    return X, F, G
+
+
+def test_local_search_never_worsens_and_stays_feasible():
+    rng = np.random.default_rng(0)
+    X, F, G = _starts(rng)
+    f_min, f_max = F.min(0), F.max(0)
+    res = local_search(_zdt1_with_constraint, np.zeros(30), np.ones(30), X, F, G, f_min, f_max,
+                       LocalSearchSettings(h_max=100, batch=10, progress=0.9), rng)
+    assert np.all(res.composite_end <= res.composite_start)
+    assert np.sum(res.composite_end < res.composite_start) >= 5  # it does improve
+    assert np.all(res.G_end <= 0.0)
+    F_check, G_check = _zdt1_with_constraint(res.X_end)
+    np.testing.assert_array_equal(F_check, res.F_end)
+    np.testing.assert_array_equal(res.X_start, X)
+    assert res.n_evaluations >= 6 * 100
+
+
+def test_local_search_stops_after_h_misses_exactly():
+    # start at the f1 = 0 end of ZDT1's optimum with all weight on f1: nothing can improve
+    X = np.zeros((3, 30))
+    F, _ = zdt1(X)
+    G = np.zeros((3, 0))
+    res = local_search(zdt1, np.zeros(30), np.ones(30), X, F, G, np.array([0.0, 0.0]),
+                       np.array([1.0, 1.0]), LocalSearchSettings(h_max=25, batch=10),
+                       np.random.default_rng(1))
+    assert res.n_evaluations == 3 * 25 and res.n_accepted.tolist() == [0, 0, 0]
+    capped = local_search(zdt1, np.zeros(30), np.ones(30), X, F, G, np.array([0.0, 0.0]),
+                          np.array([1.0, 1.0]), LocalSearchSettings(h_max=25, max_evaluations=40),
+                          np.random.default_rng(1))
+    assert capped.n_evaluations == 40
+
+
+def test_batch_of_one_equals_the_papers_sequential_procedure():
+    rng = np.random.default_rng(5)
+    X, F, G = _starts(rng, k=1)
+    f_min, f_max = np.array([0.0, 0.0]), np.array([1.0, 1.0])
+    settings = LocalSearchSettings(h_max=30, batch=1, progress=0.9)
+    res = local_search(_zdt1_with_constraint, np.zeros(30), np.ones(30), X, F, G, f_min, f_max,
+                       settings, np.random.default_rng(9))
+    # sequential reference: perturb, accept if feasible and better, stop after H misses in a row
+    seq_rng = np.random.default_rng(9)
+    w = composite_weights(F, f_min, f_max)
+    x, best, misses, n = X.copy(), composite(F, w, f_min, f_max)[0], 0, 0
+    while misses < settings.h_max:
+        y = nonuniform_mutation(x, np.zeros(30), np.ones(30), 0.9, 1.0, 1 / 30, seq_rng, True)
+        fy, gy = _zdt1_with_constraint(y)
+        n += 1
+        c = composite(fy, w, f_min, f_max)[0]
+        if np.all(gy <= 0) and c < best:
+            x, best, misses = y, c, 0
+        else:
+            misses += 1
+    np.testing.assert_array_equal(res.X_end, x)
+    assert res.n_evaluations == n
+
+
+def test_local_search_final_set_drops_dominated_extremes():
+    # The paper's Problem 1 case: searches that end dominated by another end are left out.
+    def linear(X):
+        return np.c_[X[:, 0], X[:, 1]], np.zeros((len(X), 0))
+
+    X = np.array([[0.2, 0.9], [0.5, 0.5], [0.9, 0.2]])
+    F, G = linear(X)
+    f_min, f_max = F.min(0), F.max(0)
+    res = local_search(linear, np.zeros(2), np.ones(2), X, F, G, f_min, f_max,
+                       LocalSearchSettings(h_max=200, progress=0.5), np.random.default_rng(3))
+    # the middle search (weights 0.5/0.5) walks to near the origin and dominates both extremes
+    assert np.all(res.F_end[1] < 0.05)
+    assert res.front.tolist() == non_dominated(res.F_end).tolist()
+    assert 1 in res.front and len(res.front) < 3
+
+
+def test_local_search_rejects_infeasible_starts():
+    X = np.full((1, 30), 0.95)
+    F, G = _zdt1_with_constraint(X)
+    with pytest.raises(ValueError, match="feasible start"):
+        local_search(_zdt1_with_constraint, np.zeros(30), np.ones(30), X, F, G, F[0], F[0] + 1,
+                     LocalSearchSettings(), np.random.default_rng(0))
