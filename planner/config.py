@@ -1,0 +1,200 @@
+"""Frozen configuration dataclasses, one per scenario table, with their range checks.
+
+Units are in the field names.  Defaults are the paper's (section 6.1) where it gives them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from planner.terrain import Terrain, TerrainError, analytic_terrain
+
+
+class ScenarioError(ValueError):
+    """A user error in a scenario: ``"<file>: <field>: <problem>"`` on one line."""
+
+    def __init__(self, field: str | None, problem: str, file: Path | str | None = None):
+        self.field, self.problem, self.file = field, problem, file
+        parts = [str(p) for p in (file, field) if p] + [problem]
+        super().__init__(": ".join(parts))
+
+    def in_file(self, file) -> "ScenarioError":
+        return ScenarioError(self.field, self.problem, file)
+
+
+def _require(ok: bool, field: str, problem: str) -> None:
+    if not ok:
+        raise ScenarioError(field, problem)
+
+
+def _vec3(v, field: str) -> None:
+    _require(len(v) == 3, field, f"must have 3 components (x, y, z in m), got {len(v)}")
+
+
+TERRAIN_KINDS = ("analytic", "jacksboro", "npz", "npy", "esri_ascii")
+
+
+@dataclass(frozen=True)
+class TerrainSpec:
+    """Where the terrain comes from.  ``analytic``: eq. (1) with ``constants`` (a..f) over
+    ``u_range x v_range`` (paper units) on an ``ny x nx`` mesh spanning ``extent_x_m x
+    extent_y_m``, height = ``vertical_offset_m + vertical_scale_m * z``.  DEMs: ``file``
+    (relative to the scenario file), ``spacing_m`` for bare ``.npy``, ``crop`` rows/columns
+    (Jacksboro raster), ``decimate`` for every n-th node.  ``risk_decimate`` thins the nodes
+    entering f2 only (clearance always uses the full grid)."""
+
+    kind: str
+    constants: tuple[float, ...] = (0.0, 1.0, 1.0, 1.0, 1.0, 1.0)
+    u_range: tuple[float, ...] = (0.0, 10.0)
+    v_range: tuple[float, ...] = (0.0, 10.0)
+    extent_x_m: float = 5000.0
+    extent_y_m: float = 5000.0
+    nx: int = 50
+    ny: int = 50
+    vertical_scale_m: float = 100.0
+    vertical_offset_m: float = 0.0
+    file: str = ""
+    spacing_m: float = 0.0
+    crop: tuple[float, ...] = ()
+    decimate: int = 1
+    risk_decimate: int = 1
+
+    def __post_init__(self):
+        _require(self.kind in TERRAIN_KINDS, "terrain.kind",
+                 f"{self.kind!r} is not one of {', '.join(TERRAIN_KINDS)}")
+        _require(len(self.constants) == 6, "terrain.constants", "needs the six constants a, b, c, d, e, f")
+        for name in ("u_range", "v_range"):
+            r = getattr(self, name)
+            _require(len(r) == 2 and r[0] < r[1], f"terrain.{name}", "must be [low, high] with low < high")
+        for name in ("extent_x_m", "extent_y_m", "vertical_scale_m"):
+            _require(getattr(self, name) > 0, f"terrain.{name}", "must be > 0")
+        for name in ("nx", "ny"):
+            _require(2 <= getattr(self, name) <= 2000, f"terrain.{name}", "must be in [2, 2000]")
+        _require(self.decimate >= 1, "terrain.decimate", "must be >= 1")
+        _require(self.risk_decimate >= 1, "terrain.risk_decimate", "must be >= 1")
+        _require(len(self.crop) in (0, 4), "terrain.crop", "must be [row0, row1, col0, col1]")
+        if self.kind in ("npz", "npy", "esri_ascii"):
+            _require(bool(self.file), "terrain.file", f"is required for kind {self.kind!r}")
+        if self.kind == "npy":
+            _require(self.spacing_m > 0, "terrain.spacing_m", "must be > 0 for a bare .npy grid")
+
+    def build(self, base: Path, name: str) -> Terrain:
+        """Load or generate the terrain (raises TerrainError / ScenarioError)."""
+        from planner import dem
+
+        if self.kind == "analytic":
+            t = analytic_terrain(self.constants, self.u_range, self.v_range, self.extent_x_m,
+                                 self.extent_y_m, self.nx, self.ny, self.vertical_scale_m,
+                                 self.vertical_offset_m, name)
+        elif self.kind == "jacksboro":
+            crop = tuple(int(c) for c in self.crop) if self.crop else None
+            return dem.jacksboro_terrain(crop, self.decimate)
+        else:
+            path = (base / self.file).resolve()
+            if not path.is_file():
+                raise ScenarioError("terrain.file", f"DEM file {path} does not exist")
+            loader = {"npz": dem.load_npz, "esri_ascii": dem.load_esri_ascii}.get(self.kind)
+            t = loader(path) if loader else dem.load_npy(path, self.spacing_m)
+        return t.decimated(self.decimate) if self.decimate > 1 else t
+
+
+@dataclass(frozen=True)
+class PathSpec:
+    """End points, via points (Type II) and the B-spline.  ``order`` is the B-spline *order*
+    K (degree K - 1) as in the appendix; the paper's parameter list calls it a degree.
+    ``r_safe_m`` only scales f2 (f2 = r_safe^2 * sum 1/r^2), so it never changes which paths
+    are optimal; 100 m (about one mesh cell) keeps f2 values of order 1-1000."""
+
+    start_m: tuple[float, ...]
+    goal_m: tuple[float, ...]
+    via_points_m: tuple[tuple[float, ...], ...] = ()
+    free_control_points: int = 5
+    order: int = 5
+    n_line: int = 100
+    r_safe_m: float = 100.0
+
+    def __post_init__(self):
+        _vec3(self.start_m, "path.start_m")
+        _vec3(self.goal_m, "path.goal_m")
+        for i, p in enumerate(self.via_points_m):
+            _vec3(p, f"path.via_points_m[{i}]")
+        _require(self.free_control_points >= 1, "path.free_control_points", "must be >= 1")
+        n_ctrl = self.free_control_points + len(self.via_points_m) + 2
+        _require(2 <= self.order <= n_ctrl, "path.order",
+                 f"must be in [2, number of control points = {n_ctrl}]")
+        if self.via_points_m:
+            _require(self.order >= 3, "path.order", "must be >= 3 with via points (continuous tangent)")
+            _require(self.free_control_points >= len(self.via_points_m), "path.free_control_points",
+                     "must be >= the number of via points (each needs free neighbours)")
+        _require(10 <= self.n_line <= 5000, "path.n_line", "must be in [10, 5000]")
+        _require(self.r_safe_m > 0, "path.r_safe_m", "must be > 0")
+        _require(math.dist(self.start_m, self.goal_m) > 0, "path.goal_m", "must differ from start_m")
+
+
+@dataclass(frozen=True)
+class ConstraintSpec:
+    """Feasibility limits.  The flight-envelope limits are off at 0."""
+
+    ceiling_m: float
+    clearance_margin_m: float = 30.0
+    min_segment_angle_deg: float = 150.0
+    min_turn_radius_m: float = 0.0
+    max_climb_angle_deg: float = 0.0
+    max_descent_angle_deg: float = 0.0
+
+    def __post_init__(self):
+        _require(self.clearance_margin_m >= 0, "constraints.clearance_margin_m", "must be >= 0")
+        _require(0 < self.min_segment_angle_deg < 180, "constraints.min_segment_angle_deg",
+                 "must be in (0, 180) degrees")
+        _require(self.min_turn_radius_m >= 0, "constraints.min_turn_radius_m", "must be >= 0 (0 = off)")
+        for name in ("max_climb_angle_deg", "max_descent_angle_deg"):
+            _require(0 <= getattr(self, name) < 90, f"constraints.{name}", "must be in [0, 90) (0 = off)")
+
+    @property
+    def envelope_on(self) -> bool:
+        return self.min_turn_radius_m > 0 or self.max_climb_angle_deg > 0 or self.max_descent_angle_deg > 0
+
+
+@dataclass(frozen=True)
+class AircraftSpec:
+    """What flies the plan (flight check): JSBSim model name, cruise speed, bank limit."""
+
+    name: str = "aerosonde"
+    cruise_speed_mps: float = 25.0
+    bank_limit_deg: float = 40.0
+
+    def __post_init__(self):
+        _require(bool(self.name), "aircraft.name", "must not be empty")
+        _require(self.cruise_speed_mps > 0, "aircraft.cruise_speed_mps", "must be > 0")
+        _require(0 < self.bank_limit_deg < 80, "aircraft.bank_limit_deg", "must be in (0, 80) degrees")
+
+
+@dataclass(frozen=True)
+class OptimizerSettings:
+    """NSGA-II (paper 5.1, 6.1), clustering (5.2) and local search (5.3) settings.
+    ``p_mutation`` None means 1 / n_var (the paper's choice)."""
+
+    pop_size: int = 100
+    generations: int = 150
+    p_crossover: float = 0.8
+    eta_crossover: float = 10.0
+    mutation_b: float = 1.0
+    p_mutation: float | None = None
+    seed: int = 1
+    feasible_seeds: bool = True
+    n_clusters: int = 10
+    local_search_h: int = 200
+
+    def __post_init__(self):
+        _require(self.pop_size >= 4 and self.pop_size % 2 == 0, "optimizer.pop_size", "must be an even number >= 4")
+        _require(self.generations >= 1, "optimizer.generations", "must be >= 1")
+        _require(0 <= self.p_crossover <= 1, "optimizer.p_crossover", "must be in [0, 1]")
+        _require(self.eta_crossover >= 0, "optimizer.eta_crossover", "must be >= 0")
+        _require(self.mutation_b > 0, "optimizer.mutation_b", "must be > 0")
+        if self.p_mutation is not None:
+            _require(0 <= self.p_mutation <= 1, "optimizer.p_mutation", "must be in [0, 1]")
+        _require(0 <= self.seed < 2**63, "optimizer.seed", "must be a non-negative integer")
+        _require(self.n_clusters >= 1, "optimizer.n_clusters", "must be >= 1")
+        _require(self.local_search_h >= 0, "optimizer.local_search_h", "must be >= 0")

@@ -1,0 +1,123 @@
+"""Objectives and constraints for whole populations: ``X (n, n_var) -> F (n, 2), G (n, n_con)``.
+
+f1 = length of the ``n_line``-point sampled curve (paper 4.1.1).
+f2 = eq. (2): r_safe^2 * sum over every curve sample i and every terrain node j of 1 / r_ij^2.
+
+Constraints (feasible where ``G <= 0``), each scaled to be dimensionless and comparable:
+
+* ``clearance``   (margin - min height above terrain) / L, with the minimum taken *exactly*
+  along a dense polyline of the curve against the bilinear terrain (every grid-line crossing
+  is examined, so no ridge between samples is missed); L = max(margin, 1 m).
+* ``turn_angle``  (min allowed - min angle between successive segments) / (180 - min allowed).
+* ``ceiling``     (max altitude - ceiling) / L.
+* ``extent``      largest horizontal distance outside the terrain / L (Type II control points
+  are solved, not bounded, so the curve could leave the map).
+* optional envelope: ``turn_radius`` (R_min * max ground-track curvature - 1),
+  ``climb_angle`` / ``descent_angle`` (steepest flight-path angle / limit - 1).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from planner import kernels
+from planner.path import PathEncoding, horizontal_curvature, polyline_length, turn_angles_deg
+from planner.scenario import Scenario
+
+R_MIN2_M2 = 1e-6  # guards 1/r^2 only against an exact hit on a node (1 mm)
+
+
+@dataclass(frozen=True, eq=False)
+class Evaluation:
+    """Objectives, constraints and the physical quantities behind them, one row per path."""
+
+    F: np.ndarray  # (n, 2): f1 length (m), f2 risk (dimensionless)
+    G: np.ndarray  # (n, n_con), feasible where <= 0
+    min_clearance_m: np.ndarray  # (n,)
+    min_turn_angle_deg: np.ndarray  # (n,)
+    max_altitude_m: np.ndarray  # (n,)
+    min_turn_radius_m: np.ndarray  # (n,) of the ground track
+    max_climb_angle_deg: np.ndarray  # (n,)
+    max_descent_angle_deg: np.ndarray  # (n,) positive downwards
+
+    @property
+    def feasible(self) -> np.ndarray:
+        return np.all(self.G <= 0.0, axis=1)
+
+
+class Evaluator:
+    """Batch evaluator for one scenario.  Holds the basis matrices and terrain arrays (state
+    built once), so ``evaluate`` is pure in ``X``."""
+
+    def __init__(self, scenario: Scenario):
+        self.scenario = scenario
+        self.terrain = scenario.terrain
+        c = scenario.constraints
+        self.encoding = PathEncoding.from_scenario(scenario)
+        self.quads, self.rest = kernels.split_nodes(scenario.risk_terrain().nodes_m())
+        self.length_scale_m = max(c.clearance_margin_m, 1.0)
+        names = ["clearance", "turn_angle", "ceiling", "extent"]
+        if c.min_turn_radius_m > 0:
+            names.append("turn_radius")
+        if c.max_climb_angle_deg > 0:
+            names.append("climb_angle")
+        if c.max_descent_angle_deg > 0:
+            names.append("descent_angle")
+        self.constraint_names = tuple(names)
+
+    @classmethod
+    def from_scenario(cls, scenario: Scenario) -> "Evaluator":
+        return cls(scenario)
+
+    @property
+    def n_con(self) -> int:
+        return len(self.constraint_names)
+
+    @property
+    def n_var(self) -> int:
+        return self.encoding.n_var
+
+    def risk(self, samples: np.ndarray) -> np.ndarray:
+        """Eq. (2) for sampled curves ``(n, n_line, 3)`` -> ``(n,)``."""
+        n, m, _ = samples.shape
+        sums = kernels.inverse_square_sums(samples.reshape(n * m, 3), self.quads, self.rest, R_MIN2_M2)
+        return self.scenario.path.r_safe_m**2 * sums.reshape(n, m).sum(axis=1)
+
+    def evaluate(self, X: np.ndarray) -> Evaluation:
+        """Objectives and constraints for decision vectors ``X (n, n_var)``."""
+        X = np.atleast_2d(np.asarray(X, float))
+        enc, t, c = self.encoding, self.terrain, self.scenario.constraints
+        line = enc.sample(X)
+        dense, d1, d2 = enc.sample_dense(X)
+        f1 = polyline_length(line)
+        f2 = self.risk(line)
+        clearance = kernels.min_clearance(np.ascontiguousarray(dense), t.x_m, t.y_m, t.z_m)
+        angle = turn_angles_deg(line).min(axis=1)
+        max_alt = np.maximum(line[..., 2].max(axis=1), dense[..., 2].max(axis=1))
+        outside = np.maximum.reduce([t.x_min_m - dense[..., 0], dense[..., 0] - t.x_max_m,
+                                     t.y_min_m - dense[..., 1], dense[..., 1] - t.y_max_m,
+                                     np.zeros(dense.shape[:2])]).max(axis=1)
+        kappa = horizontal_curvature(d1, d2).max(axis=1)
+        gamma = np.degrees(np.arctan2(d1[..., 2], np.hypot(d1[..., 0], d1[..., 1])))
+        climb, descent = gamma.max(axis=1), -gamma.min(axis=1)
+        L = self.length_scale_m
+        cols = [(c.clearance_margin_m - clearance) / L,
+                (c.min_segment_angle_deg - angle) / (180.0 - c.min_segment_angle_deg),
+                (max_alt - c.ceiling_m) / L, outside / L]
+        if c.min_turn_radius_m > 0:
+            cols.append(c.min_turn_radius_m * kappa - 1.0)
+        if c.max_climb_angle_deg > 0:
+            cols.append(climb / c.max_climb_angle_deg - 1.0)
+        if c.max_descent_angle_deg > 0:
+            cols.append(descent / c.max_descent_angle_deg - 1.0)
+        with np.errstate(divide="ignore"):
+            radius = np.where(kappa > 0, 1.0 / kappa, np.inf)
+        return Evaluation(np.column_stack([f1, f2]), np.column_stack(cols), clearance, angle,
+                          max_alt, radius, climb, descent)
+
+    def __call__(self, X: np.ndarray):
+        """``(F, G)`` for optimisers that want plain arrays."""
+        ev = self.evaluate(X)
+        return ev.F, ev.G

@@ -1,0 +1,170 @@
+"""Scenario files (TOML) -> a validated, frozen :class:`Scenario`.
+
+Every table maps onto a frozen dataclass; unknown keys, wrong types, NaN and out-of-range
+values raise :class:`ScenarioError` naming the file and the field.  Defaults are the paper's
+values where it gives them (section 6.1).  See README "Scenario file reference".
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+from planner.config import (
+    AircraftSpec, ConstraintSpec, OptimizerSettings, PathSpec, ScenarioError, TerrainSpec,
+)
+from planner.terrain import Terrain, TerrainError
+
+__all__ = [
+    "Scenario", "ScenarioError", "load_scenario", "scenario_from_dict",
+    "AircraftSpec", "ConstraintSpec", "OptimizerSettings", "PathSpec", "TerrainSpec",
+]
+
+
+@dataclass(frozen=True, eq=False)
+class Scenario:
+    """A planning problem: terrain, end points, constraints, aircraft and optimiser settings."""
+
+    name: str
+    terrain_spec: TerrainSpec
+    path: PathSpec
+    constraints: ConstraintSpec
+    aircraft: AircraftSpec
+    optimizer: OptimizerSettings
+    terrain: Terrain
+    description: str = ""
+    source: Path | None = None
+
+    # Short names used across the pipeline.
+    n_clusters = property(lambda self: self.optimizer.n_clusters)
+    local_search_h = property(lambda self: self.optimizer.local_search_h)
+    seed = property(lambda self: self.optimizer.seed)
+    is_type_ii = property(lambda self: len(self.path.via_points_m) > 0)
+
+    def risk_terrain(self) -> Terrain:
+        """The mesh whose nodes enter f2 (optionally decimated; clearance always uses all)."""
+        step = self.terrain_spec.risk_decimate
+        return self.terrain.decimated(step) if step > 1 else self.terrain
+
+    def with_optimizer(self, **changes) -> "Scenario":
+        """A copy with some optimiser settings replaced (validated again)."""
+        return dataclasses.replace(self, optimizer=dataclasses.replace(self.optimizer, **changes))
+
+
+_TABLES = {
+    "terrain": TerrainSpec, "path": PathSpec, "constraints": ConstraintSpec,
+    "aircraft": AircraftSpec, "optimizer": OptimizerSettings,
+}
+
+
+def _coerce(value, annotation: str, where: str):
+    """Check one TOML value against a dataclass field annotation (as a string)."""
+    kind = annotation.replace(" ", "")
+    if kind.startswith("float"):
+        if value is None and "None" in kind:
+            return None
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ScenarioError(where, f"must be a number, got {type(value).__name__}")
+        if not math.isfinite(value):
+            raise ScenarioError(where, "must be finite (got NaN or infinity)")
+        return float(value)
+    if kind.startswith("int"):
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ScenarioError(where, f"must be an integer, got {type(value).__name__}")
+        return value
+    if kind == "bool":
+        if not isinstance(value, bool):
+            raise ScenarioError(where, f"must be true or false, got {type(value).__name__}")
+        return value
+    if kind == "str":
+        if not isinstance(value, str):
+            raise ScenarioError(where, f"must be a string, got {type(value).__name__}")
+        return value
+    if kind.startswith("tuple"):  # tuples of numbers, or of 3-vectors
+        if not isinstance(value, (list, tuple)):
+            raise ScenarioError(where, f"must be an array, got {type(value).__name__}")
+        inner = "tuple[float,...]" if kind.count("tuple") > 1 else "float"
+        return tuple(_coerce(v, inner, f"{where}[{i}]") for i, v in enumerate(value))
+    raise AssertionError(f"unsupported annotation {annotation}")
+
+
+def _build(cls, table, where: str):
+    if not isinstance(table, dict):
+        raise ScenarioError(where, "must be a table")
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(table) - set(fields))
+    if unknown:
+        raise ScenarioError(f"{where}.{unknown[0]}", f"unknown key (allowed: {', '.join(fields)})")
+    kwargs = {k: _coerce(v, str(fields[k].type), f"{where}.{k}") for k, v in table.items()}
+    try:
+        return cls(**kwargs)
+    except TypeError as exc:  # a required field is missing
+        missing = [n for n, f in fields.items() if n not in kwargs and f.default is dataclasses.MISSING
+                   and f.default_factory is dataclasses.MISSING]
+        raise ScenarioError(f"{where}.{missing[0] if missing else '?'}", "is required") from exc
+
+
+def scenario_from_dict(data: dict, source: Path | None = None) -> Scenario:
+    """Validate a parsed scenario; errors name the field (the file is added by the loader)."""
+    allowed = {"name", "description", *_TABLES}
+    unknown = sorted(set(data) - allowed)
+    if unknown:
+        raise ScenarioError(unknown[0], f"unknown key (allowed: {', '.join(sorted(allowed))})")
+    name = _coerce(data.get("name", source.stem if source else "scenario"), "str", "name")
+    if not name or any(c in name for c in '/\\:*?"<>|') or name.startswith("."):
+        raise ScenarioError("name", f"{name!r} cannot be used as a folder name")
+    parts = {k: _build(cls, data.get(k, {}), k) for k, cls in _TABLES.items()
+             if k != "terrain" and k != "path"}
+    for k in ("terrain", "path"):
+        if k not in data:
+            raise ScenarioError(k, "table is required")
+        parts[k] = _build(_TABLES[k], data[k], k)
+    base = source.parent if source else Path.cwd()
+    try:
+        terrain = parts["terrain"].build(base, name)
+    except TerrainError as exc:
+        raise ScenarioError("terrain", str(exc)) from None
+    _check_geometry(parts["path"], parts["constraints"], terrain)
+    return Scenario(name=name, terrain_spec=parts.pop("terrain"), terrain=terrain,
+                    description=_coerce(data.get("description", ""), "str", "description"),
+                    source=source, **parts)
+
+
+def _check_geometry(path: PathSpec, con: ConstraintSpec, terrain: Terrain) -> None:
+    """Cross-field checks that need the terrain: end and via points in the box, above ground."""
+    points = [("path.start_m", path.start_m), ("path.goal_m", path.goal_m)]
+    points += [(f"path.via_points_m[{i}]", p) for i, p in enumerate(path.via_points_m)]
+    if con.ceiling_m <= terrain.z_min_m:
+        raise ScenarioError("constraints.ceiling_m", f"{con.ceiling_m:g} m is below the lowest terrain "
+                            f"({terrain.z_min_m:.1f} m)")
+    for where, (x, y, z) in points:
+        if not terrain.contains(x, y):
+            raise ScenarioError(where, f"({x:g}, {y:g}) is outside the terrain extent x "
+                                f"[{terrain.x_min_m:g}, {terrain.x_max_m:g}], y "
+                                f"[{terrain.y_min_m:g}, {terrain.y_max_m:g}] m")
+        ground = float(terrain.height_m(x, y))
+        if z < ground + con.clearance_margin_m:
+            raise ScenarioError(where, f"altitude {z:g} m is below terrain + margin "
+                                f"({ground:.1f} + {con.clearance_margin_m:g} m)")
+        if z > con.ceiling_m:
+            raise ScenarioError(where, f"altitude {z:g} m is above the ceiling ({con.ceiling_m:g} m)")
+
+
+def load_scenario(path) -> Scenario:
+    """Read and validate one scenario file; any problem raises a one-line :class:`ScenarioError`."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ScenarioError(None, "file not found", path) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(None, f"cannot read ({exc})", path) from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(None, f"not valid TOML ({exc})", path) from None
+    try:
+        return scenario_from_dict(data, path)
+    except ScenarioError as exc:
+        raise exc.in_file(path) from None

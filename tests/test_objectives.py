@@ -1,0 +1,151 @@
+"""Objectives and constraints against plain loops and hand-made geometry."""
+
+import numpy as np
+import pytest
+
+from planner import kernels
+from planner.objectives import Evaluator
+from planner.scenario import scenario_from_dict
+from planner.terrain import terrain_from_grid
+
+
+def _scenario(**over):
+    d = {
+        "name": "tiny",
+        "terrain": {"kind": "analytic", "nx": 6, "ny": 5, "extent_x_m": 1000.0, "extent_y_m": 800.0,
+                    "vertical_scale_m": 40.0, "vertical_offset_m": 100.0},
+        "path": {"start_m": [50.0, 400.0, 300.0], "goal_m": [950.0, 400.0, 300.0],
+                 "free_control_points": 3, "order": 4, "n_line": 12, "r_safe_m": 7.0},
+        "constraints": {"ceiling_m": 600.0, "clearance_margin_m": 20.0},
+    }
+    for k, v in over.items():
+        d[k].update(v)
+    return scenario_from_dict(d)
+
+
+def test_risk_equals_a_plain_double_loop():
+    sc = _scenario()
+    ev = Evaluator(sc)
+    X = np.random.default_rng(3).uniform(ev.encoding.xl, ev.encoding.xu, (4, ev.n_var))
+    line = ev.encoding.sample(X)
+    nodes = sc.terrain.nodes_m()
+    for p in range(4):
+        ref = 0.0
+        for i in range(line.shape[1]):
+            for j in range(nodes.shape[0]):
+                r = np.sqrt(sum((line[p, i, k] - nodes[j, k]) ** 2 for k in range(3)))
+                ref += 1.0 / (r / 7.0) ** 2
+        assert ev.evaluate(X[p : p + 1]).F[0, 1] == pytest.approx(ref, rel=1e-12)
+
+
+def test_inverse_square_sums_handles_every_remainder():
+    rng = np.random.default_rng(0)
+    pts = rng.uniform(-50, 50, (7, 3))
+    for m in range(1, 10):
+        nodes = rng.uniform(-100, 100, (m, 3))
+        q, r = kernels.split_nodes(nodes)
+        ref = (1.0 / ((pts[:, None] - nodes[None]) ** 2).sum(-1)).sum(1)
+        np.testing.assert_allclose(kernels.inverse_square_sums(pts, q, r, 1e-12), ref, rtol=1e-13)
+
+
+def test_length_of_the_straight_path():
+    sc = _scenario()
+    ev = Evaluator(sc)
+    X = np.linspace(sc.path.start_m, sc.path.goal_m, 5)[1:-1].ravel()[None]
+    assert ev.evaluate(X).F[0, 0] == pytest.approx(900.0, rel=1e-12)
+
+
+def _ridge_terrain():
+    # Flat 0 m ground with a one-node-wide ridge of 100 m along x = 500 m.
+    x = np.arange(0.0, 1001.0, 100.0)
+    y = np.arange(0.0, 1001.0, 100.0)
+    z = np.zeros((y.size, x.size))
+    z[:, 5] = 100.0
+    return terrain_from_grid(x, y, z)
+
+
+def test_clearance_catches_a_ridge_between_samples():
+    t = _ridge_terrain()
+    # Two samples at x = 450 and 550 m, both 50 m above flat ground: the ridge top (100 m) sits
+    # between them, so the polyline passes 50 m *below* it.
+    path = np.array([[[450.0, 500.0, 50.0], [550.0, 500.0, 50.0]]])
+    c = kernels.min_clearance(path, t.x_m, t.y_m, t.z_m)
+    assert c[0] == pytest.approx(-50.0, abs=1e-12)
+    assert float(t.height_m(450.0, 500.0)) == pytest.approx(50.0)  # the samples alone look fine
+
+
+def test_clearance_finds_the_interior_minimum_of_a_saddle_cell():
+    # One cell, z = x y / 100 on [0,100]^2 (bilinear), path z = 60 from (0,100) to (100,0):
+    # terrain along it is s(1-s) * 100 -> max 25 at s = 0.5, so min clearance 35 m.
+    t = terrain_from_grid([0.0, 100.0], [0.0, 100.0], [[0.0, 0.0], [0.0, 100.0]])
+    path = np.array([[[0.0, 100.0, 60.0], [100.0, 0.0, 60.0]]])
+    assert kernels.min_clearance(path, t.x_m, t.y_m, t.z_m)[0] == pytest.approx(35.0, abs=1e-12)
+    # brute force along the segment agrees
+    s = np.linspace(0, 1, 100001)
+    brute = (60.0 - t.height_m(100 * s, 100 - 100 * s)).min()
+    assert brute == pytest.approx(35.0, abs=1e-6)
+
+
+def test_random_polylines_match_brute_force_clearance():
+    rng = np.random.default_rng(1)
+    x, y = np.linspace(0, 900, 10), np.linspace(0, 700, 8)
+    t = terrain_from_grid(x, y, rng.uniform(0, 200, (8, 10)))
+    paths = np.concatenate([rng.uniform([0, 0, 100], [900, 700, 300], (5, 6, 3))], axis=0)
+    exact = kernels.min_clearance(paths, t.x_m, t.y_m, t.z_m)
+    s = np.linspace(0, 1, 20001)[:, None]
+    for p in range(5):
+        seg = paths[p, :-1, None, :] + s[None] * np.diff(paths[p], axis=0)[:, None, :]
+        brute = (seg[..., 2] - t.height_m(seg[..., 0], seg[..., 1])).min()
+        assert exact[p] <= brute + 1e-9
+        assert exact[p] == pytest.approx(brute, abs=0.05)
+
+
+def test_constraints_have_the_right_sign():
+    sc = _scenario()
+    ev = Evaluator(sc)
+    assert ev.constraint_names == ("clearance", "turn_angle", "ceiling", "extent")
+    start, goal = np.array(sc.path.start_m), np.array(sc.path.goal_m)
+    straight = np.linspace(start, goal, 5)[1:-1]
+    low = straight.copy()
+    low[:, 2] = 0.0  # dives into the ground
+    high = straight.copy()
+    high[:, 2] = 900.0  # above the 600 m ceiling
+    ev_ = ev.evaluate(np.stack([p.ravel() for p in (straight, low, high)]))
+    G = ev_.G
+    assert np.all(G[0] <= 0)
+    assert G[1, 0] > 0 and G[2, 2] > 0
+    assert G[1, 0] == pytest.approx((20.0 - ev_.min_clearance_m[1]) / 20.0)
+    # an order-2 spline is its control polygon: a 300 m kink over 225 m turns far beyond 30 deg
+    zigzag = straight.copy()
+    zigzag[1, 1] += 300.0
+    kinked = Evaluator(_scenario(path={"order": 2})).evaluate(zigzag.ravel()[None])
+    assert kinked.min_turn_angle_deg[0] < 150.0 and kinked.G[0, 1] > 0
+    assert ev_.min_turn_angle_deg[0] == pytest.approx(180.0)
+    assert ev_.max_altitude_m[0] == pytest.approx(300.0)
+
+
+def test_envelope_constraints_switch_on():
+    sc = _scenario(constraints={"min_turn_radius_m": 100.0, "max_climb_angle_deg": 10.0,
+                                "max_descent_angle_deg": 10.0})
+    ev = Evaluator(sc)
+    assert ev.constraint_names[-3:] == ("turn_radius", "climb_angle", "descent_angle")
+    start, goal = np.array(sc.path.start_m), np.array(sc.path.goal_m)
+    e = ev.evaluate(np.linspace(start, goal, 5)[1:-1].ravel()[None])
+    assert np.all(e.G[0] <= 0) and e.max_climb_angle_deg[0] == pytest.approx(0.0, abs=1e-9)
+    steep = np.linspace(start, goal, 5)[1:-1]
+    steep[1, 2] = 590.0  # 290 m up over ~225 m: far beyond 10 degrees
+    e = ev.evaluate(steep.ravel()[None])
+    assert e.G[0, ev.constraint_names.index("climb_angle")] > 0
+    assert e.G[0, ev.constraint_names.index("descent_angle")] > 0
+
+
+def test_evaluation_shapes_and_determinism():
+    sc = _scenario()
+    ev = Evaluator(sc)
+    X = np.random.default_rng(2).uniform(ev.encoding.xl, ev.encoding.xu, (9, ev.n_var))
+    a, b = ev.evaluate(X), ev.evaluate(X)
+    assert a.F.shape == (9, 2) and a.G.shape == (9, 4) and a.min_clearance_m.shape == (9,)
+    np.testing.assert_array_equal(a.F, b.F)
+    np.testing.assert_array_equal(a.G, b.G)
+    # single-path calls give the same numbers as the batch
+    np.testing.assert_allclose(ev.evaluate(X[3]).F[0], a.F[3], rtol=1e-14)
