@@ -1,0 +1,85 @@
+"""Population evaluation throughput: the compiled f2 kernel against naive numpy, same run.
+
+    python benchmarks/bench_objectives.py [--repeats 5]
+
+Prints, for the 50 x 50 paper terrain and the full Jacksboro DEM (138,632 nodes): paths/s and
+terrain-pair evaluations/s for f2 alone, for the whole evaluation (f1, f2, all constraints),
+and for a naive numpy broadcast of eq. (2); and the ratio compiled / naive.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import time
+from pathlib import Path
+
+import numpy as np
+
+from planner.objectives import Evaluator
+from planner.scenario import load_scenario
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def naive_risk(samples: np.ndarray, nodes: np.ndarray, r_safe_m: float) -> np.ndarray:
+    """Eq. (2) by numpy broadcasting, one path at a time (a whole population would not fit)."""
+    out = np.empty(samples.shape[0])
+    for p, line in enumerate(samples):
+        r2 = ((line[:, None, :] - nodes[None, :, :]) ** 2).sum(axis=-1)
+        out[p] = (r_safe_m**2 / r2).sum()
+    return out
+
+
+def best_time(fn, repeats: int) -> float:
+    fn()  # warm-up (and numba compilation on a cold cache)
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def bench(scenario_file: str, repeats: int, n_pop: int = 100, naive_paths: int = 4) -> None:
+    sc = load_scenario(ROOT / "scenarios" / scenario_file)
+    sc = dataclasses.replace(sc, terrain_spec=dataclasses.replace(sc.terrain_spec, risk_decimate=1))
+    ev = Evaluator(sc)
+    rng = np.random.default_rng(0)
+    base = ev.encoding.straight_line_seed(100.0)
+    span = ev.encoding.xu - ev.encoding.xl
+    X = np.clip(base + rng.normal(0, 0.05, (n_pop, ev.n_var)) * span, ev.encoding.xl, ev.encoding.xu)
+    line = ev.encoding.sample(X)
+    nodes = sc.terrain.nodes_m()
+    pairs = line.shape[1] * nodes.shape[0]
+    t_risk = best_time(lambda: ev.risk(line), repeats)
+    t_eval = best_time(lambda: ev.evaluate(X), repeats)
+    t_naive = best_time(lambda: naive_risk(line[:naive_paths], nodes, sc.path.r_safe_m), max(1, repeats // 2))
+    t_naive_per_path = t_naive / naive_paths
+    check = naive_risk(line[:2], nodes, sc.path.r_safe_m)
+    rel = np.abs(ev.risk(line[:2]) / check - 1).max()
+    print(f"\n{sc.name}: {nodes.shape[0]:,} nodes x {line.shape[1]} samples = {pairs:,} pairs/path, "
+          f"population {n_pop}")
+    print(f"  f2 kernel       {n_pop / t_risk:10.1f} paths/s  {n_pop * pairs / t_risk:10.3e} pairs/s")
+    print(f"  full evaluation {n_pop / t_eval:10.1f} paths/s  {n_pop * pairs / t_eval:10.3e} pairs/s")
+    print(f"  naive numpy     {1 / t_naive_per_path:10.1f} paths/s  {pairs / t_naive_per_path:10.3e} pairs/s")
+    print(f"  ratio f2 kernel / naive: {t_naive_per_path * n_pop / t_risk:7.1f}x   "
+          f"(max relative difference {rel:.1e})")
+    one = X[:1]
+    t_one = best_time(lambda: ev.evaluate(one), repeats)
+    print(f"  single-path evaluate: {t_one * 1e3:.2f} ms")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=5)
+    args = ap.parse_args()
+    import numba
+
+    print(f"numba {numba.__version__}, threads {numba.get_num_threads()}")
+    bench("paper-p1.toml", args.repeats)
+    bench("jacksboro.toml", args.repeats, naive_paths=2)
+
+
+if __name__ == "__main__":
+    main()
