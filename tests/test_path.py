@@ -2,6 +2,8 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from planner.path import (
     PathEncoding, basis_matrix, curvature, horizontal_curvature, knot_vector, parameter_max,
@@ -124,3 +126,20 @@ def test_straight_line_seed_is_on_the_start_goal_line():
 def test_via_points_need_order_three():
     with pytest.raises(ValueError, match="order >= 3"):
         _encoding([0, 0, 0], [1, 0, 0], [[0.5, 0, 0]], order=2)
+
+
+coord = st.floats(-2000, 2000, allow_nan=False)
+
+
+@settings(max_examples=60, deadline=None)
+@given(order=st.integers(3, 6), n_free=st.integers(2, 7), n_via=st.integers(1, 2),
+       via=st.lists(st.tuples(coord, coord, coord), min_size=2, max_size=2),
+       seed=st.integers(0, 2**32 - 1))
+def test_via_points_exact_for_any_layout(order, n_free, n_via, via, seed):
+    if n_free < n_via or order > n_free + n_via + 2:
+        return
+    enc = _encoding([0, 0, 0], [1000, 0, 0], via[:n_via], n_free=n_free, order=order)
+    X = np.random.default_rng(seed).uniform(-3000, 3000, (5, enc.n_var))
+    P = enc.control_points(X)
+    B = basis_matrix(enc.n_ctrl, order, enc.t_via)
+    assert np.abs(np.einsum("vc,ncd->nvd", B, P) - np.array(via[:n_via])).max() <= 1e-9
