@@ -178,6 +178,9 @@ def trim(fdm, airspeed_mps: float, gamma_rad: float = 0.0, bank_rad: float = 0.0
     psidot = set_condition(fdm, airspeed_mps, gam, bank_rad, a, b, heading_rad)
     set_controls(fdm, thr, de, da, dr)
     res = np.max(np.abs(_residual(fdm, settle)))
+    # Frozen steps hold the inertial position while the Earth turns (317 m/s at 47 deg):
+    # re-run the initial condition so the flight starts where it was asked to.
+    set_condition(fdm, airspeed_mps, gam, bank_rad, a, b, heading_rad)
     freeze(fdm, False, saved)
     return TrimPoint(airspeed_mps, gam, bank_rad, psidot, a, b, fdm[P.THETA_RAD], thr, de, da, dr,
                      float(res), bool(res < tol and np.isfinite(res)))
@@ -210,3 +213,49 @@ def max_lift_coefficient(fdm, airspeed_mps: float) -> tuple[float, float]:
         best = max(best, (cl, float(alpha)))
     freeze(fdm, False, saved)
     return best
+
+
+def _accel(fdm, tp: TrimPoint, settle: int, dctl=(0.0, 0.0, 0.0, 0.0), dpqr=(0.0, 0.0, 0.0),
+           dalpha: float = 0.0, dbeta: float = 0.0) -> np.ndarray:
+    set_condition(fdm, tp.airspeed_mps, tp.gamma_rad, tp.bank_rad, tp.alpha_rad + dalpha, tp.beta_rad + dbeta)
+    if any(dpqr):
+        for name, dv in zip((P.IC_P_RAD_S, P.IC_Q_RAD_S, P.IC_R_RAD_S), dpqr):
+            fdm[name] = fdm[name] + dv
+        fdm.run_ic()
+    set_controls(fdm, tp.throttle + dctl[0], tp.elevator + dctl[1], tp.aileron + dctl[2], tp.rudder + dctl[3])
+    return _residual(fdm, settle)
+
+
+def control_derivatives(fdm, tp: TrimPoint):
+    """Control effectiveness and damping about trim point `tp`, by frozen central differences.
+
+    The FDM is left back in the trimmed state.  Returns autopilot.ControlDerivatives.
+    """
+    from flightcheck.autopilot import ControlDerivatives
+
+    settle = max(1, int(SETTLE_S / fdm.get_delta_t()))
+    saved = freeze(fdm, True)
+
+    def diff(**kw):
+        plus = _accel(fdm, tp, settle, **{k: tuple(v) if isinstance(v, tuple) else v for k, v in kw.items()})
+        minus = _accel(fdm, tp, settle, **{k: tuple(-x for x in v) if isinstance(v, tuple) else -v
+                                          for k, v in kw.items()})
+        return (plus - minus) / 2.0
+
+    h, w = 0.05, 0.05
+    d_thr = diff(dctl=(h, 0.0, 0.0, 0.0)) / h
+    d_de = diff(dctl=(0.0, h, 0.0, 0.0)) / h
+    d_da = diff(dctl=(0.0, 0.0, h, 0.0)) / h
+    d_dr = diff(dctl=(0.0, 0.0, 0.0, h)) / h
+    d_p = diff(dpqr=(w, 0.0, 0.0)) / w
+    d_q = diff(dpqr=(0.0, w, 0.0)) / w
+    d_r = diff(dpqr=(0.0, 0.0, w)) / w
+    d_a = diff(dalpha=0.01) / 0.01
+    d_b = diff(dbeta=0.01) / 0.01
+    _accel(fdm, tp, settle)
+    set_condition(fdm, tp.airspeed_mps, tp.gamma_rad, tp.bank_rad, tp.alpha_rad, tp.beta_rad)
+    freeze(fdm, False, saved)
+    return ControlDerivatives(b_aileron=float(d_da[3]), l_p=float(d_p[3]), b_elevator=float(d_de[4]),
+                              m_q=float(d_q[4]), m_alpha=float(d_a[4]), b_rudder=float(d_dr[5]),
+                              n_r=float(d_r[5]), n_beta=float(d_b[5]),
+                              b_throttle=float(d_thr[0] * P.G0_MPS2))
