@@ -76,7 +76,7 @@ class PathTrack:
     def project(self, x: float, y: float, k: int) -> tuple[int, float, float]:
         """Nearest segment near hint `k`: returns (k, s along track, signed cross-track, +right)."""
         best_k, best_d2, best_u = k, math.inf, 0.0
-        lo, hi = max(0, k - 3), min(self.n_seg, k + 12)
+        lo, hi = max(0, k - 1), min(self.n_seg, k + 4)
         for i in range(lo, hi):
             dx, dy = x - self._x[i], y - self._y[i]
             u = dx * self._tx[i] + dy * self._ty[i]

@@ -37,7 +37,7 @@ class FlightConfig:
     clearance_margin_m: float = 20.0
     ceiling_m: float = math.inf
     rate_hz: float = 120.0
-    control_hz: float = 30.0
+    control_hz: float = 20.0            # autopilot rate; contact forces are checked at this rate
     output_hz: float = 10.0
     capture_radius_m: float = 30.0
     timeout_factor: float = 2.0          # timeout = factor * length / speed + 30 s
@@ -120,13 +120,37 @@ class TerrainLookup:
         self._x, self._y = terrain.x_m.tolist(), terrain.y_m.tolist()
         self._z = terrain.z_m.tolist()
         self._nx, self._ny = len(self._x), len(self._y)
+        self._cell = None
 
     def __call__(self, x: float, y: float) -> float:
+        c = self._cell
+        if c is None or not (c[0] <= x <= c[1] and c[2] <= y <= c[3]):
+            c = self._cell = self._plane(x, y)
+        return c[4] + c[5] * x + c[6] * y + c[7] * x * y
+
+    def _plane(self, x: float, y: float):
+        """The bilinear patch a + b x + c y + d x y of the cell under (x, y), with its bounds;
+        outside the grid the patch is flat at the edge value (clamping), over a 1 m box."""
         xs, ys = self._x, self._y
-        x = min(max(x, xs[0]), xs[-1])
-        y = min(max(y, ys[0]), ys[-1])
-        i = min(max(bisect_right(xs, x) - 1, 0), self._nx - 2)
-        j = min(max(bisect_right(ys, y) - 1, 0), self._ny - 2)
+        xc = min(max(x, xs[0]), xs[-1])
+        yc = min(max(y, ys[0]), ys[-1])
+        i = min(max(bisect_right(xs, xc) - 1, 0), self._nx - 2)
+        j = min(max(bisect_right(ys, yc) - 1, 0), self._ny - 2)
+        if xc != x or yc != y:
+            h = self._bilinear(xc, yc, i, j)
+            return (x - 0.5, x + 0.5, y - 0.5, y + 0.5, h, 0.0, 0.0, 0.0)
+        x0, x1, y0, y1 = xs[i], xs[i + 1], ys[j], ys[j + 1]
+        z00, z10 = self._z[j][i], self._z[j][i + 1]
+        z01, z11 = self._z[j + 1][i], self._z[j + 1][i + 1]
+        area = (x1 - x0) * (y1 - y0)
+        d = (z00 - z10 - z01 + z11) / area
+        b = (z10 - z00) / (x1 - x0) - d * y0
+        c = (z01 - z00) / (y1 - y0) - d * x0
+        a = z00 - b * x0 - c * y0 - d * x0 * y0
+        return (x0, x1, y0, y1, a, b, c, d)
+
+    def _bilinear(self, x, y, i, j):
+        xs, ys = self._x, self._y
         fx = (x - xs[i]) / (xs[i + 1] - xs[i])
         fy = (y - ys[j]) / (ys[j + 1] - ys[j])
         r0, r1 = self._z[j], self._z[j + 1]
@@ -176,17 +200,20 @@ def _run(fdm, frame, ground, track, autopilot, config):
     dt = 1.0 / config.rate_hz
     n_ctl = round(config.rate_hz / config.control_hz)
     n_out = round(config.rate_hz / config.output_hz)
+    n_axes = n_ctl * max(1, round(config.control_hz))
     t_max = config.timeout_factor * track.length_m / config.cruise_speed_mps + 30.0
     goal_x, goal_y = float(track.xyz[-1, 0]), float(track.xyz[-1, 1])
     rows, energy_j, termination, crash_xyz = [], 0.0, "timeout", (math.nan, math.nan, math.nan)
     x = y = vx = vy = 0.0
-    step, run, set_terrain = 0, fdm.run, P.TERRAIN_ASL_FT
+    step, run, set_terrain, contact = 0, fdm.run, P.TERRAIN_ASL_FT, False
     try:
         while True:
             if step % n_ctl == 0:
                 lat, lon, h, vn, ve, vd, vt = _state(fdm)
                 x, y = frame.to_map(lat, lon)
-                vx, vy = frame.map_velocity(lat, lon, vn, ve, vd)
+                if step % n_axes == 0:      # local axes turn by V / R ~ 4e-6 rad/s: refresh at 1 Hz
+                    (m00, m01, m02), (m10, m11, m12) = frame.velocity_matrix(lat, lon)
+                vx, vy = m00 * vn + m01 * ve + m02 * vd, m10 * vn + m11 * ve + m12 * vd
                 phi, theta = fdm[P.PHI_RAD], fdm[P.THETA_RAD]
                 cmds = autopilot.step(n_ctl * dt, x, y, h, vx, vy, -vd, vt, phi, theta, fdm[P.P_RAD_S],
                                       fdm[P.Q_RAD_S], fdm[P.R_RAD_S], fdm[P.ALPHA_RAD], fdm[P.BETA_RAD])
@@ -205,13 +232,14 @@ def _run(fdm, frame, ground, track, autopilot, config):
                     break
                 if step * dt > t_max:
                     break
+                contact = fdm[P.GEAR_FZ_LBS] != 0.0 or fdm[P.GEAR_FX_LBS] != 0.0 or fdm[P.GEAR_FY_LBS] != 0.0
             else:
                 x += vx * dt
                 y += vy * dt
             fdm[set_terrain] = ground(x, y) / P.FT_M
             run()
             step += 1
-            if fdm[P.H_AGL_FT] <= 0.0 or fdm[P.GEAR_FZ_LBS] != 0.0 or fdm[P.GEAR_FX_LBS] != 0.0:
+            if fdm[P.H_AGL_FT] <= 0.0 or contact:
                 termination = "crash"
                 lat, lon, h = fdm[P.LAT_GEOD_DEG], fdm[P.LON_DEG], P.ft_to_m(fdm[P.H_SL_FT])
                 crash_xyz = (*frame.to_map(lat, lon), h)
