@@ -59,8 +59,8 @@ class NonUniformMutation(Mutation):
         # prob=1.0: every offspring is offered to the operator; the per-variable probability
         # prob_var (the paper's p_m) decides what changes. pymoo's PM default is prob=0.9.
         super().__init__(prob=1.0)
-        if n_generations < 2:
-            raise ValueError(f"n_generations must be >= 2, got {n_generations}")
+        if n_generations < 1:
+            raise ValueError(f"n_generations must be >= 1, got {n_generations}")
         self.n_generations = int(n_generations)
         self.b = float(b)
         self.p_var = float(prob_var)
@@ -69,7 +69,7 @@ class NonUniformMutation(Mutation):
         if algorithm is None:
             raise ValueError("NonUniformMutation needs the algorithm to read the generation counter")
         t = max(int(algorithm.n_gen) - 2, 0)
-        progress = min(t / (self.n_generations - 1), 1.0)
+        progress = min(t / max(self.n_generations - 1, 1), 1.0)
         return nonuniform_mutation(
             X, problem.xl, problem.xu, progress, self.b, self.p_var, random_state
         )

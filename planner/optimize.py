@@ -55,16 +55,16 @@ class NSGA2Settings:
     def __post_init__(self) -> None:
         if self.pop_size < 4 or self.pop_size % 2:
             raise ValueError(f"pop_size must be even and >= 4, got {self.pop_size}")
-        if self.generations < 2:
-            raise ValueError(f"generations must be >= 2, got {self.generations}")
+        if self.generations < 1:
+            raise ValueError(f"generations must be >= 1, got {self.generations}")
         if not 0.0 <= self.p_crossover <= 1.0:
             raise ValueError(f"p_crossover must be in [0, 1], got {self.p_crossover}")
-        if self.eta_crossover <= 0.0:
-            raise ValueError(f"eta_crossover must be > 0, got {self.eta_crossover}")
+        if self.eta_crossover < 0.0:
+            raise ValueError(f"eta_crossover must be >= 0, got {self.eta_crossover}")
         if self.mutation_b <= 0.0:
             raise ValueError(f"mutation_b must be > 0, got {self.mutation_b}")
-        if self.p_mutation is not None and not 0.0 < self.p_mutation <= 1.0:
-            raise ValueError(f"p_mutation must be in (0, 1] or None, got {self.p_mutation}")
+        if self.p_mutation is not None and not 0.0 <= self.p_mutation <= 1.0:
+            raise ValueError(f"p_mutation must be in [0, 1] or None, got {self.p_mutation}")
 
     def mutation_probability(self, n_var: int) -> float:
         return 1.0 / n_var if self.p_mutation is None else self.p_mutation

@@ -1,0 +1,173 @@
+"""plan(scenario) -> PlanResult: the paper's three steps end to end (section 5).
+
+Step 1 NSGA-II (:mod:`planner.optimize`), step 2 clustering of its feasible non-dominated set to
+``n_clusters`` paths, step 3 a local search from each (:mod:`planner.selection`); the candidates are
+the non-dominated local-search ends, labelled A, B, C, ... by increasing f1 (length).
+
+Local search: H = ``optimizer.local_search_h`` (default 200; the paper's 10,000 would cost at least
+10 x 10,000 = 100,000 evaluations, about 7 NSGA-II runs), ``LOCAL_SEARCH_BATCH`` perturbations per
+solution per round, and never more evaluations in total than NSGA-II used (step 1's budget): far from
+a converged front every search keeps improving and H alone would not stop it.
+
+Randomness: ``SeedSequence(scenario.optimizer.seed).spawn(2)`` -> one generator for NSGA-II and one
+for the local search, so the same scenario and seed give identical results.
+
+Feasible seeds (``optimizer.feasible_seeds``, default true and used by every built-in scenario):
+the initial population's first members are the straight start->goal line (through any via points)
+with its free control points lifted by 0, 1/8, ..., 8/8 of the height between the lower end point
+and the ceiling. The paper starts from a purely random population; in our boxes (x, y over the map,
+z from the lowest terrain to the ceiling) random B-splines almost never satisfy the clearance and
+turn-angle constraints together, so without seeds NSGA-II spends many generations on feasibility
+alone. Several lifts of the ladder are feasible on each built-in scenario.
+"""
+
+from __future__ import annotations
+
+import string
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from planner.objectives import Evaluator
+from planner.optimize import ArrayProblem, NSGA2Settings, OptimizationResult, ProgressCallback, run_nsga2
+from planner.scenario import Scenario
+from planner.selection import LocalSearchResult, LocalSearchSettings, cluster_front, local_search
+
+N_SEED_LIFTS = 9
+LOCAL_SEARCH_BATCH = 10
+
+
+@dataclass(frozen=True, eq=False)
+class PlanResult:
+    """Everything the three steps produced for one scenario; every field always present.
+
+    ``nsga2``: final population ``X, F, G`` and ``front`` (its feasible non-dominated members).
+    ``clustered``: indices into the final population of the clustered subset (sorted by f1).
+    ``local``: each local search's start and end (``X/F/G_start``, ``X/F/G_end``) -- the arrows of
+    the paper's Fig. 5 -- and ``front``, the non-dominated ends.
+    Candidates (m rows, by increasing f1): ``labels``, ``X (m, n_var)``, ``control_points
+    (m, n_ctrl, 3)``, ``samples (m, n_line, 3)``, ``F (m, 2)``, ``G (m, n_con)``.
+    Wall times: per step, and the total including building the evaluator.
+    ``success`` is False when no feasible path was found; ``message`` then names the constraints
+    that no evaluated path ever satisfied.
+    """
+
+    scenario_name: str
+    seed: int
+    success: bool
+    message: str
+    constraint_names: tuple[str, ...]
+    nsga2: OptimizationResult
+    clustered: np.ndarray
+    local: LocalSearchResult
+    labels: tuple[str, ...]
+    X: np.ndarray
+    control_points: np.ndarray
+    samples: np.ndarray
+    F: np.ndarray
+    G: np.ndarray
+    never_satisfied: tuple[str, ...]
+    n_evaluations_nsga2: int
+    n_evaluations_local_search: int
+    wall_time_nsga2_s: float
+    wall_time_clustering_s: float
+    wall_time_local_search_s: float
+    wall_time_total_s: float
+
+    @property
+    def n_evaluations(self) -> int:
+        return self.n_evaluations_nsga2 + self.n_evaluations_local_search
+
+
+class _Recorder:
+    """Wraps the evaluator: counts rows and remembers which constraints were ever satisfied."""
+
+    def __init__(self, evaluator: Evaluator) -> None:
+        self.evaluator = evaluator
+        self.ever_satisfied = np.zeros(evaluator.n_con, dtype=bool)
+
+    def __call__(self, X: np.ndarray):
+        F, G = self.evaluator(X)
+        self.ever_satisfied |= np.any(G <= 0.0, axis=0)
+        return F, G
+
+
+def _rows(func, X: np.ndarray, n_points: int) -> np.ndarray:
+    """``func(X)`` -> (m, n_points, 3), also for m = 0 (the encoding needs at least one row)."""
+    return func(X) if len(X) else np.zeros((0, n_points, 3))
+
+
+def candidate_labels(m: int) -> tuple[str, ...]:
+    """'A', 'B', ..., 'Z', then 'A2', 'B2', ..."""
+    letters = string.ascii_uppercase
+    return tuple(letters[i % 26] + ("" if i < 26 else str(i // 26 + 1)) for i in range(m))
+
+
+def nsga2_settings(scenario: Scenario) -> NSGA2Settings:
+    o = scenario.optimizer
+    return NSGA2Settings(pop_size=o.pop_size, generations=o.generations, p_crossover=o.p_crossover,
+                         eta_crossover=o.eta_crossover, mutation_b=o.mutation_b,
+                         p_mutation=o.p_mutation)
+
+
+def feasible_seed_vectors(scenario: Scenario, evaluator: Evaluator) -> np.ndarray:
+    """The lifted straight lines of the module doc, ``(N_SEED_LIFTS, n_var)``."""
+    enc = evaluator.encoding
+    top = scenario.constraints.ceiling_m - min(enc.start_m[2], enc.goal_m[2])
+    return np.array([enc.straight_line_seed(lift) for lift in np.linspace(0.0, top, N_SEED_LIFTS)])
+
+
+def plan(scenario: Scenario, *, callback: ProgressCallback | None = None,
+         evaluator: Evaluator | None = None) -> PlanResult:
+    """Run the hybrid planner on ``scenario``; never raises for an infeasible scenario.
+
+    ``callback(generation, n_generations, n_evaluations, n_feasible)`` reports NSGA-II progress.
+    ``evaluator`` may be passed to reuse one already built for this scenario.
+    """
+    t_setup = time.perf_counter()
+    ev = evaluator if evaluator is not None else Evaluator.from_scenario(scenario)
+    t0 = time.perf_counter()
+    enc, rec = ev.encoding, _Recorder(ev)
+    rng_ga, rng_ls = (np.random.default_rng(s) for s in np.random.SeedSequence(scenario.seed).spawn(2))
+    problem = ArrayProblem(rec, enc.xl, enc.xu, 2, ev.n_con)
+    seeds = feasible_seed_vectors(scenario, ev) if scenario.optimizer.feasible_seeds else None
+    ga = run_nsga2(problem, nsga2_settings(scenario), rng_ga, seeds=seeds, callback=callback)
+
+    t1 = time.perf_counter()
+    clustered = ga.front[cluster_front(ga.F[ga.front], scenario.n_clusters)]
+    t2 = time.perf_counter()
+
+    F_front = ga.F[ga.front]
+    f_min = F_front.min(axis=0) if len(F_front) else np.zeros(2)
+    f_max = F_front.max(axis=0) if len(F_front) else np.ones(2)
+    ls_settings = LocalSearchSettings(h_max=max(scenario.local_search_h, 1), batch=LOCAL_SEARCH_BATCH,
+                                      b=scenario.optimizer.mutation_b,
+                                      p_mutation=scenario.optimizer.p_mutation,
+                                      max_evaluations=ga.n_evaluations if scenario.local_search_h > 0 else 0)
+    ls = local_search(rec, enc.xl, enc.xu, ga.X[clustered], ga.F[clustered], ga.G[clustered],
+                      f_min, f_max, ls_settings, rng_ls)
+    t3 = time.perf_counter()
+
+    X = ls.X_end[ls.front]
+    never = tuple(n for n, ok in zip(ev.constraint_names, rec.ever_satisfied) if not ok)
+    success = len(ga.front) > 0
+    if success:
+        message = (f"{len(X)} candidate paths from {len(ga.front)} feasible non-dominated NSGA-II "
+                   f"solutions, {len(clustered)} clustered")
+    else:
+        worst = ev.constraint_names[int(np.argmax(np.mean(ga.G > 0.0, axis=0)))]
+        detail = f"never satisfied: {', '.join(never)}" if never else (
+            f"each constraint was met by some path but never all together; most often violated "
+            f"in the final population: {worst}")
+        message = f"no feasible path in {ga.n_evaluations} evaluations ({detail})"
+    return PlanResult(
+        scenario_name=scenario.name, seed=scenario.seed, success=success, message=message,
+        constraint_names=tuple(ev.constraint_names), nsga2=ga, clustered=clustered, local=ls,
+        labels=candidate_labels(len(X)), X=X, control_points=_rows(enc.control_points, X, enc.n_ctrl),
+        samples=_rows(enc.sample, X, enc.n_line),
+        F=ls.F_end[ls.front], G=ls.G_end[ls.front], never_satisfied=never,
+        n_evaluations_nsga2=ga.n_evaluations, n_evaluations_local_search=ls.n_evaluations,
+        wall_time_nsga2_s=t1 - t0, wall_time_clustering_s=t2 - t1, wall_time_local_search_s=t3 - t2,
+        wall_time_total_s=t3 - t_setup,
+    )

@@ -1,0 +1,101 @@
+"""plan(): the three steps end to end on the built-in paper-p1 scenario (small budgets for CI)."""
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+from pymoo.indicators.hv import HV
+
+from planner.plan import PlanResult, candidate_labels, plan
+from planner.scenario import load_scenario
+from planner.selection import non_dominated
+
+SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
+
+
+@pytest.fixture(scope="module")
+def small_p1():
+    sc = load_scenario(SCENARIOS / "paper-p1.toml")
+    return sc.with_optimizer(pop_size=40, generations=25, local_search_h=20)
+
+
+@pytest.fixture(scope="module")
+def result(small_p1):
+    return plan(small_p1)
+
+
+def test_result_is_complete_and_consistent(result, small_p1):
+    r = result
+    assert isinstance(r, PlanResult) and r.success and r.seed == small_p1.seed
+    n_var = 3 * small_p1.path.free_control_points
+    assert r.nsga2.X.shape == (40, n_var) and r.nsga2.F.shape == (40, 2)
+    assert r.nsga2.G.shape == (40, len(r.constraint_names))
+    assert np.all(r.nsga2.G[r.nsga2.front] <= 0)
+    assert set(r.clustered.tolist()) <= set(r.nsga2.front.tolist())
+    assert 1 <= len(r.clustered) <= small_p1.n_clusters
+    np.testing.assert_array_equal(r.local.X_start, r.nsga2.X[r.clustered])
+    m = len(r.labels)
+    assert r.labels == candidate_labels(m) and r.labels[0] == "A"
+    assert r.X.shape == (m, n_var) and r.F.shape == (m, 2) and np.all(r.G <= 0)
+    assert r.control_points.shape[:2] == (m, small_p1.path.free_control_points + 2)
+    assert r.samples.shape == (m, small_p1.path.n_line, 3)
+    assert np.all(np.diff(r.F[:, 0]) >= 0)  # A, B, C ... by increasing length
+    assert len(non_dominated(r.F)) == m
+    # the curve starts and ends at the scenario's end points
+    np.testing.assert_allclose(r.samples[:, 0], np.tile(small_p1.path.start_m, (m, 1)), atol=1e-9)
+    np.testing.assert_allclose(r.samples[:, -1], np.tile(small_p1.path.goal_m, (m, 1)), atol=1e-9)
+    assert r.n_evaluations_nsga2 == 40 * 25 and r.n_evaluations_local_search > 0
+    for t in (r.wall_time_nsga2_s, r.wall_time_clustering_s, r.wall_time_local_search_s):
+        assert 0.0 <= t <= r.wall_time_total_s
+
+
+def test_deterministic_same_seed_identical_different_seed_different(result, small_p1):
+    again = plan(small_p1)
+    for a, b in [(result.nsga2.F, again.nsga2.F), (result.nsga2.X, again.nsga2.X),
+                 (result.local.X_end, again.local.X_end), (result.F, again.F)]:
+        np.testing.assert_array_equal(a, b)
+    other = plan(small_p1.with_optimizer(seed=small_p1.seed + 1))
+    assert not np.array_equal(other.nsga2.F, result.nsga2.F)
+
+
+def test_hybrid_front_beats_the_nsga2_solutions_it_started_from(result):
+    # Hypervolume, objectives normalised by the ideal/nadir of all points involved, ref (1.1, 1.1).
+    # Cardinality-matched: the <= 10 candidates against the <= 10 clustered NSGA-II solutions they
+    # started from. (Against the whole NSGA-II front -- here 40 points, 100 in a full run -- ten
+    # points lose on hypervolume whatever their quality: measured 1.044 vs 1.059 here, 1.039 vs 1.057
+    # for the full paper-p1 run.) The non-dominated union must not lose either.
+    ga = result.nsga2.F[result.nsga2.front]
+    starts = result.local.F_start
+    union = np.vstack([ga, result.F])
+    lo, hi = union.min(0), union.max(0)
+    hv = HV(ref_point=np.array([1.1, 1.1]))
+
+    def norm(F):
+        return (F - lo) / (hi - lo)
+
+    assert hv(norm(result.F)) > hv(norm(starts))
+    assert hv(norm(union)) >= hv(norm(ga))
+
+
+def test_local_search_keeps_feasibility_and_never_worsens(result):
+    ls = result.local
+    assert np.all(ls.composite_end <= ls.composite_start)
+    assert np.all(ls.G_end <= 0)
+
+
+def test_infeasible_scenario_reports_why(small_p1):
+    # a 5 km clearance margin over a 4 km map under a 550 m ceiling cannot be met
+    impossible = dataclasses.replace(
+        small_p1, constraints=dataclasses.replace(small_p1.constraints, clearance_margin_m=5000.0))
+    r = plan(impossible.with_optimizer(pop_size=10, generations=3))
+    assert not r.success and "clearance" in r.never_satisfied
+    assert "never satisfied: clearance" in r.message
+    assert len(r.nsga2.front) == 0 and len(r.clustered) == 0 and r.labels == ()
+    assert r.X.shape == (0, r.nsga2.X.shape[1]) and r.F.shape == (0, 2)
+    assert r.n_evaluations_local_search == 0
+
+
+def test_candidate_labels():
+    assert candidate_labels(3) == ("A", "B", "C")
+    assert candidate_labels(28)[25:] == ("Z", "A2", "B2")
