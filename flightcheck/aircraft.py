@@ -182,8 +182,37 @@ def trim(fdm, airspeed_mps: float, gamma_rad: float = 0.0, bank_rad: float = 0.0
     # re-run the initial condition so the flight starts where it was asked to.
     set_condition(fdm, airspeed_mps, gam, bank_rad, a, b, heading_rad)
     freeze(fdm, False, saved)
-    return TrimPoint(airspeed_mps, gam, bank_rad, psidot, a, b, fdm[P.THETA_RAD], thr, de, da, dr,
-                     float(res), bool(res < tol and np.isfinite(res)))
+    ok = bool(res < tol and np.isfinite(res))
+    if not ok and not free_gamma:
+        fallback = _jsbsim_trim(fdm, airspeed_mps, gamma_rad, bank_rad, heading_rad)
+        if fallback is not None:
+            return fallback
+        set_condition(fdm, airspeed_mps, gam, bank_rad, a, b, heading_rad)
+        set_controls(fdm, thr, de, da, dr)
+    return TrimPoint(airspeed_mps, gam, bank_rad, psidot, float(a), float(b), fdm[P.THETA_RAD], float(thr),
+                     float(de), float(da), float(dr), float(res), ok)
+
+
+def _jsbsim_trim(fdm, airspeed_mps, gamma_rad, bank_rad, heading_rad) -> TrimPoint | None:
+    """JSBSim's own trim (FGTrim full / turn), for models whose engines settle too slowly for
+    the frozen evaluation above (the c172p's piston engine).  Pitch/roll/yaw trim commands
+    are folded into the main commands so that the autopilot owns every control."""
+    set_condition(fdm, airspeed_mps, gamma_rad, bank_rad, 0.05, 0.0, heading_rad)
+    try:
+        fdm[P.DO_TRIM] = 5 if bank_rad else 1
+    except RuntimeError:
+        return None
+    g_fps2 = P.m_to_ft(P.G0_MPS2)
+    res = max(abs(fdm[P.UDOT_FPS2]) / g_fps2, abs(fdm[P.WDOT_FPS2]) / g_fps2, abs(fdm[P.PDOT_RAD_S2]),
+              abs(fdm[P.QDOT_RAD_S2]), abs(fdm[P.RDOT_RAD_S2]))
+    de = fdm[P.ELEVATOR_CMD] + fdm[P.PITCH_TRIM_CMD]
+    da = fdm[P.AILERON_CMD] + fdm[P.ROLL_TRIM_CMD]
+    dr = fdm[P.RUDDER_CMD] + fdm[P.YAW_TRIM_CMD]
+    thr = fdm[P.THROTTLE_CMD]
+    set_controls(fdm, thr, de, da, dr)
+    psidot = P.G0_MPS2 * math.tan(bank_rad) / (airspeed_mps * math.cos(gamma_rad))
+    return TrimPoint(airspeed_mps, fdm[P.GAMMA_RAD], fdm[P.PHI_RAD], psidot, fdm[P.ALPHA_RAD],
+                     fdm[P.BETA_RAD], fdm[P.THETA_RAD], thr, de, da, dr, float(res), True)
 
 
 def prepare(name: str, rate_hz: float, lat_deg: float, lon_deg: float, h_sl_m: float,

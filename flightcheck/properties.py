@@ -33,6 +33,7 @@ PHI_RAD = "attitude/phi-rad"
 THETA_RAD = "attitude/theta-rad"
 PSI_RAD = "attitude/psi-rad"                    # true heading
 ALPHA_RAD = "aero/alpha-rad"
+GAMMA_RAD = "flight-path/gamma-rad"             # flight-path angle, rad
 BETA_RAD = "aero/beta-rad"
 NZ = "accelerations/Nz"                         # normal load factor, 1 in level flight
 UDOT_FPS2 = "accelerations/udot-ft_sec2"        # body-axis accelerations, for trimming
@@ -64,6 +65,7 @@ LIFT_LBS = "forces/fwz-aero-lbs"                # aerodynamic lift (wind axes, u
 QBAR_PSF = "aero/qbar-psf"                      # dynamic pressure, lbf/ft^2
 WING_AREA_SQFT = "metrics/Sw-sqft"
 SIM_TIME_S = "simulation/sim-time-sec"
+DO_TRIM = "simulation/do_simple_trim"           # write 1 (full) or 5 (turn): JSBSim FGTrim
 RHO_SLUGFT3 = "atmosphere/rho-slugs_ft3"
 # Integrators: 0 holds a state (used to freeze the airframe while the rotor spins up).
 INTEGRATORS = (

@@ -1,0 +1,74 @@
+"""The Aerosonde model trims over its speed range and in a banked turn; c172p loads by name;
+the envelope matches steady-flight physics; bad names raise a clear error."""
+import math
+
+import pytest
+
+from flightcheck import FlightCheckError
+from flightcheck import properties as P
+from flightcheck.aircraft import load_fdm, prepare, trim
+from flightcheck.envelope import flight_envelope
+
+
+@pytest.fixture(scope="module")
+def aerosonde():
+    return prepare("aerosonde", 120.0, 45.0, 7.0, 500.0, 0.0)
+
+
+@pytest.mark.parametrize("speed", [20.0, 25.0, 30.0, 35.0])
+def test_level_trim_over_speed_range(aerosonde, speed):
+    tp = trim(aerosonde, speed)
+    assert tp.success
+    assert 0.0 < tp.throttle < 1.0
+    # Lift = weight at trim: CL = 2 W / (rho V^2 S); alpha follows the lift curve CL0 + 5.61 alpha
+    # (elevator lift 0.13 de is small), to about 0.3 deg.
+    rho = P.slugft3_to_kgm3(aerosonde[P.RHO_SLUGFT3])
+    cl = 2 * 11.0 * P.G0_MPS2 / (rho * speed**2 * 0.55)
+    alpha_expected = (cl - 0.23 - 0.13 * tp.elevator * 0.4363) / 5.61
+    assert tp.alpha_rad == pytest.approx(alpha_expected, abs=math.radians(0.4))
+
+
+def test_trim_holds_for_ten_seconds(aerosonde):
+    tp = trim(aerosonde, 25.0)
+    h0 = aerosonde[P.H_SL_FT]
+    for _ in range(1200):
+        aerosonde.run()
+    assert P.ft_to_m(aerosonde[P.VT_FPS]) == pytest.approx(25.0, abs=0.3)
+    assert P.ft_to_m(aerosonde[P.H_SL_FT] - h0) == pytest.approx(0.0, abs=3.0)
+    assert tp.success
+
+
+def test_banked_turn_trim_has_steady_turn_rate(aerosonde):
+    tp = trim(aerosonde, 25.0, bank_rad=math.radians(30.0))
+    assert tp.success
+    assert tp.turn_rate_rad_s == pytest.approx(P.G0_MPS2 * math.tan(math.radians(30.0)) / 25.0, rel=1e-6)
+    level = trim(aerosonde, 25.0)
+    assert tp.alpha_rad > level.alpha_rad          # n = 1.155 needs more lift
+    assert tp.throttle > level.throttle            # and more power for the induced drag
+
+
+def test_envelope_is_physical():
+    env = flight_envelope("aerosonde", 25.0, 40.0)
+    # Radius of a coordinated turn V^2 / (g tan(bank)), 75.9 m at 40 deg if the bank trims.
+    assert env.min_turn_radius_m == pytest.approx(25.0**2 / (P.G0_MPS2 * math.tan(math.radians(env.max_bank_trimmed_deg))))
+    assert env.min_turn_radius_m >= 75.9 - 0.1
+    # Full-throttle climb: (power * efficiency - drag * V) / (W V); 1 kW and an 0.6-0.8 efficient
+    # propeller against ~10 N of drag give 8-14 deg.
+    assert 8.0 < env.max_climb_angle_deg < 14.0
+    # Idle descent at cruise speed: about -D/W plus windmilling drag, 5-9 deg.
+    assert -9.0 < env.max_descent_angle_deg < -5.0
+    assert env.climb.throttle == 1.0 and env.descent.throttle == 0.0
+    # Beard & McLain's blended lift curve peaks at CL ~ 2.4 near alpha = 0.41 rad.
+    assert env.cl_max == pytest.approx(2.42, abs=0.05)
+
+
+def test_c172p_loads_and_trims_by_name():
+    fdm = prepare("c172p", 120.0, 45.0, 7.0, 1000.0, 0.0)
+    tp = trim(fdm, 45.0)
+    assert tp.success
+    assert 0.2 < tp.throttle < 1.0
+
+
+def test_unknown_aircraft_is_a_clear_error():
+    with pytest.raises(FlightCheckError, match="unknown aircraft 'nosuchplane'.*aerosonde"):
+        load_fdm("nosuchplane", 120.0)
