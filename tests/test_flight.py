@@ -1,0 +1,108 @@
+"""Flights of hand-made paths: straight-and-level hold, a circle, a climb, a path into a
+hill, the result's contract, and that JSBSim writes no files."""
+import math
+import os
+import pickle
+
+import numpy as np
+import pytest
+
+from flightcheck import FlightCheckError
+from flightcheck.envelope import flight_envelope
+from flightcheck.fly import SERIES, FlightConfig, TerrainLookup, fly
+from planner.terrain import flat_terrain, terrain_from_grid
+
+CONFIG = FlightConfig(clearance_margin_m=20.0, ceiling_m=2000.0)
+
+
+@pytest.fixture(scope="module")
+def envelope():
+    return flight_envelope("aerosonde", 25.0, 40.0)
+
+
+@pytest.fixture(scope="module")
+def flat():
+    return flat_terrain(0.0, 20_000.0, 11)
+
+
+def straight(length_m, heading_deg, z0, climb_deg=0.0, n=100):
+    s = np.linspace(0.0, length_m, n)
+    h = math.radians(heading_deg)
+    return np.c_[s * math.sin(h), s * math.cos(h), z0 + s * math.tan(math.radians(climb_deg))]
+
+
+def test_straight_and_level_holds_altitude_and_heading(flat, envelope, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)           # JSBSim must not write anything, not even here
+    r = fly(straight(1500.0, 30.0, 300.0), flat, CONFIG, envelope)   # 60 s at 25 m/s
+    assert r.reached_goal and r.flown_feasible, r.flown_reasons
+    assert r.flight_time_s == pytest.approx(1500.0 / 25.0, abs=3.0)
+    assert np.max(np.abs(r.z_m - 300.0)) < 2.0
+    heading_err = (r.heading_deg - 30.0 + 180.0) % 360.0 - 180.0
+    assert np.max(np.abs(heading_err)) < 1.0
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_circle_three_min_radii_tracked(flat, envelope):
+    radius = 3.0 * envelope.min_turn_radius_m
+    th = np.linspace(0.0, 1.25 * math.pi, 250)          # start heading east, turning right
+    path = np.c_[radius * np.sin(th), radius * np.cos(th) - radius, np.full_like(th, 300.0)]
+    r = fly(path, flat, CONFIG, envelope)
+    assert r.reached_goal, r.flown_reasons
+    assert r.xtrack_rms_m <= 3.0
+    # The steady bank of this circle is atan(V^2 / (g R)) = 15.6 deg.
+    steady = np.abs(r.roll_deg[(r.t_s > 10.0) & (r.t_s < r.t_s[-1] - 3.0)])
+    assert np.median(steady) == pytest.approx(math.degrees(math.atan(25.0**2 / (9.80665 * radius))), abs=1.5)
+
+
+def test_climbing_straight_path_tracked(flat, envelope):
+    r = fly(straight(1000.0, 0.0, 200.0, climb_deg=6.0), flat, CONFIG, envelope)
+    assert r.reached_goal, r.flown_reasons
+    assert r.vertical_rms_m <= 3.0
+    assert r.flown_max_altitude_m == pytest.approx(200.0 + 1000.0 * math.tan(math.radians(6.0)), abs=5.0)
+
+
+def test_path_into_a_hill_is_a_crash_at_the_hill(envelope):
+    # A 400 m ridge across x = 1000 .. 1200 m; the path flies level at 250 m into it.
+    x = np.linspace(-2000.0, 4000.0, 61)
+    y = np.linspace(-2000.0, 2000.0, 41)
+    zx = np.where((x >= 1000.0) & (x <= 1200.0), 400.0, 0.0)
+    hill = terrain_from_grid(x, y, np.tile(zx, (len(y), 1)), name="ridge")
+    r = fly(straight(2000.0, 90.0, 250.0), hill, CONFIG, envelope)
+    assert r.termination == "crash"
+    assert "crash" in r.flown_reasons and not r.flown_feasible
+    # The bilinear face rises from x = 900 to 1000 m: 250 m is reached at x = 962.5 m.
+    assert r.crash_xyz_m[0] == pytest.approx(962.5, abs=3.0)
+    assert abs(r.crash_xyz_m[1]) < 2.0
+    assert r.flown_min_clearance_m <= 0.0 < r.planned_min_clearance_m + 400.0
+
+
+def test_result_contract_and_pickle(flat, envelope):
+    r = fly(straight(400.0, 0.0, 300.0), flat, FlightConfig(clearance_margin_m=400.0), envelope)
+    frame = r.timeseries_frame()
+    assert list(frame.columns) == list(SERIES)
+    assert len({len(getattr(r, name)) for name in SERIES}) == 1
+    # Metrics are those of the recorded samples.
+    assert r.flown_min_clearance_m == frame.agl_m.min()
+    assert r.xtrack_rms_m == pytest.approx(np.sqrt(np.mean(frame.xtrack_m**2)))
+    assert r.flown_reasons == ["clearance_below_margin"]
+    assert r.energy_used_j == pytest.approx(16 * 25.0 * 10.3 / 0.75, rel=0.35)   # ~D V t / eta
+    again = pickle.loads(pickle.dumps(r))
+    assert again.metrics() == r.metrics()
+
+
+def test_terrain_lookup_equals_terrain_height():
+    rng = np.random.default_rng(0)
+    x = np.sort(rng.uniform(-500, 500, 12))
+    y = np.sort(rng.uniform(-300, 300, 9))
+    t = terrain_from_grid(x, y, rng.uniform(0, 100, (9, 12)))
+    look = TerrainLookup(t)
+    pts = rng.uniform(-700, 700, size=(300, 2))
+    expected = t.height_m(pts[:, 0], pts[:, 1])
+    assert [look(px, py) for px, py in pts] == pytest.approx(expected, abs=1e-9)
+
+
+def test_bad_input_raises_flightcheck_error(flat, envelope):
+    with pytest.raises(FlightCheckError, match="path_xyz_m"):
+        fly(np.zeros((1, 3)), flat, CONFIG, envelope)
+    with pytest.raises(FlightCheckError, match="bank_limit_deg"):
+        FlightConfig(bank_limit_deg=89.0)
