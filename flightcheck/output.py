@@ -1,0 +1,95 @@
+"""Atomic output: a scenario folder appears only complete; summary.csv and index.html by rename.
+
+A scenario's report is written into ``<out>/.<name>.tmp-XXXX/`` and swapped into ``<out>/<name>/``
+only once every file is there (old folder renamed away, new one renamed in, old one deleted), so an
+interrupted run leaves either the previous report or the new one, never half of one.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from flightcheck.pipeline import ScenarioOutcome
+from flightcheck.report import FLOAT_FORMAT, candidates_table, write_report
+
+SUMMARY_COLUMNS = ("scenario", "status", "error", "candidates", "planner_feasible", "flown_feasible",
+                   "min_f1_length_m", "min_f2_risk", "plan_wall_time_s", "fly_wall_time_s")
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write ``text`` to a temporary file next to ``path``, then rename it over ``path``."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
+            fh.write(text)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def replace_dir(new: Path, final: Path) -> None:
+    """Move the finished folder ``new`` to ``final``, replacing any previous ``final``."""
+    old = None
+    if final.exists():
+        old = Path(tempfile.mkdtemp(prefix=f".{final.name}.old-", dir=final.parent))
+        os.rename(final, old / final.name)
+    os.rename(new, final)
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
+
+
+def write_scenario(outcome: ScenarioOutcome, out_dir: Path) -> dict:
+    """The complete report of one scenario into ``out_dir/<name>/`` (atomically); returns its
+    summary row."""
+    out_dir = Path(out_dir)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{outcome.scenario.name}.tmp-", dir=out_dir))
+    try:
+        os.chmod(tmp, 0o755)
+        meta = write_report(outcome, tmp)
+        replace_dir(tmp, out_dir / outcome.scenario.name)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return summary_row(outcome, meta)
+
+
+def summary_row(outcome: ScenarioOutcome, meta: dict) -> dict:
+    """One line of summary.csv for a scenario that ran to the end."""
+    c = candidates_table(outcome)
+    flown = c["flown_feasible"]
+    return {"scenario": outcome.scenario.name,
+            "status": "ok" if outcome.plan.success else "infeasible",
+            "error": "" if outcome.plan.success else outcome.plan.message,
+            "candidates": len(c), "planner_feasible": int(c["planner_feasible"].sum()),
+            "flown_feasible": int((flown == True).sum()) if outcome.flights else None,  # noqa: E712
+            "min_f1_length_m": float(c["f1_length_m"].min()) if len(c) else np.nan,
+            "min_f2_risk": float(c["f2_risk"].min()) if len(c) else np.nan,
+            "plan_wall_time_s": meta["wall_time_s"]["plan"],
+            "fly_wall_time_s": meta["wall_time_s"]["fly_total"]}
+
+
+def error_row(name: str, message: str) -> dict:
+    """summary.csv line of a scenario that failed with an internal error."""
+    row = dict.fromkeys(SUMMARY_COLUMNS, None)
+    row.update(scenario=name, status="error", error=message)
+    return row
+
+
+def write_summary(rows: list[dict], out_dir: Path, note: str = "") -> pd.DataFrame:
+    """summary.csv and index.html across scenarios (each by temp file + rename)."""
+    from flightcheck import html
+
+    summary = pd.DataFrame(rows, columns=list(SUMMARY_COLUMNS))
+    atomic_write_text(Path(out_dir) / "summary.csv",
+                      summary.to_csv(index=False, float_format=FLOAT_FORMAT, lineterminator="\n"))
+    atomic_write_text(Path(out_dir) / "index.html", html.index_page(summary, note))
+    return summary

@@ -1,0 +1,145 @@
+"""One scenario through the pipeline: plan it, fly every candidate, keep everything in one result.
+
+The stage functions are pure and module-level so that a process pool (spawn context) can run them;
+they take and return plain picklable objects.  The batch command (:mod:`flightcheck.batch`) decides
+where each stage runs; the results do not depend on that.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from planner.objectives import Evaluation, Evaluator
+from planner.plan import PlanResult, plan
+from planner.scenario import Scenario
+
+#: ``progress(scenario_name, stage, done, total)``; stage is "plan", "local search" or "flights".
+Progress = Callable[[str, str, int, int], None]
+
+#: ``--quick``: a reduced budget for smoke runs (reported as such in report.html and run.json).
+QUICK_OPTIMIZER = {"pop_size": 20, "generations": 12, "local_search_h": 20}
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """Command-line choices that change what is computed.  ``seed`` None keeps each file's seed."""
+
+    seed: int | None = None
+    quick: bool = False
+    plan_only: bool = False
+
+    def __post_init__(self):
+        if self.seed is not None and not 0 <= self.seed < 2**63:
+            raise ValueError(f"seed must be a non-negative integer, got {self.seed}")
+
+
+def prepare(scenario: Scenario, options: RunOptions) -> Scenario:
+    """The scenario as it will run: ``--seed`` and ``--quick`` applied (validated again)."""
+    changes = dict(QUICK_OPTIMIZER) if options.quick else {}
+    if options.quick:
+        changes["n_clusters"] = min(scenario.optimizer.n_clusters, 5)
+    if options.seed is not None:
+        changes["seed"] = options.seed
+    return scenario.with_optimizer(**changes) if changes else scenario
+
+
+@dataclass(frozen=True, eq=False)
+class PlanStage:
+    """Planner output for one scenario plus the planned-path quantities of its candidates
+    (``planned``: an :class:`Evaluation` with one row per candidate, in label order)."""
+
+    scenario: Scenario
+    plan: PlanResult
+    planned: Evaluation
+    wall_time_s: float
+
+
+@dataclass(frozen=True, eq=False)
+class FlightStage:
+    """One candidate flown: ``flight`` is the :class:`flightcheck.fly.FlightResult`."""
+
+    label: str
+    flight: object
+    wall_time_s: float
+
+
+@dataclass(frozen=True, eq=False)
+class ScenarioOutcome:
+    """Everything the report of one scenario is made from; ``flights`` in label order
+    (empty with ``--plan-only``)."""
+
+    plan_stage: PlanStage
+    flights: tuple[FlightStage, ...]
+    options: RunOptions
+    versions: dict = field(default_factory=dict)
+
+    scenario = property(lambda self: self.plan_stage.scenario)
+    plan = property(lambda self: self.plan_stage.plan)
+    planned = property(lambda self: self.plan_stage.planned)
+
+    @property
+    def fly_wall_time_s(self) -> float:
+        return float(sum(f.wall_time_s for f in self.flights))
+
+
+def plan_stage(scenario: Scenario, progress: Progress | None = None) -> PlanStage:
+    """Run the planner; ``progress`` hears every NSGA-II generation and the local-search start."""
+    t0 = time.perf_counter()
+
+    def callback(generation, n_generations, n_evaluations, n_feasible):
+        if progress is not None:
+            progress(scenario.name, "plan", generation, n_generations)
+            if generation == n_generations:
+                progress(scenario.name, "local search", 0, 1)
+
+    evaluator = Evaluator.from_scenario(scenario)
+    result = plan(scenario, callback=callback, evaluator=evaluator)
+    planned = evaluator.evaluate(result.X) if len(result.X) else _empty_evaluation(evaluator)
+    if progress is not None:
+        progress(scenario.name, "local search", 1, 1)
+    return PlanStage(scenario, result, planned, time.perf_counter() - t0)
+
+
+def _empty_evaluation(evaluator: Evaluator) -> Evaluation:
+    e = np.zeros(0)
+    return Evaluation(np.zeros((0, 2)), np.zeros((0, evaluator.n_con)), e, e, e, e, e, e)
+
+
+def flight_config(scenario: Scenario):
+    """The flight check's settings from the scenario's aircraft and constraint tables."""
+    from flightcheck.fly import FlightConfig
+
+    a, c = scenario.aircraft, scenario.constraints
+    return FlightConfig(aircraft=a.name, cruise_speed_mps=a.cruise_speed_mps,
+                        bank_limit_deg=a.bank_limit_deg, clearance_margin_m=c.clearance_margin_m,
+                        ceiling_m=c.ceiling_m)
+
+
+def _quiet_jsbsim() -> None:
+    """Turn off JSBSim's start-up banner (printed per model load) in this process."""
+    import jsbsim
+
+    jsbsim.FGJSBBase().debug_lvl = 0
+
+
+def envelope(config):
+    """The aircraft's measured flight envelope (once per aircraft, speed and bank limit)."""
+    from flightcheck.envelope import flight_envelope
+
+    _quiet_jsbsim()
+    return flight_envelope(config.aircraft, config.cruise_speed_mps, config.bank_limit_deg)
+
+
+def fly_stage(label: str, path_xyz_m: np.ndarray, terrain, config, env=None) -> FlightStage:
+    """Fly one planned path (``(n_line, 3)`` samples) over ``terrain``; ``env`` from
+    :func:`envelope` (measured here when None)."""
+    from flightcheck.fly import fly
+
+    _quiet_jsbsim()
+    t0 = time.perf_counter()
+    result = fly(np.asarray(path_xyz_m, float), terrain, config, env)
+    return FlightStage(label, result, time.perf_counter() - t0)

@@ -1,0 +1,170 @@
+"""The report of one scenario: CSV tables, plots, run.json, report.html, into a given folder.
+
+CSV files hold no timings or dates and use one float format, so the same scenario and seed give
+byte-identical CSVs; timings live in ``run.json`` (and ``summary.csv`` across scenarios).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from flightcheck.pipeline import ScenarioOutcome
+
+FLOAT_FORMAT = "%.6f"
+
+CANDIDATE_COLUMNS = (
+    "label", "f1_length_m", "f2_risk", "planned_min_clearance_m", "planned_min_turn_angle_deg",
+    "planned_max_altitude_m", "planner_feasible", "flown_feasible", "flown_reasons", "reached_goal",
+    "xtrack_rms_m", "xtrack_max_m", "vertical_rms_m", "vertical_max_m", "flown_min_clearance_m",
+    "flown_max_altitude_m", "max_bank_deg", "max_load_factor", "min_airspeed_mps", "flight_time_s",
+)
+#: flight metrics copied from the FlightResult into candidates.csv
+FLOWN_METRICS = CANDIDATE_COLUMNS[CANDIDATE_COLUMNS.index("reached_goal"):]
+#: columns after the required ones
+EXTRA_CANDIDATE_COLUMNS = ("planned_min_turn_radius_m", "planned_max_climb_angle_deg",
+                           "planned_max_descent_angle_deg")
+FLIGHT_COLUMNS = ("t_s", "x_m", "y_m", "z_m", "agl_m", "airspeed_mps", "roll_deg", "pitch_deg",
+                  "heading_deg", "throttle", "load_factor", "xtrack_m", "vertical_err_m",
+                  "along_track_m")
+FRONT_COLUMNS = ("stage", "label", "f1_length_m", "f2_risk", "feasible")
+
+
+# -- the flight result (flightcheck.fly.FlightResult) -----------------------------------------
+def flight_metric(flight, name: str):
+    """One scalar metric of a FlightResult, by its candidates.csv column name."""
+    return getattr(flight, name)
+
+
+def flight_table(flight) -> pd.DataFrame:
+    """The time series of a FlightResult with exactly :data:`FLIGHT_COLUMNS`, in that order."""
+    return flight.timeseries_frame()[list(FLIGHT_COLUMNS)]
+
+
+def flight_reasons(flight) -> str:
+    return ";".join(str(r) for r in flight.flown_reasons)
+
+
+# -- tables -------------------------------------------------------------------------------------
+def candidates_table(outcome: ScenarioOutcome) -> pd.DataFrame:
+    """One row per final candidate, columns :data:`CANDIDATE_COLUMNS` then the extras."""
+    p, ev = outcome.plan, outcome.planned
+    flights = {f.label: f.flight for f in outcome.flights}
+    rows = []
+    for i, label in enumerate(p.labels):
+        row = {"label": label, "f1_length_m": p.F[i, 0], "f2_risk": p.F[i, 1],
+               "planned_min_clearance_m": ev.min_clearance_m[i],
+               "planned_min_turn_angle_deg": ev.min_turn_angle_deg[i],
+               "planned_max_altitude_m": ev.max_altitude_m[i],
+               "planner_feasible": bool(np.all(p.G[i] <= 0.0))}
+        flight = flights.get(label)
+        row["flown_feasible"] = bool(flight.flown_feasible) if flight else None
+        row["flown_reasons"] = flight_reasons(flight) if flight else ""
+        for name in FLOWN_METRICS:
+            row[name] = flight_metric(flight, name) if flight else None
+        if flight:
+            row["reached_goal"] = bool(row["reached_goal"])
+        row["planned_min_turn_radius_m"] = ev.min_turn_radius_m[i]
+        row["planned_max_climb_angle_deg"] = ev.max_climb_angle_deg[i]
+        row["planned_max_descent_angle_deg"] = ev.max_descent_angle_deg[i]
+        rows.append(row)
+    return pd.DataFrame(rows, columns=list(CANDIDATE_COLUMNS + EXTRA_CANDIDATE_COLUMNS))
+
+
+def front_table(outcome: ScenarioOutcome) -> pd.DataFrame:
+    """Every solution of each planner step: nsga2 front, clustered, local-search ends, final."""
+    p = outcome.plan
+    ga, ls = p.nsga2, p.local
+
+    def feasible(G):
+        return np.all(G <= 0.0, axis=1) if G.shape[1] else np.ones(len(G), bool)
+
+    parts = [("nsga2", [""] * len(ga.front), ga.F[ga.front], feasible(ga.G[ga.front])),
+             ("clustered", [""] * len(p.clustered), ga.F[p.clustered], feasible(ga.G[p.clustered])),
+             ("local_search", [""] * len(ls.F_end), ls.F_end, feasible(ls.G_end)),
+             ("final", list(p.labels), p.F, feasible(p.G))]
+    rows = [{"stage": stage, "label": lab, "f1_length_m": f[0], "f2_risk": f[1], "feasible": bool(ok)}
+            for stage, labels, F, oks in parts for lab, f, ok in zip(labels, F, oks)]
+    return pd.DataFrame(rows, columns=list(FRONT_COLUMNS))
+
+
+def write_csv(df: pd.DataFrame, path: Path) -> None:
+    df.to_csv(path, index=False, float_format=FLOAT_FORMAT, lineterminator="\n")
+
+
+# -- metadata -----------------------------------------------------------------------------------
+def _jsonable(value):
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, (np.floating, float)):
+        return float(value) if math.isfinite(value) else None
+    if isinstance(value, (np.integer, np.bool_)):
+        return value.item()
+    if isinstance(value, Path):
+        return str(value)
+    return value
+
+
+def scenario_settings(scenario) -> dict:
+    """Every table of the scenario as plain values (as it ran: seed and --quick applied)."""
+    from dataclasses import asdict
+
+    return {"name": scenario.name, "description": scenario.description,
+            "source": str(scenario.source) if scenario.source else None,
+            "terrain": asdict(scenario.terrain_spec), "path": asdict(scenario.path),
+            "constraints": asdict(scenario.constraints), "aircraft": asdict(scenario.aircraft),
+            "optimizer": asdict(scenario.optimizer)}
+
+
+def run_metadata(outcome: ScenarioOutcome) -> dict:
+    """The contents of run.json: settings, seed, budget, counts, versions and wall times."""
+    p, o = outcome.plan, outcome.options
+    return _jsonable({
+        "scenario": outcome.scenario.name, "seed": p.seed, "quick": o.quick,
+        "budget": "quick run (reduced budget)" if o.quick else "full budget",
+        "plan_only": o.plan_only, "seed_override": o.seed, "success": p.success, "message": p.message,
+        "labels": list(p.labels), "constraint_names": list(p.constraint_names),
+        "n_evaluations": {"nsga2": p.n_evaluations_nsga2, "local_search": p.n_evaluations_local_search},
+        "wall_time_s": {"plan": outcome.plan_stage.wall_time_s, "nsga2": p.wall_time_nsga2_s,
+                        "clustering": p.wall_time_clustering_s,
+                        "local_search": p.wall_time_local_search_s,
+                        "fly_total": outcome.fly_wall_time_s,
+                        "fly": {f.label: f.wall_time_s for f in outcome.flights}},
+        "versions": outcome.versions, "settings": scenario_settings(outcome.scenario),
+    })
+
+
+# -- the whole folder ---------------------------------------------------------------------------
+def write_report(outcome: ScenarioOutcome, folder: Path) -> dict:
+    """Write every file of one scenario's report into ``folder`` (which must exist); returns the
+    run metadata.  Nothing is written outside ``folder``."""
+    from flightcheck import html, plots
+
+    folder = Path(folder)
+    candidates = candidates_table(outcome)
+    write_csv(candidates, folder / "candidates.csv")
+    write_csv(front_table(outcome), folder / "front.csv")
+    (folder / "paths").mkdir()
+    for label, samples in zip(outcome.plan.labels, outcome.plan.samples):
+        write_csv(pd.DataFrame(samples, columns=["x_m", "y_m", "z_m"]), folder / "paths" / f"{label}.csv")
+    tables = {f.label: flight_table(f.flight) for f in outcome.flights}
+    if outcome.flights:
+        (folder / "flights").mkdir()
+        for label, table in tables.items():
+            write_csv(table, folder / "flights" / f"{label}.csv")
+    images = plots.write_plots(outcome, tables, folder)
+    meta = run_metadata(outcome)
+    meta["images"] = images
+    (folder / "run.json").write_text(json.dumps(meta, indent=2, sort_keys=True) + "\n")
+    source = outcome.scenario.source
+    if source is not None and Path(source).is_file():
+        shutil.copyfile(source, folder / Path(source).name)
+    html.write_scenario_page(outcome, candidates, meta, folder)
+    return meta
