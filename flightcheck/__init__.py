@@ -1,4 +1,11 @@
-"""Flight check: fly planned paths in JSBSim and judge whether a real aircraft could."""
-from flightcheck.errors import FlightCheckError
+"""Flight check: fly planned paths in JSBSim and judge whether a real aircraft could.
 
-__all__ = ["FlightCheckError"]
+    from flightcheck import FlightConfig, fly, flight_envelope
+    env = flight_envelope("aerosonde", 25.0, 40.0)          # once per aircraft and speed
+    result = fly(path_xyz_m, terrain, FlightConfig(...), env)
+"""
+from flightcheck.envelope import FlightEnvelope, flight_envelope
+from flightcheck.errors import FlightCheckError
+from flightcheck.fly import SERIES, FlightConfig, FlightResult, fly
+
+__all__ = ["FlightCheckError", "FlightConfig", "FlightEnvelope", "FlightResult", "SERIES", "flight_envelope", "fly"]

@@ -69,6 +69,10 @@ class PathTrack:
         self._tx, self._ty = (d[:, 0] / seg).tolist(), (d[:, 1] / seg).tolist()
         self._seg, self._s = seg.tolist(), s.tolist()
         self._heading = heading.tolist()
+        end_turn = (dturn[0], dturn[-1]) if len(dturn) else (0.0, 0.0)   # end tangents extrapolated
+        node_heading = np.concatenate([[heading[0] - 0.5 * end_turn[0]], heading[:-1] + 0.5 * dturn,
+                                       [heading[-1] + 0.5 * end_turn[1]]])
+        self._node_heading = node_heading.tolist()
         self._kappa = kappa_nodes.tolist()
         self._slope = (np.diff(p[:, 2]) / seg).tolist()
         self.n_seg = len(seg)
@@ -77,7 +81,8 @@ class PathTrack:
         """Nearest segment near hint `k`: returns (k, s along track, signed cross-track, +right)."""
         best_k, best_d2, best_u = k, math.inf, 0.0
         lo, hi = max(0, k - 1), min(self.n_seg, k + 4)
-        for i in range(lo, hi):
+        i = lo
+        while i < hi:
             dx, dy = x - self._x[i], y - self._y[i]
             u = dx * self._tx[i] + dy * self._ty[i]
             if i > 0:                      # only the first segment extends backwards
@@ -88,6 +93,9 @@ class PathTrack:
             d2 = px * px + py * py
             if d2 < best_d2:
                 best_k, best_d2, best_u = i, d2, u
+            if i == hi - 1 and best_k == i and hi < self.n_seg:   # still approaching: look further
+                hi = min(self.n_seg, hi + 4)
+            i += 1
         i = best_k
         dx, dy = x - self._x[i], y - self._y[i]
         e = dx * self._ty[i] - dy * self._tx[i]
@@ -96,7 +104,11 @@ class PathTrack:
     def at(self, k: int, s: float) -> tuple[float, float, float]:
         """(heading, planned z, slope dz/ds) on segment k at arc length s."""
         u = s - self._s[k]
-        return self._heading[k], self._z[k] + self._slope[k] * u, self._slope[k]
+        # Tangent heading interpolated between node tangents (mean of adjacent chords), so a
+        # sampled circle gives its true tangent, not the chord's half-segment-early heading.
+        f = min(max(u / self._seg[k], 0.0), 1.0)
+        h0, h1 = self._node_heading[k], self._node_heading[k + 1]
+        return h0 + f * wrap_pi(h1 - h0), self._z[k] + self._slope[k] * u, self._slope[k]
 
     def curvature(self, s: float, k: int) -> float:
         """Curvature at arc length s (linear between nodes), starting the search at segment k."""
@@ -109,7 +121,7 @@ class PathTrack:
         return (1.0 - f) * self._kappa[k] + f * self._kappa[k + 1]
 
     def start_heading_rad(self) -> float:
-        return self._heading[0]
+        return self._node_heading[0]
 
     def start_gamma_rad(self) -> float:
         return math.atan(self._slope[0])

@@ -1,0 +1,63 @@
+"""Guidance geometry on known curves, and the control laws' signs, without JSBSim."""
+import math
+
+import numpy as np
+import pytest
+
+from flightcheck.autopilot import Autopilot, AutopilotGains, ControlDerivatives, PathTrack
+
+
+def circle(radius, n=400, turns=1.0):
+    th = np.linspace(0.0, 2 * math.pi * turns, n)
+    return np.c_[radius * np.sin(th), radius * np.cos(th) - radius, np.full_like(th, 100.0)]
+
+
+def test_straight_line_length_and_cross_track_sign():
+    track = PathTrack(np.c_[np.linspace(0, 300, 31), np.linspace(0, 400, 31), np.full(31, 50.0)])
+    assert track.length_m == pytest.approx(500.0)
+    # Heading 36.87 deg; a point 10 m to the right of the track (direction (0.8, -0.6)).
+    k, s, e = track.project(150.0 + 8.0, 200.0 - 6.0, 0)
+    assert s == pytest.approx(250.0) and e == pytest.approx(10.0)
+    assert track.at(k, s)[0] == pytest.approx(math.atan2(3, 4))
+
+
+def test_circle_curvature_is_one_over_radius():
+    track = PathTrack(circle(250.0))
+    assert track.length_m == pytest.approx(2 * math.pi * 250.0, rel=1e-4)
+    kappas = [track.curvature(s, 0) for s in np.linspace(50.0, 1400.0, 20)]
+    assert kappas == pytest.approx(np.full(20, 1.0 / 250.0), rel=1e-3)   # clockwise = right turn
+
+
+def test_slope_and_planned_height():
+    s = np.linspace(0.0, 1000.0, 11)
+    track = PathTrack(np.c_[s, 0 * s, 100.0 + 0.1 * s])
+    k, along, _e = track.project(555.0, 3.0, 0)
+    _heading, z, slope = track.at(k, along)
+    assert z == pytest.approx(155.5) and slope == pytest.approx(0.1)
+
+
+def _autopilot(path):
+    d = ControlDerivatives(50.0, -20.0, -14.0, -4.6, -88.0, -9.6, -2.4, 29.0, 3.3)
+    g = AutopilotGains(25.0, 0.06, 0.06, 0.0, 0.33, -0.33, 0.015, -0.001, d, math.radians(40.0),
+                       math.radians(11.0), math.radians(-7.0))
+    return Autopilot(PathTrack(path), g, 25.0)
+
+
+def test_on_circle_commands_the_circle_bank():
+    radius = 250.0
+    ap = _autopilot(circle(radius))
+    # On the path, flying its tangent at 25 m/s, wings at the circle's bank: aileron ~ trim.
+    phi = math.atan(25.0**2 / (9.80665 * radius))
+    ail, _ele, _rud, _thr = ap.step(0.05, 0.0, 0.0, 100.0, 25.0, 0.0, 0.0, 25.0, phi, 0.06, 0.0, 0.0, 0.0, 0.06, 0.0)
+    assert abs(ap.xtrack) < 1e-9
+    assert ail == pytest.approx(0.015, abs=0.02)
+
+
+def test_right_of_track_turns_left_and_low_pitches_up():
+    s = np.linspace(0.0, 1000.0, 11)
+    ap = _autopilot(np.c_[0 * s, s, np.full_like(s, 100.0)])    # northbound line at 100 m
+    ail, ele, _rud, thr = ap.step(0.05, 20.0, 100.0, 80.0, 0.0, 25.0, 0.0, 25.0, 0.0, 0.06, 0.0, 0.0, 0.0, 0.06, 0.0)
+    assert ap.xtrack == pytest.approx(20.0) and ap.vertical_err == pytest.approx(-20.0)
+    assert ail < 0.015 - 0.05        # roll left (positive aileron rolls right)
+    assert ele < -0.33 - 0.05        # nose up (positive elevator is nose down)
+    assert thr > 0.33                # climbing needs energy
