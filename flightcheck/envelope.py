@@ -4,6 +4,7 @@
   which a level coordinated turn trims with throttle and surfaces inside their ranges.
 - max_climb_angle_deg: path angle of the trim at cruise speed with full throttle.
 - max_descent_angle_deg: path angle of the trim at cruise speed with idle (negative).
+  Either is NaN when that trim does not converge (so far: the c172p's piston engine).
 - stall_speed_mps: 1 g stall at sea level, sqrt(2 W / (rho S CL_max)), with CL_max
   from an alpha sweep of the model's aerodynamics.
 """
@@ -76,5 +77,6 @@ def flight_envelope(aircraft: str, cruise_speed_mps: float, bank_limit_deg: floa
     area_m2 = fdm[P.WING_AREA_SQFT] * P.FT_M ** 2
     vs = math.sqrt(2.0 * weight_n / (SEA_LEVEL_RHO * area_m2 * cl_max))
     return FlightEnvelope(aircraft, cruise_speed_mps, bank_limit_deg, radius, math.degrees(bank),
-                          math.degrees(climb.gamma_rad), math.degrees(descent.gamma_rad), vs, cl_max,
+                          math.degrees(climb.gamma_rad) if climb.success else math.nan,
+                          math.degrees(descent.gamma_rad) if descent.success else math.nan, vs, cl_max,
                           level, turn, climb, descent)

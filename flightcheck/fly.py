@@ -182,13 +182,16 @@ def fly(path_xyz_m, terrain, config: FlightConfig, envelope: FlightEnvelope | No
     x0, y0, z0 = (float(v) for v in track.xyz[0])
     lat, lon = frame.to_geodetic(x0, y0)
     fdm = prepare(config.aircraft, config.rate_hz, lat, lon, z0, ground(x0, y0))
-    gamma0 = min(max(track.start_gamma_rad(), 0.8 * envelope.max_descent_rad), 0.8 * envelope.max_climb_rad)
+    # Unmeasured limits (NaN) fall back to a generic 10 deg climb / 6 deg descent.
+    max_climb = envelope.max_climb_rad if math.isfinite(envelope.max_climb_rad) else math.radians(10.0)
+    max_descent = envelope.max_descent_rad if math.isfinite(envelope.max_descent_rad) else math.radians(-6.0)
+    gamma0 = min(max(track.start_gamma_rad(), 0.8 * max_descent), 0.8 * max_climb)
     tp = trim(fdm, config.cruise_speed_mps, gamma0, 0.0,
               heading_rad=frame.true_heading_rad(lat, lon, track.start_heading_rad()))
     derivs = control_derivatives(fdm, tp)
     gains = AutopilotGains(config.cruise_speed_mps, tp.alpha_rad, tp.theta_rad, tp.gamma_rad, tp.throttle,
                            tp.elevator, tp.aileron, tp.rudder, derivs, math.radians(config.bank_limit_deg),
-                           envelope.max_climb_rad, envelope.max_descent_rad)
+                           max_climb, max_descent)
     autopilot = Autopilot(track, gains, config.cruise_speed_mps)
     rec, termination, crash_xyz, energy_j = _run(fdm, frame, ground, track, autopilot, config)
     planned_clear = float(np.min(track.xyz[:, 2] - terrain.height_m(track.xyz[:, 0], track.xyz[:, 1])))
