@@ -9,6 +9,7 @@ curvature <= 1 / (1.5 R_min), climb and descent <= 0.6 of the trimmed limits.
 """
 from __future__ import annotations
 
+import importlib
 import math
 import resource
 import sys
@@ -16,9 +17,11 @@ import time
 
 import numpy as np
 
-import flightcheck.fly as fly_module
 from flightcheck.envelope import flight_envelope
 from planner.terrain import flat_terrain
+
+# The module, not the `fly` function that flightcheck/__init__ re-exports under the same name.
+fly_module = importlib.import_module("flightcheck.fly")
 
 
 def curves(r_min: float, climb_deg: float, descent_deg: float) -> dict:
