@@ -1,0 +1,133 @@
+"""The plan-then-fly command: exit codes, one-line user errors, isolation of failing scenarios,
+atomic replacement of a scenario folder."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from flightcheck import batch, output
+from flightcheck.batch import main, scenario_files
+from flightcheck.pipeline import QUICK_OPTIMIZER, RunOptions, ScenarioOutcome, plan_stage, prepare
+from planner.scenario import load_scenario
+
+TINY = Path(__file__).parent / "scenarios" / "tiny.toml"
+
+
+def bad_copy(tmp_path: Path, old: str, new: str, name: str = "bad.toml") -> Path:
+    text = TINY.read_text()
+    assert old in text
+    path = tmp_path / name
+    path.write_text(text.replace(old, new))
+    return path
+
+
+def test_bad_scenario_file_is_one_line_exit_2_and_nothing_written(tmp_path, capsys):
+    bad = bad_copy(tmp_path, "ceiling_m = 420.0", "ceiling_m = -5.0")
+    out = tmp_path / "reports"
+    assert main([str(TINY), str(bad), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert str(bad) in err and "constraints.ceiling_m" in err and "Traceback" not in err
+    assert not out.exists()  # the good scenario did not run either
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--workers", "0"], "--workers"),
+    (["--seed", "-3"], "--seed"),
+    (["--bogus"], "unrecognized arguments"),
+    (["no/such/file.toml"], "no such file"),
+])
+def test_bad_arguments_exit_2(tmp_path, capsys, argv, words):
+    assert main(argv + ["--out", str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err
+    assert words in err and err.count("\n") == 1
+    assert not (tmp_path / "r").exists()
+
+
+def test_two_scenarios_with_one_name_is_a_user_error(tmp_path, capsys):
+    copy = bad_copy(tmp_path, "seed = 7", "seed = 8", "copy.toml")
+    assert main([str(TINY), str(copy), "--out", str(tmp_path / "r")]) == 2
+    assert "'tiny'" in capsys.readouterr().err
+
+
+def test_cli_subprocess_reports_the_field_and_exits_2(tmp_path):
+    bad = bad_copy(tmp_path, "pop_size = 16", "pop_size = 15")
+    proc = subprocess.run([sys.executable, "-m", "flightcheck.batch", str(bad), "--out",
+                           str(tmp_path / "r")], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "optimizer.pop_size" in lines[0] and str(bad) in lines[0]
+    assert not (tmp_path / "r").exists()
+
+
+def test_scenario_files_expand_folders_sorted(tmp_path):
+    for name in ("b.toml", "a.toml", "notes.txt"):
+        (tmp_path / name).write_text("")
+    assert [p.name for p in scenario_files([tmp_path])] == ["a.toml", "b.toml"]
+    assert len(scenario_files([])) >= 5  # the built-ins
+
+
+def test_prepare_applies_quick_budget_and_seed():
+    s = prepare(load_scenario(TINY), RunOptions(seed=123, quick=True))
+    assert s.optimizer.seed == 123
+    for key, value in QUICK_OPTIMIZER.items():
+        assert getattr(s.optimizer, key) == value
+    assert prepare(load_scenario(TINY), RunOptions()).optimizer.seed == 7
+
+
+def test_internal_failure_of_one_scenario_does_not_stop_the_others(tmp_path, monkeypatch, capsys):
+    other = bad_copy(tmp_path, 'name = "tiny"', 'name = "tiny-broken"', "broken.toml")
+    real = batch.plan_stage
+
+    def flaky(scenario, progress=None):
+        if scenario.name == "tiny-broken":
+            raise RuntimeError("simulated planner bug")
+        return real(scenario, progress)
+
+    monkeypatch.setattr(batch, "plan_stage", flaky)
+    out = tmp_path / "r"
+    assert main([str(other), str(TINY), "--out", str(out), "--workers", "1", "--plan-only"]) == 1
+    summary = pd.read_csv(out / "summary.csv", keep_default_na=False)
+    assert list(summary["scenario"]) == ["tiny-broken", "tiny"]
+    assert list(summary["status"]) == ["error", "ok"]
+    assert "simulated planner bug" in summary["error"][0]
+    assert (out / "tiny" / "candidates.csv").is_file() and not (out / "tiny-broken").exists()
+    assert not (out / "tiny" / "flights").exists()  # --plan-only
+    assert "plan only" in (out / "tiny" / "report.html").read_text()
+
+
+@pytest.fixture(scope="module")
+def plan_only_outcome():
+    s = prepare(load_scenario(TINY), RunOptions(quick=True, plan_only=True))
+    return ScenarioOutcome(plan_stage(s), (), RunOptions(quick=True, plan_only=True), {})
+
+
+def test_a_failed_rewrite_leaves_the_previous_report_untouched(tmp_path, monkeypatch,
+                                                               plan_only_outcome):
+    output.write_scenario(plan_only_outcome, tmp_path)
+    before = {p.name: p.read_bytes() for p in (tmp_path / "tiny").iterdir() if p.is_file()}
+
+    def broken(outcome, folder):
+        (Path(folder) / "candidates.csv").write_text("half a report")
+        raise OSError("disk full")
+
+    monkeypatch.setattr(output, "write_report", broken)
+    with pytest.raises(OSError):
+        output.write_scenario(plan_only_outcome, tmp_path)
+    after = {p.name: p.read_bytes() for p in (tmp_path / "tiny").iterdir() if p.is_file()}
+    assert after == before
+    assert [p.name for p in tmp_path.iterdir()] == ["tiny"]  # no temp folders left
+
+
+def test_rewrite_replaces_the_whole_folder(tmp_path, plan_only_outcome):
+    (tmp_path / "tiny").mkdir()
+    (tmp_path / "tiny" / "stale.csv").write_text("from an older run")
+    row = output.write_scenario(plan_only_outcome, tmp_path)
+    assert not (tmp_path / "tiny" / "stale.csv").exists()
+    assert (tmp_path / "tiny" / "run.json").is_file()
+    assert row["status"] == "ok" and row["flown_feasible"] is None
+    assert "quick run (reduced budget)" in (tmp_path / "tiny" / "report.html").read_text()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["tiny"]
