@@ -1,0 +1,103 @@
+"""Benchmark plan() on the built-in scenarios against pymoo's stock NSGA2 at the same budget.
+
+    python benchmarks/bench_plan.py                     # every built-in scenario
+    python benchmarks/bench_plan.py paper-p1 jacksboro  # some of them
+    python benchmarks/bench_plan.py --stock-seeded      # stock NSGA2 also gets our feasible seeds
+
+Per scenario: wall time of each step (NSGA-II, clustering, local search), evaluations, feasible count
+of the final population, hypervolume of the NSGA-II front, of the clustered subset, of the hybrid
+candidates and of the non-dominated union (NSGA-II front + candidates), and of pymoo's stock NSGA2
+(its defaults: SBX eta 15 p 0.9, PM eta 20, duplicate elimination, random initial population) given
+the hybrid's total number of evaluations. All hypervolumes of one scenario share one normalisation
+(ideal and nadir of all fronts shown), reference point (1.1, 1.1).
+
+The numba kernels are compiled (or loaded from the on-disk cache) by one warm-up evaluation before
+any timing. Paper: 3-4 minutes on a 2.4 GHz Pentium IV for the whole procedure.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+from pymoo.algorithms.moo.nsga2 import NSGA2
+from pymoo.indicators.hv import HV
+from pymoo.optimize import minimize
+
+from planner.objectives import Evaluator
+from planner.optimize import ArrayProblem, _PymooProblem, _SeededSampling, feasible_front
+from planner.plan import feasible_seed_vectors, plan
+from planner.scenario import load_scenario
+from planner.selection import non_dominated
+
+SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
+
+
+def stock_front(scenario, evaluator, n_eval: int, seeded: bool) -> tuple[np.ndarray, float]:
+    problem = _PymooProblem(ArrayProblem(evaluator, evaluator.encoding.xl, evaluator.encoding.xu,
+                                         2, evaluator.n_con))
+    kwargs = {}
+    if seeded:
+        kwargs["sampling"] = _SeededSampling(feasible_seed_vectors(scenario, evaluator))
+    start = time.perf_counter()
+    res = minimize(problem, NSGA2(pop_size=scenario.optimizer.pop_size, **kwargs),
+                   ("n_eval", n_eval), seed=scenario.seed, verbose=False)
+    F, G = res.pop.get("F"), res.pop.get("G")
+    return F[feasible_front(F, G)], time.perf_counter() - start
+
+
+def hypervolumes(fronts: dict[str, np.ndarray]) -> dict[str, float]:
+    nonempty = [F for F in fronts.values() if len(F)]
+    if not nonempty:
+        return {k: 0.0 for k in fronts}
+    allF = np.vstack(nonempty)
+    lo, hi = allF.min(0), allF.max(0)
+    span = np.where(hi > lo, hi - lo, 1.0)
+    hv = HV(ref_point=np.array([1.1, 1.1]))
+    return {k: float(hv((F - lo) / span)) if len(F) else 0.0 for k, F in fronts.items()}
+
+
+def bench(name: str, stock_seeded: bool) -> dict:
+    scenario = load_scenario(SCENARIOS / f"{name}.toml")
+    evaluator = Evaluator.from_scenario(scenario)
+    evaluator(evaluator.encoding.straight_line_seed(0.0)[None])  # numba compile / cache load
+    r = plan(scenario, evaluator=evaluator)
+    ga = r.nsga2.F[r.nsga2.front]
+    union = np.vstack([ga, r.F])
+    stock, stock_s = stock_front(scenario, evaluator, r.n_evaluations, stock_seeded)
+    hv = hypervolumes({"nsga2": ga, "clustered": r.local.F_start, "hybrid": r.F,
+                       "union": union[non_dominated(union)], "stock": stock})
+    return dict(
+        name=name, nsga2_s=r.wall_time_nsga2_s, cluster_s=r.wall_time_clustering_s,
+        ls_s=r.wall_time_local_search_s, total_s=r.wall_time_total_s, ev_ga=r.n_evaluations_nsga2,
+        ev_ls=r.n_evaluations_local_search,
+        feasible=int(np.sum(r.nsga2.cv <= 0)), n_front=len(ga), n_cand=len(r.F), stock_s=stock_s,
+        n_stock=len(stock), **{f"hv_{k}": v for k, v in hv.items()},
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("scenarios", nargs="*")
+    parser.add_argument("--stock-seeded", action="store_true")
+    args = parser.parse_args()
+    names = args.scenarios or sorted(p.stem for p in SCENARIOS.glob("*.toml"))
+    head = (f"{'scenario':10} {'NSGA-II s':>9} {'clust s':>7} {'LS s':>6} {'total s':>7} "
+            f"{'evals GA+LS':>12} {'feas':>4} {'front':>5} {'cand':>4} | {'HV GA':>6} {'HV clu':>6} "
+            f"{'HV hyb':>6} {'HV uni':>6} {'HV stk':>6} | {'hyb/stk':>7} {'uni/stk':>7} {'GA/stk':>6}"
+            f" {'stock s':>7}")
+    print(head)
+    for name in names:
+        b = bench(name, args.stock_seeded)
+        ratio = (lambda k: b[k] / b["hv_stock"] if b["hv_stock"] > 0 else float("inf"))
+        print(f"{b['name']:10} {b['nsga2_s']:9.2f} {b['cluster_s']:7.3f} {b['ls_s']:6.2f} "
+              f"{b['total_s']:7.2f} {b['ev_ga']:>6}+{b['ev_ls']:<5} {b['feasible']:4} {b['n_front']:5} "
+              f"{b['n_cand']:4} | {b['hv_nsga2']:6.3f} {b['hv_clustered']:6.3f} {b['hv_hybrid']:6.3f} "
+              f"{b['hv_union']:6.3f} {b['hv_stock']:6.3f} | {ratio('hv_hybrid'):7.3f} "
+              f"{ratio('hv_union'):7.3f} {ratio('hv_nsga2'):6.3f} {b['stock_s']:7.2f}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
