@@ -75,18 +75,25 @@ def scenario_files(paths: list[Path]) -> list[Path]:
     return files
 
 
-def load_all(files: list[Path], options: RunOptions) -> list:
-    """Load and validate every scenario before anything runs (a user error stops the run)."""
-    scenarios, seen = [], {}
+def load_all(files: list[Path], options: RunOptions) -> tuple[list, dict]:
+    """Load and validate every scenario before anything runs (a user error stops the run), and
+    measure the flight envelope of each aircraft setting (which checks that its model loads).
+    Returns the scenarios and ``{FlightConfig: FlightEnvelope}``."""
+    scenarios, seen, envelopes = [], {}, {}
     for f in files:
         s = prepare(load_scenario(f), options)
         if s.name in seen:
             raise UsageError(f"{f}: name: {s.name!r} is also the name of {seen[s.name]}")
         seen[s.name] = f
         if not options.plan_only:
-            flight_config(s)  # an unusable aircraft setting is a user error, found now
+            try:
+                config = flight_config(s)
+                if config not in envelopes:
+                    envelopes[config] = envelope(config)
+            except FlightCheckError as exc:
+                raise UsageError(f"{f}: aircraft: {exc}") from None
         scenarios.append(s)
-    return scenarios
+    return scenarios, envelopes
 
 
 class _Inline:
@@ -116,7 +123,8 @@ def versions() -> dict:
     return out
 
 
-def run_all(scenarios: list, options: RunOptions, out_dir: Path, workers: int) -> list[dict]:
+def run_all(scenarios: list, envelopes: dict, options: RunOptions, out_dir: Path,
+            workers: int) -> list[dict]:
     """Run every scenario through plan -> fly -> report; one summary row each, in input order."""
     names = [s.name for s in scenarios]
     bars = Bars(names)
@@ -128,7 +136,7 @@ def run_all(scenarios: list, options: RunOptions, out_dir: Path, workers: int) -
         pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
     else:
         manager, queue, progress, pool = None, None, bars.update, _Inline()
-    rows, plans, flights, pending, envelopes = {}, {}, {}, {}, {}
+    rows, plans, flights, pending = {}, {}, {}, {}
 
     def failed(name, exc):
         rows[name] = error_row(name, f"{type(exc).__name__}: {exc}")
@@ -161,8 +169,6 @@ def run_all(scenarios: list, options: RunOptions, out_dir: Path, workers: int) -
                     if not labels:
                         report(name)
                     config = flight_config(result.scenario) if labels else None
-                    if labels and config not in envelopes:  # measured once, shared by the flights
-                        envelopes[config] = envelope(config)
                     bars.update(name, "flights", 0, len(labels))
                     for label, xyz in zip(labels, result.plan.samples):
                         job = pool.submit(fly_stage, label, xyz, result.scenario.terrain, config,
@@ -191,12 +197,12 @@ def main(argv: list[str] | None = None) -> int:
     try:
         args = parse_args(argv)
         options = RunOptions(seed=args.seed, quick=args.quick, plan_only=args.plan_only)
-        scenarios = load_all(scenario_files(args.paths), options)
+        scenarios, envelopes = load_all(scenario_files(args.paths), options)
     except (UsageError, ScenarioError, FlightCheckError) as exc:
         print(f"plan-then-fly: error: {exc}", file=sys.stderr)
         return 2
     args.out.mkdir(parents=True, exist_ok=True)
-    rows = run_all(scenarios, options, args.out, args.workers)
+    rows = run_all(scenarios, envelopes, options, args.out, args.workers)
     note = "quick run (reduced budget). " if options.quick else ""
     note += "plan only (no flights). " if options.plan_only else ""
     summary = write_summary(rows, args.out, note + f"{len(rows)} scenario(s).")

@@ -47,6 +47,14 @@ def test_bad_arguments_exit_2(tmp_path, capsys, argv, words):
     assert not (tmp_path / "r").exists()
 
 
+def test_unknown_aircraft_is_a_user_error_naming_the_file(tmp_path, capsys):
+    bad = bad_copy(tmp_path, 'name = "aerosonde"', 'name = "no-such-plane"')
+    assert main([str(bad), "--out", str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and str(bad) in err and "aircraft" in err
+    assert not (tmp_path / "r").exists()
+
+
 def test_two_scenarios_with_one_name_is_a_user_error(tmp_path, capsys):
     copy = bad_copy(tmp_path, "seed = 7", "seed = 8", "copy.toml")
     assert main([str(TINY), str(copy), "--out", str(tmp_path / "r")]) == 2
