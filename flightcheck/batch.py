@@ -123,73 +123,91 @@ def versions() -> dict:
     return out
 
 
+class _Run:
+    """The jobs of one batch run and what they produced so far (one instance per run)."""
+
+    def __init__(self, pool, progress, bars: Bars, envelopes: dict, options: RunOptions,
+                 out_dir: Path):
+        self.pool, self.progress, self.bars = pool, progress, bars
+        self.envelopes, self.options, self.out_dir = envelopes, options, out_dir
+        self.info = versions()
+        self.rows, self.plans, self.flights, self.pending = {}, {}, {}, {}
+
+    def submit(self, kind: str, name: str, label, fn, *args) -> None:
+        self.pending[self.pool.submit(fn, *args)] = (kind, name, label)
+
+    def finished(self, future) -> None:
+        """Handle one completed job: queue the next stage of its scenario."""
+        kind, name, label = self.pending.pop(future)
+        if name in self.rows:
+            return  # the scenario already failed
+        try:
+            result = future.result()
+        except Exception as exc:  # noqa: BLE001 - one scenario's failure must not stop the rest
+            self.rows[name] = error_row(name, f"{type(exc).__name__}: {exc}")
+            self.bars.write(f"{name}: internal error\n{''.join(traceback.format_exception(exc))}",
+                            err=True)
+            return
+        getattr(self, f"_after_{kind}")(name, label, result)
+
+    def _after_plan(self, name, _, stage) -> None:
+        self.plans[name], self.flights[name] = stage, {}
+        labels = () if self.options.plan_only else stage.plan.labels
+        if not labels:
+            return self._report(name)
+        config = flight_config(stage.scenario)
+        self.bars.update(name, "flights", 0, len(labels))
+        for label, xyz in zip(labels, stage.plan.samples):
+            self.submit("fly", name, label, fly_stage, label, xyz, stage.scenario.terrain, config,
+                        self.envelopes[config])
+
+    def _after_fly(self, name, label, flight) -> None:
+        done, labels = self.flights[name], self.plans[name].plan.labels
+        done[label] = flight
+        self.bars.update(name, "flights", len(done), len(labels))
+        if len(done) == len(labels):
+            self._report(name)
+
+    def _report(self, name) -> None:
+        labels = self.plans[name].plan.labels
+        flights = tuple(self.flights[name][k] for k in labels if k in self.flights[name])
+        outcome = ScenarioOutcome(self.plans[name], flights, self.options, self.info)
+        self.submit("report", name, None, write_scenario, outcome, self.out_dir)
+
+    def _after_report(self, name, _, row) -> None:
+        self.rows[name] = row
+        flown = "" if row["flown_feasible"] is None else f", {row['flown_feasible']} flown-feasible"
+        self.bars.write(f"{name}: {row['status']}, {row['candidates']} candidates, "
+                        f"{row['planner_feasible']} planner-feasible{flown} -> {self.out_dir / name}")
+
+
 def run_all(scenarios: list, envelopes: dict, options: RunOptions, out_dir: Path,
             workers: int) -> list[dict]:
     """Run every scenario through plan -> fly -> report; one summary row each, in input order."""
-    names = [s.name for s in scenarios]
-    bars = Bars(names)
-    info = versions()
+    bars = Bars([s.name for s in scenarios])
+    manager = queue = None
     if workers > 1:
-        manager = multiprocessing.get_context("spawn").Manager()
+        spawn = multiprocessing.get_context("spawn")
+        manager = spawn.Manager()
         queue = manager.Queue()
-        progress = QueueProgress(queue)
-        pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
+        pool, progress = ProcessPoolExecutor(workers, mp_context=spawn), QueueProgress(queue)
     else:
-        manager, queue, progress, pool = None, None, bars.update, _Inline()
-    rows, plans, flights, pending = {}, {}, {}, {}
-
-    def failed(name, exc):
-        rows[name] = error_row(name, f"{type(exc).__name__}: {exc}")
-        text = "".join(traceback.format_exception(exc))
-        bars.write(f"{name}: internal error\n{text}", err=True)
-
-    def report(name):
-        outcome = ScenarioOutcome(plans[name], tuple(flights[name][k] for k in sorted(flights[name])),
-                                  options, info)
-        pending[pool.submit(write_scenario, outcome, out_dir)] = ("report", name, None)
-
+        pool, progress = _Inline(), bars.update
+    run = _Run(pool, progress, bars, envelopes, options, out_dir)
     try:
         for s in scenarios:
-            pending[pool.submit(plan_stage, s, progress)] = ("plan", s.name, None)
-        while pending:
-            done, _ = wait(list(pending), timeout=0.2, return_when=FIRST_COMPLETED)
+            run.submit("plan", s.name, None, plan_stage, s, progress)
+        while run.pending:
+            done, _ = wait(list(run.pending), timeout=0.2, return_when=FIRST_COMPLETED)
             bars.drain(queue)
             for future in done:
-                kind, name, label = pending.pop(future)
-                if name in rows and kind != "report":
-                    continue  # the scenario already failed
-                try:
-                    result = future.result()
-                except Exception as exc:  # noqa: BLE001 - one scenario's failure must not stop the rest
-                    failed(name, exc)
-                    continue
-                if kind == "plan":
-                    plans[name], flights[name] = result, {}
-                    labels = result.plan.labels if not options.plan_only else ()
-                    if not labels:
-                        report(name)
-                    config = flight_config(result.scenario) if labels else None
-                    bars.update(name, "flights", 0, len(labels))
-                    for label, xyz in zip(labels, result.plan.samples):
-                        job = pool.submit(fly_stage, label, xyz, result.scenario.terrain, config,
-                                          envelopes[config])
-                        pending[job] = ("fly", name, label)
-                elif kind == "fly":
-                    flights[name][label] = result
-                    bars.update(name, "flights", len(flights[name]), len(plans[name].plan.labels))
-                    if len(flights[name]) == len(plans[name].plan.labels):
-                        report(name)
-                else:
-                    rows[name] = result
-                    bars.write(f"{name}: {result['status']}, {result['candidates']} candidates, "
-                               f"{result['planner_feasible']} planner-feasible, "
-                               f"{result['flown_feasible']} flown-feasible -> {out_dir / name}")
+                run.finished(future)
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
         if manager is not None:
             manager.shutdown()
         bars.close()
-    return [rows[n] for n in names]
+    return [run.rows[s.name] for s in scenarios]
 
 
 def main(argv: list[str] | None = None) -> int:
