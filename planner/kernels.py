@@ -10,49 +10,67 @@ import numba as nb
 import numpy as np
 
 
-def split_nodes(nodes: np.ndarray):
-    """Nodes ``(m, 3)`` -> ``(quads (3, 4, m // 4), rest (3, m % 4))`` for :func:`inverse_square_sums`."""
-    m4 = nodes.shape[0] // 4
-    quads = np.ascontiguousarray(nodes[: 4 * m4].T.reshape(3, 4, m4))
-    return quads, np.ascontiguousarray(nodes[4 * m4 :].T)
+@nb.njit(cache=True)
+def basis_apply(basis, P):
+    """``basis (s, c)`` times control points ``P (n, c, 3)`` -> ``(n, s, 3)``.
 
-
-@nb.njit(fastmath=True, inline="always")
-def _r2(px, py, pz, x, y, z, r_min2):
-    dx, dy, dz = px - x, py - y, pz - z
-    return max(dx * dx + dy * dy + dz * dz, r_min2)
+    Compiled rather than a BLAS call: the matrices are tiny, and a threaded BLAS stalls badly
+    when the cores are shared (a process pool, or other jobs).
+    """
+    n, c = P.shape[0], P.shape[1]
+    s = basis.shape[0]
+    out = np.zeros((n, s, 3))
+    for p in range(n):
+        for i in range(s):
+            x = y = z = 0.0
+            for k in range(c):
+                b = basis[i, k]
+                x += b * P[p, k, 0]
+                y += b * P[p, k, 1]
+                z += b * P[p, k, 2]
+            out[p, i, 0], out[p, i, 1], out[p, i, 2] = x, y, z
+    return out
 
 
 @nb.njit(parallel=True, fastmath=True, cache=True)
-def inverse_square_sums(points, quads, rest, r_min2):
-    """``out[p] = sum_j 1 / max(|points[p] - node_j|^2, r_min2)`` for ``points (n, 3)``.
+def inverse_square_sums(points, xg, yg, z, r_min2):
+    """``out[p] = sum over grid nodes of 1 / max(|points[p] - node|^2, r_min2)``.
 
-    Nodes come from :func:`split_nodes`.  Four reciprocals share one division,
-    1/a + 1/b + 1/c + 1/d = ((a + b) cd + (c + d) ab) / (ab cd): the divide unit is the
-    bottleneck, and with squared distances below ~1e70 m^8 the products cannot overflow.
-    One parallel task per curve point; the inner loop vectorises.  ``r_min2`` only guards an
-    exact hit on a node.
+    Nodes are those of a rectilinear grid ``xg (nx,) x yg (ny,)`` with heights ``z (ny, nx)``,
+    so the squared x and y offsets are computed once per point and row/column (2 adds, 1 FMA a
+    pair instead of 3 subtractions and 3 multiplies).  Four reciprocals share one division,
+    1/a + 1/b + 1/c + 1/d = ((a + b) cd + (c + d) ab) / (ab cd), taking four rows at a time; with
+    squared distances below ~1e70 m^8 the products cannot overflow.  One parallel task per curve
+    point; the inner loop along a row vectorises.  ``r_min2`` only guards an exact hit on a node.
     """
-    n, m4, mr = points.shape[0], quads.shape[2], rest.shape[1]
-    qx, qy, qz = quads[0], quads[1], quads[2]
+    n = points.shape[0]
+    ny, nx = z.shape
     out = np.empty(n)
     for p in nb.prange(n):
         px, py, pz = points[p, 0], points[p, 1], points[p, 2]
+        ax = (px - xg) ** 2
+        ay = (py - yg) ** 2
         acc = 0.0
-        for j in range(m4):
-            # Written out (not via _r2): numba's inlining of a helper stops LLVM vectorising.
-            dx, dy, dz = px - qx[0, j], py - qy[0, j], pz - qz[0, j]
-            a = max(dx * dx + dy * dy + dz * dz, r_min2)
-            dx, dy, dz = px - qx[1, j], py - qy[1, j], pz - qz[1, j]
-            b = max(dx * dx + dy * dy + dz * dz, r_min2)
-            dx, dy, dz = px - qx[2, j], py - qy[2, j], pz - qz[2, j]
-            c = max(dx * dx + dy * dy + dz * dz, r_min2)
-            dx, dy, dz = px - qx[3, j], py - qy[3, j], pz - qz[3, j]
-            d = max(dx * dx + dy * dy + dz * dz, r_min2)
-            ab, cd = a * b, c * d
-            acc += ((a + b) * cd + (c + d) * ab) / (ab * cd)
-        for j in range(mr):
-            acc += 1.0 / _r2(px, py, pz, rest[0, j], rest[1, j], rest[2, j], r_min2)
+        k = 0
+        while k + 4 <= ny:
+            a0, a1, a2, a3 = ay[k], ay[k + 1], ay[k + 2], ay[k + 3]
+            for j in range(nx):
+                e = pz - z[k, j]
+                a = max(ax[j] + a0 + e * e, r_min2)
+                e = pz - z[k + 1, j]
+                b = max(ax[j] + a1 + e * e, r_min2)
+                e = pz - z[k + 2, j]
+                c = max(ax[j] + a2 + e * e, r_min2)
+                e = pz - z[k + 3, j]
+                d = max(ax[j] + a3 + e * e, r_min2)
+                ab, cd = a * b, c * d
+                acc += ((a + b) * cd + (c + d) * ab) / (ab * cd)
+            k += 4
+        while k < ny:
+            for j in range(nx):
+                e = pz - z[k, j]
+                acc += 1.0 / max(ax[j] + ay[k] + e * e, r_min2)
+            k += 1
         out[p] = acc
     return out
 
@@ -136,4 +154,26 @@ def min_clearance(paths, xg, yg, z):
         for s in range(m - 1):
             best = min(best, _segment_min_clearance(xg, yg, z, paths[p, s], paths[p, s + 1], cuts))
         out[p] = best
+    return out
+
+
+@nb.njit(cache=True)
+def dense_metrics(dense, d1, d2, x_lo, x_hi, y_lo, y_hi):
+    """Per path ``(n, m, 3)``: max altitude, max distance outside the x/y box, max ground-track
+    curvature |x'y'' - y'x''| / (x'^2 + y'^2)^1.5, steepest climb and descent angles (rad)."""
+    n, m = dense.shape[0], dense.shape[1]
+    out = np.empty((n, 5))
+    for p in range(n):
+        z_max, outside, kappa, climb, descent = -np.inf, 0.0, 0.0, -np.inf, -np.inf
+        for i in range(m):
+            x, y = dense[p, i, 0], dense[p, i, 1]
+            z_max = max(z_max, dense[p, i, 2])
+            outside = max(outside, x_lo - x, x - x_hi, y_lo - y, y - y_hi)
+            vx, vy, vz = d1[p, i, 0], d1[p, i, 1], d1[p, i, 2]
+            h2 = vx * vx + vy * vy
+            if h2 > 0.0:
+                kappa = max(kappa, abs(vx * d2[p, i, 1] - vy * d2[p, i, 0]) / h2**1.5)
+            gamma = np.arctan2(vz, np.sqrt(h2))
+            climb, descent = max(climb, gamma), max(descent, -gamma)
+        out[p] = (z_max, outside, kappa, climb, descent)
     return out

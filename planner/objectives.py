@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner import kernels
-from planner.path import PathEncoding, horizontal_curvature, polyline_length, turn_angles_deg
+from planner.path import PathEncoding, polyline_length, turn_angles_deg
 from planner.scenario import Scenario
 
 R_MIN2_M2 = 1e-6  # guards 1/r^2 only against an exact hit on a node (1 mm)
@@ -56,7 +56,8 @@ class Evaluator:
         self.terrain = scenario.terrain
         c = scenario.constraints
         self.encoding = PathEncoding.from_scenario(scenario)
-        self.quads, self.rest = kernels.split_nodes(scenario.risk_terrain().nodes_m())
+        rt = scenario.risk_terrain()
+        self._risk_grid = (rt.x_m, rt.y_m, rt.z_m)
         self.length_scale_m = max(c.clearance_margin_m, 1.0)
         names = ["clearance", "turn_angle", "ceiling", "extent"]
         if c.min_turn_radius_m > 0:
@@ -82,7 +83,7 @@ class Evaluator:
     def risk(self, samples: np.ndarray) -> np.ndarray:
         """Eq. (2) for sampled curves ``(n, n_line, 3)`` -> ``(n,)``."""
         n, m, _ = samples.shape
-        sums = kernels.inverse_square_sums(samples.reshape(n * m, 3), self.quads, self.rest, R_MIN2_M2)
+        sums = kernels.inverse_square_sums(samples.reshape(n * m, 3), *self._risk_grid, R_MIN2_M2)
         return self.scenario.path.r_safe_m**2 * sums.reshape(n, m).sum(axis=1)
 
     def evaluate(self, X: np.ndarray) -> Evaluation:
@@ -95,13 +96,10 @@ class Evaluator:
         f2 = self.risk(line)
         clearance = kernels.min_clearance(np.ascontiguousarray(dense), t.x_m, t.y_m, t.z_m)
         angle = turn_angles_deg(line).min(axis=1)
-        max_alt = np.maximum(line[..., 2].max(axis=1), dense[..., 2].max(axis=1))
-        outside = np.maximum.reduce([t.x_min_m - dense[..., 0], dense[..., 0] - t.x_max_m,
-                                     t.y_min_m - dense[..., 1], dense[..., 1] - t.y_max_m,
-                                     np.zeros(dense.shape[:2])]).max(axis=1)
-        kappa = horizontal_curvature(d1, d2).max(axis=1)
-        gamma = np.degrees(np.arctan2(d1[..., 2], np.hypot(d1[..., 0], d1[..., 1])))
-        climb, descent = gamma.max(axis=1), -gamma.min(axis=1)
+        box = (t.x_min_m, t.x_max_m, t.y_min_m, t.y_max_m)
+        max_alt, outside, kappa, climb, descent = kernels.dense_metrics(dense, d1, d2, *box).T
+        max_alt = np.maximum(line[..., 2].max(axis=1), max_alt)
+        climb, descent = np.degrees(climb), np.degrees(descent)
         L = self.length_scale_m
         cols = [(c.clearance_margin_m - clearance) / L,
                 (c.min_segment_angle_deg - angle) / (180.0 - c.min_segment_angle_deg),

@@ -22,6 +22,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import BSpline
 
+from planner.kernels import basis_apply
+
 
 def knot_vector(n_ctrl: int, order: int) -> np.ndarray:
     """Eq. (9): ``n_ctrl + order`` knots, ``order``-fold at both ends."""
@@ -93,10 +95,8 @@ def turn_angles_deg(points: np.ndarray) -> np.ndarray:
 
 
 def _apply(basis: np.ndarray, P: np.ndarray) -> np.ndarray:
-    """``basis (s, c)`` times control points ``P (n, c, 3)`` -> ``(n, s, 3)`` as one GEMM."""
-    n, c, _ = P.shape
-    out = basis @ P.transpose(1, 0, 2).reshape(c, 3 * n)
-    return np.ascontiguousarray(out.reshape(-1, n, 3).transpose(1, 0, 2))
+    """``basis (s, c)`` times control points ``P (n, c, 3)`` -> ``(n, s, 3)``."""
+    return basis_apply(basis, np.ascontiguousarray(P))
 
 
 def dense_sample_count(terrain, start_m, goal_m) -> int:

@@ -38,14 +38,16 @@ def test_risk_equals_a_plain_double_loop():
         assert ev.evaluate(X[p : p + 1]).F[0, 1] == pytest.approx(ref, rel=1e-12)
 
 
-def test_inverse_square_sums_handles_every_remainder():
+def test_inverse_square_sums_handles_every_row_remainder():
     rng = np.random.default_rng(0)
     pts = rng.uniform(-50, 50, (7, 3))
-    for m in range(1, 10):
-        nodes = rng.uniform(-100, 100, (m, 3))
-        q, r = kernels.split_nodes(nodes)
+    for ny in range(1, 10):
+        x, y = np.sort(rng.uniform(-100, 100, 3)), np.sort(rng.uniform(-100, 100, ny))
+        z = rng.uniform(-100, 100, (ny, 3))
+        xx, yy = np.meshgrid(x, y)
+        nodes = np.column_stack([xx.ravel(), yy.ravel(), z.ravel()])
         ref = (1.0 / ((pts[:, None] - nodes[None]) ** 2).sum(-1)).sum(1)
-        np.testing.assert_allclose(kernels.inverse_square_sums(pts, q, r, 1e-12), ref, rtol=1e-13)
+        np.testing.assert_allclose(kernels.inverse_square_sums(pts, x, y, z, 1e-12), ref, rtol=1e-13)
 
 
 def test_length_of_the_straight_path():
