@@ -220,7 +220,12 @@ def main(argv: list[str] | None = None) -> int:
         print(f"plan-then-fly: error: {exc}", file=sys.stderr)
         return 2
     args.out.mkdir(parents=True, exist_ok=True)
-    rows = run_all(scenarios, envelopes, options, args.out, args.workers)
+    try:
+        rows = run_all(scenarios, envelopes, options, args.out, args.workers)
+    except KeyboardInterrupt:
+        print("plan-then-fly: interrupted; finished scenario folders are complete, "
+              "summary.csv not updated", file=sys.stderr)
+        return 130
     note = "quick run (reduced budget). " if options.quick else ""
     note += "plan only (no flights). " if options.plan_only else ""
     summary = write_summary(rows, args.out, note + f"{len(rows)} scenario(s).")

@@ -89,6 +89,8 @@ def write_summary(rows: list[dict], out_dir: Path, note: str = "") -> pd.DataFra
     from flightcheck import html
 
     summary = pd.DataFrame(rows, columns=list(SUMMARY_COLUMNS))
+    for name in ("candidates", "planner_feasible", "flown_feasible"):  # counts stay integers
+        summary[name] = summary[name].astype("Int64")
     atomic_write_text(Path(out_dir) / "summary.csv",
                       summary.to_csv(index=False, float_format=FLOAT_FORMAT, lineterminator="\n"))
     atomic_write_text(Path(out_dir) / "index.html", html.index_page(summary, note))

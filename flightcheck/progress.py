@@ -26,7 +26,8 @@ class QueueProgress:
 class Bars:
     """The bars of one run, each on the line of its scenario."""
 
-    def __init__(self, names: list[str], stream=None):
+    def __init__(self, names: list[str], stream=None, enabled: bool | None = None):
+        self.enabled = enabled  # None: draw only when the stream is a terminal
         self.position = {n: i for i, n in enumerate(names)}
         self.width = max((len(n) for n in names), default=8)
         self.stream = stream if stream is not None else sys.stderr
@@ -39,7 +40,8 @@ class Bars:
                 current[1].close()
             unit = {"plan": "gen", "flights": "flight"}.get(stage, "step")
             bar = tqdm(total=total, desc=f"{name:<{self.width}} {stage:<12}", unit=unit,
-                       position=self.position.get(name, 0), leave=False, disable=None,
+                       position=self.position.get(name, 0), leave=False,
+                       disable=None if self.enabled is None else not self.enabled,
                        file=self.stream, dynamic_ncols=True)
             current = self.bars[name] = (stage, bar)
         bar = current[1]

@@ -139,3 +139,19 @@ def test_rewrite_replaces_the_whole_folder(tmp_path, plan_only_outcome):
     assert row["status"] == "ok" and row["flown_feasible"] is None
     assert "quick run (reduced budget)" in (tmp_path / "tiny" / "report.html").read_text()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["tiny"]
+
+
+def test_progress_bars_draw_one_line_per_scenario_and_stage():
+    import io
+
+    from flightcheck.progress import Bars
+
+    stream = io.StringIO()
+    bars = Bars(["p1", "jacksboro"], stream=stream, enabled=True)
+    for gen in range(1, 4):
+        bars.update("p1", "plan", gen, 3)
+    bars.update("p1", "flights", 1, 2)
+    bars.update("jacksboro", "plan", 1, 150)
+    bars.close()
+    text = stream.getvalue()
+    assert "p1        plan" in text and "3/3" in text and "1/2" in text and "1/150" in text
