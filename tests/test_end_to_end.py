@@ -87,6 +87,8 @@ def test_planner_feasible_candidates_keep_the_margin_on_their_samples(run):
         p = pd.read_csv(folder / "paths" / f"{row['label']}.csv")
         assert list(p.columns) == ["x_m", "y_m", "z_m"]
         assert np.allclose(p.iloc[0], s.path.start_m) and np.allclose(p.iloc[-1], s.path.goal_m)
+        seg = np.diff(p[["x_m", "y_m", "z_m"]].to_numpy(), axis=0)
+        assert row["f1_length_m"] == pytest.approx(np.linalg.norm(seg, axis=1).sum(), abs=1e-4)
         on_samples = (p["z_m"] - t.height_m(p["x_m"].to_numpy(), p["y_m"].to_numpy())).min()
         # the planner's minimum is exact along the whole curve, so never above the samples' minimum
         assert row["planned_min_clearance_m"] <= on_samples + 1e-3

@@ -104,3 +104,12 @@ def test_index_links_only_scenarios_with_a_report():
             dict(output.error_row("fine", ""), status="ok")]
     page = html.index_page(pd.DataFrame(rows, columns=list(output.SUMMARY_COLUMNS)))
     assert "href='fine/report.html'" in page and "broken/report.html" not in page
+
+
+def test_a_different_seed_gives_a_different_front(tmp_path):
+    for seed in ("7", "8"):
+        assert main([str(HERE / "tiny.toml"), "--out", str(tmp_path / seed), "--workers", "1",
+                     "--plan-only", "--seed", seed]) == 0
+    seven, eight = ((tmp_path / s / "tiny" / "front.csv").read_bytes() for s in ("7", "8"))
+    assert seven != eight
+    assert json.loads((tmp_path / "8" / "tiny" / "run.json").read_text())["seed"] == 8
