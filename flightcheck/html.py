@@ -85,8 +85,9 @@ def scenario_page(outcome, candidates: pd.DataFrame, meta: dict, folder: Path) -
     parts.append("<h2>Candidates</h2><p>Green: feasible as planned and as flown; yellow: feasible as "
                  "planned, not as flown; red: infeasible. Files: "
                  "<a href='candidates.csv'>candidates.csv</a>, <a href='front.csv'>front.csv</a>, "
-                 "<a href='paths/'>paths/</a>, <a href='flights/'>flights/</a>, "
-                 "<a href='run.json'>run.json</a>.</p>")
+                 "<a href='paths/'>paths/</a>, "
+                 + ("<a href='flights/'>flights/</a>, " if outcome.flights else "")
+                 + "<a href='run.json'>run.json</a>.</p>")
     parts.append(table_html(candidates, _candidate_class) if len(candidates) else "<p>No candidates.</p>")
     parts.append("<h2>Plots</h2>" + "".join(_image(folder, n) for n in meta["images"]))
     parts.append("<h2>Scenario settings (as run)</h2><pre>"

@@ -55,8 +55,10 @@ def pareto_plot(plan, path: Path) -> None:
     ax.plot(ls.F_end[:, 0], ls.F_end[:, 1], "^", color="tab:red", ms=7, label="local search")
     order = np.argsort(plan.F[:, 0])
     ax.plot(plan.F[order, 0], plan.F[order, 1], "k--", lw=1.2, label="final front")
-    for label, f in zip(plan.labels, plan.F):
-        ax.annotate(label, f, xytext=(6, 6), textcoords="offset points", fontsize=11, weight="bold")
+    for i, (label, f) in enumerate(zip(plan.labels, plan.F)):
+        # alternate sides so that neighbouring candidates' labels do not overlap
+        offset = (7, 5) if i % 2 == 0 else (-16, -14)
+        ax.annotate(label, f, xytext=offset, textcoords="offset points", fontsize=11, weight="bold")
     if not plan.success:
         ax.text(0.5, 0.5, "no feasible path\n" + plan.message, transform=ax.transAxes, ha="center",
                 va="center", wrap=True)
