@@ -107,7 +107,7 @@ def index_page(summary: pd.DataFrame, note: str = "") -> str:
     """index.html text: the summary table with each scenario linking to its report."""
     def link(row):
         name = _esc(row["scenario"])
-        return f"<a href='{name}/report.html'>{name}</a>" if row["status"] == "ok" else name
+        return f"<a href='{name}/report.html'>{name}</a>" if row["status"] != "error" else name
 
     rows = []
     for _, row in summary.iterrows():
