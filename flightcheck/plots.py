@@ -175,6 +175,21 @@ def profiles_plot(scenario, plan, tables: dict, path: Path) -> None:
     fig.savefig(path)
 
 
+def _robust_ylim(ax, maxima: np.ndarray) -> None:
+    """Keep a wild flight (a crash, a guidance blow-up) from flattening every other curve: when a
+    flight's largest |error| (``maxima``, one per flight) exceeds 20x the median flight's, clip the
+    axis to 1.2x the largest of the others, and say so on the plot."""
+    m = maxima[np.isfinite(maxima)]
+    if m.size < 2 or np.median(m) <= 0:
+        return
+    normal = m[m <= 20.0 * np.median(m)]
+    if normal.size < m.size:
+        lim = 1.2 * float(normal.max())
+        ax.set_ylim(-lim, lim)
+        ax.text(0.01, 0.03, f"axis clipped at +/-{lim:.0f} m (largest |error| {m.max():.0f} m)",
+                transform=ax.transAxes, va="bottom", fontsize=8, color="tab:red")
+
+
 def tracking_plot(scenario, plan, tables: dict, path: Path) -> None:
     """Cross-track and vertical tracking error of every flight against along-track distance."""
     fig = _figure(8.0, 6.0)
@@ -185,6 +200,8 @@ def tracking_plot(scenario, plan, tables: dict, path: Path) -> None:
         f = tables[label]
         ax1.plot(f["along_track_m"], f["xtrack_m"], color=_colour(i), lw=1, label=label)
         ax2.plot(f["along_track_m"], f["vertical_err_m"], color=_colour(i), lw=1, label=label)
+    for ax, col in ((ax1, "xtrack_m"), (ax2, "vertical_err_m")):
+        _robust_ylim(ax, np.array([t[col].abs().max() for t in tables.values()]))
     ax1.set_ylabel("cross-track error (m, + right)")
     ax2.set_ylabel("vertical error (m, flown - planned)")
     ax2.set_xlabel("along-track distance (m)")
@@ -192,7 +209,7 @@ def tracking_plot(scenario, plan, tables: dict, path: Path) -> None:
         ax.axhline(0.0, color="k", lw=0.6)
         ax.grid(alpha=0.3)
     if tables:
-        ax1.legend(fontsize=8, ncol=min(len(tables), 6))
+        ax1.legend(fontsize=8, ncol=min(len(tables), 6), loc="upper right")
     fig.suptitle(f"{scenario.name}: tracking errors in JSBSim")
     fig.savefig(path)
 
