@@ -54,6 +54,8 @@ def parse_args(argv) -> argparse.Namespace:
     args = p.parse_args(argv)
     if args.seed is not None and not 0 <= args.seed < 2**63:
         raise UsageError(f"--seed: must be a non-negative integer, got {args.seed}")
+    if args.out.exists() and not args.out.is_dir():
+        raise UsageError(f"--out: {args.out} exists and is not a folder")
     if args.workers < 1:
         raise UsageError(f"--workers: must be >= 1, got {args.workers}")
     return args
@@ -141,14 +143,12 @@ class _Run:
         kind, name, label = self.pending.pop(future)
         if name in self.rows:
             return  # the scenario already failed
-        try:
-            result = future.result()
+        try:  # the next stage's submission can fail too (e.g. a broken pool)
+            getattr(self, f"_after_{kind}")(name, label, future.result())
         except Exception as exc:  # noqa: BLE001 - one scenario's failure must not stop the rest
             self.rows[name] = error_row(name, f"{type(exc).__name__}: {exc}")
             self.bars.write(f"{name}: internal error\n{''.join(traceback.format_exception(exc))}",
                             err=True)
-            return
-        getattr(self, f"_after_{kind}")(name, label, result)
 
     def _after_plan(self, name, _, stage) -> None:
         self.plans[name], self.flights[name] = stage, {}

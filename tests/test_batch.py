@@ -39,9 +39,10 @@ def test_bad_scenario_file_is_one_line_exit_2_and_nothing_written(tmp_path, caps
     (["--seed", "-3"], "--seed"),
     (["--bogus"], "unrecognized arguments"),
     (["no/such/file.toml"], "no such file"),
+    (["--out", __file__], "not a folder"),
 ])
 def test_bad_arguments_exit_2(tmp_path, capsys, argv, words):
-    assert main(argv + ["--out", str(tmp_path / "r")]) == 2
+    assert main(["--out", str(tmp_path / "r")] + argv) == 2  # a later --out wins
     err = capsys.readouterr().err
     assert words in err and err.count("\n") == 1
     assert not (tmp_path / "r").exists()
