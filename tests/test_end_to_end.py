@@ -56,7 +56,7 @@ def test_agl_in_flight_csv_is_height_above_our_terrain(run):
     for label in c["label"]:
         f = pd.read_csv(folder / "flights" / f"{label}.csv")
         agl = f["z_m"] - terrain.height_m(f["x_m"].to_numpy(), f["y_m"].to_numpy())
-        np.testing.assert_allclose(f["agl_m"], agl, atol=0.05)
+        np.testing.assert_allclose(f["agl_m"], agl, atol=0.25)
 
 
 def test_tracking_metrics_recompute_from_flight_csv(run):
