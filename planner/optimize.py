@@ -14,6 +14,11 @@ mutation                  polynomial, eta=20, prob 0.9 / 1/n     non-uniform eq.
 duplicate elimination     on (re-mates up to 100 times)          off: every offspring is evaluated
 ========================  =====================================  ====================================
 
+``eliminate_duplicates=True`` is available (duplicates are then removed before evaluation, so the
+budget is unchanged). Its effect on the UAV problem is within the seed-to-seed noise: NSGA-II front
+hypervolume over seeds 0-3, 15,000 evaluations, medians on/off: paper-p1 0.93/0.95, paper-p2
+1.07/1.03 (the spread between seeds is 0.1-0.2), so the paper's choice is the default.
+
 SBX's per-variable probability (0.5) and child exchange (0.5) are pymoo's and match Deb's reference
 implementation. ``generations`` counts evaluated populations including the initial one (pymoo's
 ``n_gen``), so ``pop_size * generations`` is the evaluation budget (100 x 150 = 15,000).
@@ -51,6 +56,7 @@ class NSGA2Settings:
     eta_crossover: float = 10.0
     mutation_b: float = 1.0
     p_mutation: float | None = None  # None -> 1 / n_var
+    eliminate_duplicates: bool = False  # the paper's NSGA-II evaluates every offspring
 
     def __post_init__(self) -> None:
         if self.pop_size < 4 or self.pop_size % 2:
@@ -176,7 +182,7 @@ def make_nsga2(
         mutation=NonUniformMutation(
             settings.generations, settings.mutation_b, settings.mutation_probability(n_var)
         ),
-        eliminate_duplicates=False,
+        eliminate_duplicates=settings.eliminate_duplicates,
         repair=repair if repair is not None else ClipRepair(),
     )
     algorithm.tournament_type = "comp_by_rank_and_crowding"  # unused by our func_comp; for clarity

@@ -6,7 +6,9 @@ the non-dominated local-search ends, labelled A, B, C, ... by increasing f1 (len
 
 Local search: H = ``optimizer.local_search_h`` (default 200; the paper's 10,000 would cost at least
 10 x 10,000 = 100,000 evaluations, about 7 NSGA-II runs), ``LOCAL_SEARCH_BATCH`` perturbations per
-solution per round, and never more evaluations in total than NSGA-II used (step 1's budget): far from
+solution per round, eq. (4) at ``t/T_max = 0.99`` with b = 1 whatever the scenario's b (a step of
+about 1 % of each variable's range; with b = 3 the same progress would give steps of 1e-6), and
+never more evaluations in total than NSGA-II used (step 1's budget): far from
 a converged front every search keeps improving and H alone would not stop it.
 
 Randomness: ``SeedSequence(scenario.optimizer.seed).spawn(2)`` -> one generator for NSGA-II and one
@@ -142,7 +144,6 @@ def plan(scenario: Scenario, *, callback: ProgressCallback | None = None,
     f_min = F_front.min(axis=0) if len(F_front) else np.zeros(2)
     f_max = F_front.max(axis=0) if len(F_front) else np.ones(2)
     ls_settings = LocalSearchSettings(h_max=max(scenario.local_search_h, 1), batch=LOCAL_SEARCH_BATCH,
-                                      b=scenario.optimizer.mutation_b,
                                       p_mutation=scenario.optimizer.p_mutation,
                                       max_evaluations=ga.n_evaluations if scenario.local_search_h > 0 else 0)
     ls = local_search(rec, enc.xl, enc.xu, ga.X[clustered], ga.F[clustered], ga.G[clustered],

@@ -95,6 +95,17 @@ def test_same_seed_identical_different_seed_different():
     assert a.n_evaluations == 200 and a.n_generations == 10
 
 
+def test_duplicate_elimination_option():
+    # two variables and p_m = 1/2: without elimination clones of front members pile up
+    tp = PROBLEMS["BNH"]
+    problem = ArrayProblem(tp.evaluate, tp.xl, tp.xu, 2, tp.n_con)
+    for flag in (True, False):
+        res = run_nsga2(problem, NSGA2Settings(pop_size=40, generations=40, eliminate_duplicates=flag),
+                        np.random.default_rng(0))
+        n_unique = len(np.unique(res.X, axis=0))
+        assert (n_unique == 40) if flag else (n_unique < 40)
+
+
 def test_callback_progress_and_early_stop():
     calls = []
 
@@ -141,10 +152,10 @@ def test_settings_and_problem_validation():
 
 
 # Measured medians over seeds 0-4 (pop 100, 150 generations = 15,000 evaluations, paper operators,
-# b = 1): ZDT1 0.9919, ZDT2 0.9874, ZDT3 0.9965, TNK 0.9740, BNH 0.9941, OSY 0.9704.
-# TNK misses the 0.98 with b = 1: late in the run eq. (4) still makes steps of ~10 % of the
-# range (mean 1 - 1/(1 + e), e = 1 - t/T), which is coarse on TNK's thin constraint-bounded front.
-# With b = 3 the steps shrink faster and TNK reaches 0.987; that case is tested separately.
+# b = 1, no duplicate elimination): ZDT1 0.9919, ZDT2 0.9874, ZDT3 0.9965, TNK 0.9740, BNH 0.9941,
+# OSY 0.9704. TNK misses the 0.98 with b = 1: late in the run eq. (4) still makes steps of
+# ~10 % of the range (mean 1 - 1/(1 + e), e = 1 - t/T at t/T = 0.9), coarse on TNK's thin
+# constraint-bounded front. With b = 3 the steps shrink faster and TNK reaches 0.987 (tested too).
 HV_CASES = [
     ("ZDT1", 1.0, 0.99), ("ZDT2", 1.0, 0.985), ("ZDT3", 1.0, 0.995), ("TNK", 1.0, 0.97),
     ("BNH", 1.0, 0.993), ("OSY", 1.0, 0.96), ("TNK", 3.0, 0.985),
