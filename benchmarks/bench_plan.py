@@ -3,6 +3,7 @@
     python benchmarks/bench_plan.py                     # every built-in scenario
     python benchmarks/bench_plan.py paper-p1 jacksboro  # some of them
     python benchmarks/bench_plan.py --stock-seeded      # stock NSGA2 also gets our feasible seeds
+    python benchmarks/bench_plan.py --seeds 3           # scenario seed, +1, +2; medians at the end
 
 Per scenario: wall time of each step (NSGA-II, clustering, local search), evaluations, feasible count
 of the final population, hypervolume of the NSGA-II front, of the clustered subset, of the hybrid
@@ -59,8 +60,9 @@ def hypervolumes(fronts: dict[str, np.ndarray]) -> dict[str, float]:
     return {k: float(hv((F - lo) / span)) if len(F) else 0.0 for k, F in fronts.items()}
 
 
-def bench(name: str, stock_seeded: bool) -> dict:
+def bench(name: str, stock_seeded: bool, seed_offset: int = 0) -> dict:
     scenario = load_scenario(SCENARIOS / f"{name}.toml")
+    scenario = scenario.with_optimizer(seed=scenario.seed + seed_offset)
     evaluator = Evaluator.from_scenario(scenario)
     evaluator(evaluator.encoding.straight_line_seed(0.0)[None])  # numba compile / cache load
     r = plan(scenario, evaluator=evaluator)
@@ -70,7 +72,7 @@ def bench(name: str, stock_seeded: bool) -> dict:
     hv = hypervolumes({"nsga2": ga, "clustered": r.local.F_start, "hybrid": r.F,
                        "union": union[non_dominated(union)], "stock": stock})
     return dict(
-        name=name, nsga2_s=r.wall_time_nsga2_s, cluster_s=r.wall_time_clustering_s,
+        name=name, seed=scenario.seed, nsga2_s=r.wall_time_nsga2_s, cluster_s=r.wall_time_clustering_s,
         ls_s=r.wall_time_local_search_s, total_s=r.wall_time_total_s, ev_ga=r.n_evaluations_nsga2,
         ev_ls=r.n_evaluations_local_search,
         feasible=int(np.sum(r.nsga2.cv <= 0)), n_front=len(ga), n_cand=len(r.F), stock_s=stock_s,
@@ -82,21 +84,37 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("scenarios", nargs="*")
     parser.add_argument("--stock-seeded", action="store_true")
+    parser.add_argument("--seeds", type=int, default=1, help="seeds per scenario (default 1)")
     args = parser.parse_args()
     names = args.scenarios or sorted(p.stem for p in SCENARIOS.glob("*.toml"))
-    head = (f"{'scenario':10} {'NSGA-II s':>9} {'clust s':>7} {'LS s':>6} {'total s':>7} "
+    head = (f"{'scenario':10} {'seed':>4} {'NSGA-II s':>9} {'clust s':>7} {'LS s':>6} {'total s':>7} "
             f"{'evals GA+LS':>12} {'feas':>4} {'front':>5} {'cand':>4} | {'HV GA':>6} {'HV clu':>6} "
             f"{'HV hyb':>6} {'HV uni':>6} {'HV stk':>6} | {'hyb/stk':>7} {'uni/stk':>7} {'GA/stk':>6}"
             f" {'stock s':>7}")
     print(head)
+    summary = []
     for name in names:
-        b = bench(name, args.stock_seeded)
-        ratio = (lambda k: b[k] / b["hv_stock"] if b["hv_stock"] > 0 else float("inf"))
-        print(f"{b['name']:10} {b['nsga2_s']:9.2f} {b['cluster_s']:7.3f} {b['ls_s']:6.2f} "
-              f"{b['total_s']:7.2f} {b['ev_ga']:>6}+{b['ev_ls']:<5} {b['feasible']:4} {b['n_front']:5} "
-              f"{b['n_cand']:4} | {b['hv_nsga2']:6.3f} {b['hv_clustered']:6.3f} {b['hv_hybrid']:6.3f} "
-              f"{b['hv_union']:6.3f} {b['hv_stock']:6.3f} | {ratio('hv_hybrid'):7.3f} "
-              f"{ratio('hv_union'):7.3f} {ratio('hv_nsga2'):6.3f} {b['stock_s']:7.2f}", flush=True)
+        rows = []
+        for k in range(args.seeds):
+            b = bench(name, args.stock_seeded, k)
+            rows.append(b)
+            print(_row(b), flush=True)
+        summary.append((name, {key: float(np.median([r[key] for r in rows]))
+                               for key in ("total_s", "hyb_ratio", "uni_ratio", "ga_ratio")}))
+    if args.seeds > 1:
+        print("medians over seeds: " + "; ".join(
+            f"{n} total {m['total_s']:.2f} s, hyb/stk {m['hyb_ratio']:.3f}, uni/stk "
+            f"{m['uni_ratio']:.3f}, GA/stk {m['ga_ratio']:.3f}" for n, m in summary))
+
+
+def _row(b: dict) -> str:
+    for key, hv in (("hyb_ratio", "hv_hybrid"), ("uni_ratio", "hv_union"), ("ga_ratio", "hv_nsga2")):
+        b[key] = b[hv] / b["hv_stock"] if b["hv_stock"] > 0 else float("inf")
+    return (f"{b['name']:10} {b['seed']:4} {b['nsga2_s']:9.2f} {b['cluster_s']:7.3f} {b['ls_s']:6.2f} "
+            f"{b['total_s']:7.2f} {b['ev_ga']:>6}+{b['ev_ls']:<5} {b['feasible']:4} {b['n_front']:5} "
+            f"{b['n_cand']:4} | {b['hv_nsga2']:6.3f} {b['hv_clustered']:6.3f} {b['hv_hybrid']:6.3f} "
+            f"{b['hv_union']:6.3f} {b['hv_stock']:6.3f} | {b['hyb_ratio']:7.3f} {b['uni_ratio']:7.3f} "
+            f"{b['ga_ratio']:6.3f} {b['stock_s']:7.2f}")
 
 
 if __name__ == "__main__":

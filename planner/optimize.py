@@ -35,6 +35,7 @@ from pymoo.algorithms.moo.nsga2 import NSGA2
 from pymoo.core.population import Population
 from pymoo.core.problem import Problem
 from pymoo.core.repair import Repair
+from pymoo.core.termination import NoTermination
 from pymoo.operators.crossover.sbx import SBX
 from pymoo.operators.sampling.rnd import FloatRandomSampling
 from pymoo.operators.selection.tournament import TournamentSelection
@@ -167,6 +168,14 @@ def feasible_front(F: np.ndarray, G: np.ndarray) -> np.ndarray:
     return np.sort(feasible[first])
 
 
+class _PaperNSGA2(NSGA2):
+    """pymoo's NSGA2 without per-generation bookkeeping we never read (``opt``), which costs about
+    as much as the survival step on a fast evaluator; run_nsga2 reads the population directly."""
+
+    def _set_optimum(self, **kwargs):
+        self.opt = None
+
+
 def make_nsga2(
     settings: NSGA2Settings,
     n_var: int,
@@ -174,7 +183,7 @@ def make_nsga2(
     seeds: np.ndarray | None = None,
 ) -> NSGA2:
     """The pymoo NSGA2 object with the paper's operators (see the module table)."""
-    algorithm = NSGA2(
+    algorithm = _PaperNSGA2(
         pop_size=settings.pop_size,
         sampling=_SeededSampling(seeds),
         selection=TournamentSelection(func_comp=pymoo_tournament),
@@ -209,7 +218,9 @@ def run_nsga2(
     if seeds is not None:
         seeds = np.clip(np.atleast_2d(np.asarray(seeds, float)), problem.xl, problem.xu)
     algorithm = make_nsga2(settings, problem.n_var, repair, seeds)
-    algorithm.setup(pproblem, verbose=False, progress=False)
+    # run_nsga2 counts generations itself; pymoo's default multi-objective termination would
+    # compute convergence statistics every generation only to be ignored.
+    algorithm.setup(pproblem, termination=NoTermination(), verbose=False, progress=False)
     algorithm.random_state = rng  # pymoo draws every random number from this generator
     stopped = False
     for generation in range(1, settings.generations + 1):
