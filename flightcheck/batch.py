@@ -23,7 +23,8 @@ from pathlib import Path
 from flightcheck.errors import FlightCheckError
 from flightcheck.output import error_row, write_scenario, write_summary
 from flightcheck.pipeline import (
-    RunOptions, ScenarioOutcome, envelope, flight_config, fly_stage, plan_stage, prepare,
+    QUICK_OPTIMIZER, RunOptions, ScenarioOutcome, envelope, flight_config, fly_stage, plan_stage,
+    prepare,
 )
 from flightcheck.progress import Bars, QueueProgress
 from planner.scenario import ScenarioError, load_scenario
@@ -40,6 +41,14 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(message)
 
 
+def _cores() -> int:
+    """Cores this process may use (the affinity mask, which containers and batch systems set)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on every platform
+        return os.cpu_count() or 1
+
+
 def parse_args(argv) -> argparse.Namespace:
     p = _Parser(prog="plan-then-fly", description="Plan every scenario (NSGA-II over B-splines), "
                 "fly every candidate in JSBSim, write CSV/PNG/HTML reports.")
@@ -47,9 +56,10 @@ def parse_args(argv) -> argparse.Namespace:
                    help=f"scenario .toml files or folders of them (default: {BUILTIN_SCENARIOS})")
     p.add_argument("--out", type=Path, default=Path("reports"), help="output folder (default: reports)")
     p.add_argument("--seed", type=int, default=None, help="override every scenario's optimizer seed")
-    p.add_argument("--workers", type=int, default=os.cpu_count() or 1,
+    p.add_argument("--workers", type=int, default=_cores(),
                    help="processes for planning and flights (default: number of cores)")
-    p.add_argument("--quick", action="store_true", help="reduced budget for smoke runs")
+    p.add_argument("--quick", action="store_true", help="reduced budget for smoke runs ("
+                   + ", ".join(f"{k} {v}" for k, v in QUICK_OPTIMIZER.items()) + ")")
     p.add_argument("--plan-only", action="store_true", help="plan, do not fly")
     args = p.parse_args(argv)
     if args.seed is not None and not 0 <= args.seed < 2**63:
