@@ -89,21 +89,47 @@ class ScenarioOutcome:
         return float(sum(f.wall_time_s for f in self.flights))
 
 
+class _MeteredEvaluator(Evaluator):
+    """The scenario's evaluator, also counting the rows it evaluates once NSGA-II has finished,
+    i.e. the local search's, so that its progress bar moves (plan() reports NSGA-II generations
+    only).  ``report(rows)`` is called after each batch."""
+
+    def __init__(self, scenario: Scenario, report: Callable[[int], None] | None):
+        super().__init__(scenario)
+        self.report, self.local, self.rows = report, False, 0
+
+    def __call__(self, X: np.ndarray):
+        out = super().__call__(X)
+        if self.local and self.report is not None:
+            self.rows += len(X)
+            self.report(self.rows)
+        return out
+
+
 def plan_stage(scenario: Scenario, progress: Progress | None = None) -> PlanStage:
-    """Run the planner; ``progress`` hears every NSGA-II generation and the local-search start."""
+    """Run the planner; ``progress`` hears every NSGA-II generation and every local-search batch
+    (against its budget: at most as many evaluations as NSGA-II used)."""
     t0 = time.perf_counter()
+    name, o = scenario.name, scenario.optimizer
+    budget = o.pop_size * o.generations if o.local_search_h > 0 else 0
+
+    def local(rows: int) -> None:
+        progress(name, "local search", min(rows, budget), budget)
+
+    evaluator = _MeteredEvaluator(scenario, local if progress is not None else None)
 
     def callback(generation, n_generations, n_evaluations, n_feasible):
         if progress is not None:
-            progress(scenario.name, "plan", generation, n_generations)
-            if generation == n_generations:
-                progress(scenario.name, "local search", 0, 1)
+            progress(name, "plan", generation, n_generations)
+        if generation == n_generations:
+            evaluator.local = True
+            if progress is not None:
+                local(0)
 
-    evaluator = Evaluator.from_scenario(scenario)
     result = plan(scenario, callback=callback, evaluator=evaluator)
     planned = evaluator.evaluate(result.X) if len(result.X) else _empty_evaluation(evaluator)
     if progress is not None:
-        progress(scenario.name, "local search", 1, 1)
+        local(budget)
     return PlanStage(scenario, result, planned, time.perf_counter() - t0)
 
 

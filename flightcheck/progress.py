@@ -38,7 +38,7 @@ class Bars:
         if current is None or current[0] != stage:
             if current is not None:
                 current[1].close()
-            unit = {"plan": "gen", "flights": "flight"}.get(stage, "step")
+            unit = {"plan": "gen", "local search": "eval", "flights": "flight"}.get(stage, "step")
             bar = tqdm(total=total, desc=f"{name:<{self.width}} {stage:<12}", unit=unit,
                        position=self.position.get(name, 0), leave=False,
                        disable=None if self.enabled is None else not self.enabled,
