@@ -156,3 +156,16 @@ def test_progress_bars_draw_one_line_per_scenario_and_stage():
     bars.close()
     text = stream.getvalue()
     assert "p1        plan" in text and "3/3" in text and "1/2" in text and "1/150" in text
+
+
+def test_plan_stage_reports_every_generation_and_local_search_batches():
+    messages = []
+    s = load_scenario(TINY)
+    stage = plan_stage(s, lambda *m: messages.append(m))
+    gens = [m[2] for m in messages if m[1] == "plan"]
+    assert gens == list(range(1, s.optimizer.generations + 1))
+    local = [m for m in messages if m[1] == "local search"]
+    budget = s.optimizer.pop_size * s.optimizer.generations
+    assert local[0][2:] == (0, budget) and local[-1][2:] == (budget, budget)
+    done = [m[2] for m in local[1:-1]]
+    assert done == sorted(done) and done[-1] == stage.plan.n_evaluations_local_search
