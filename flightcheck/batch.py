@@ -108,6 +108,15 @@ def load_all(files: list[Path], options: RunOptions) -> tuple[list, dict]:
     return scenarios, envelopes
 
 
+def _worker_init(numba_threads: int) -> None:
+    """Pool worker start-up: share the cores between the workers instead of every worker's
+    numba kernels starting one thread per core (results do not depend on the thread count:
+    each parallel task computes one whole path)."""
+    import numba
+
+    numba.set_num_threads(numba_threads)
+
+
 class _Inline:
     """An executor that runs each job at once in this process (``--workers 1``)."""
 
@@ -200,7 +209,10 @@ def run_all(scenarios: list, envelopes: dict, options: RunOptions, out_dir: Path
         spawn = multiprocessing.get_context("spawn")
         manager = spawn.Manager()
         queue = manager.Queue()
-        pool, progress = ProcessPoolExecutor(workers, mp_context=spawn), QueueProgress(queue)
+        threads = max(1, _cores() // workers)
+        pool = ProcessPoolExecutor(workers, mp_context=spawn, initializer=_worker_init,
+                                   initargs=(threads,))
+        progress = QueueProgress(queue)
     else:
         pool, progress = _Inline(), bars.update
     run = _Run(pool, progress, bars, envelopes, options, out_dir)
