@@ -120,6 +120,8 @@ class LocalSearchResult:
 
     ``X_start``/``X_end (k, n_var)``, ``F_* (k, 2)``, ``G_* (k, n_con)``, ``weights (k, 2)``,
     ``composite_start``/``composite_end (k,)``, ``n_accepted (k,)`` accepted moves,
+    ``n_misses (k,)`` consecutive non-improvements at the end (``>= h_max``: stopped by H, else by
+    the evaluation cap),
     ``front`` indices into the ends that are non-dominated among the ends (sorted by f1).
     """
 
@@ -133,6 +135,7 @@ class LocalSearchResult:
     composite_start: np.ndarray
     composite_end: np.ndarray
     n_accepted: np.ndarray
+    n_misses: np.ndarray
     front: np.ndarray
     n_evaluations: int
     wall_time_s: float
@@ -208,7 +211,7 @@ def local_search(
     return LocalSearchResult(
         X_start=X0, F_start=F0, G_start=G0, X_end=Xc, F_end=Fc, G_end=Gc, weights=w,
         composite_start=composite(F0, w, f_min, f_max), composite_end=cur, n_accepted=accepted,
-        front=front, n_evaluations=n_eval, wall_time_s=time.perf_counter() - start,
+        n_misses=misses, front=front, n_evaluations=n_eval, wall_time_s=time.perf_counter() - start,
     )
 
 

@@ -81,6 +81,7 @@ def test_local_search_stops_after_h_misses_exactly():
                        np.array([1.0, 1.0]), LocalSearchSettings(h_max=25, batch=10),
                        np.random.default_rng(1))
     assert res.n_evaluations == 3 * 25 and res.n_accepted.tolist() == [0, 0, 0]
+    assert res.n_misses.tolist() == [25, 25, 25]
     capped = local_search(zdt1, np.zeros(30), np.ones(30), X, F, G, np.array([0.0, 0.0]),
                           np.array([1.0, 1.0]), LocalSearchSettings(h_max=25, max_evaluations=40),
                           np.random.default_rng(1))
