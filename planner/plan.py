@@ -6,10 +6,13 @@ the non-dominated local-search ends, labelled A, B, C, ... by increasing f1 (len
 
 Local search: H = ``optimizer.local_search_h`` (default 200; the paper's 10,000 would cost at least
 10 x 10,000 = 100,000 evaluations, about 7 NSGA-II runs), ``LOCAL_SEARCH_BATCH`` perturbations per
-solution per round, eq. (4) at ``t/T_max = 0.99`` with b = 1 whatever the scenario's b (a step of
-about 1 % of each variable's range; with b = 3 the same progress would give steps of 1e-6), and
+solution per round, eq. (4) at ``t/T_max = 0.97`` with b = 1 whatever the scenario's b (a mean step
+of 2.9 % of each variable's range; with b = 3 the same progress would give steps of 3e-5), and
 never more evaluations in total than NSGA-II used (step 1's budget): far from
-a converged front every search keeps improving and H alone would not stop it.
+a converged front every search keeps improving and H alone would not stop it. Measured on paper-p1
+and paper-p4 (two seeds each, 15,000-evaluation cap): with steps of 2.9 % (t/T = 0.97) the mean
+composite gain was 5-17 % larger than with 1 % steps (0.99) and 3-10 of the 10 searches ended by
+H = 200 before the cap, against 1-4.
 
 Randomness: ``SeedSequence(scenario.optimizer.seed).spawn(2)`` -> one generator for NSGA-II and one
 for the local search, so the same scenario and seed give identical results.

@@ -93,15 +93,19 @@ def composite(F: np.ndarray, w: np.ndarray, f_min: np.ndarray, f_max: np.ndarray
 @dataclass(frozen=True)
 class LocalSearchSettings:
     """``h_max`` is the paper's H (10,000 there); ``batch`` perturbations per solution per round;
-    ``progress`` is the ``t/T_max`` at which eq. (4) is applied (0.99: mean step 1 % of the range);
-    ``max_evaluations`` caps the total work (None: no cap)."""
+    ``progress`` is the ``t/T_max`` at which eq. (4) is applied (0.97: mean step
+    e / (1 + e) = 2.9 % of the range, e = 1 - 0.97);
+    ``max_evaluations`` caps the total work (None: no cap). ``accept="first"`` takes the first
+    improving perturbation of a batch (the paper's sequential procedure, see the module doc);
+    ``"best"`` takes the best one (steepest descent over the batch)."""
 
     h_max: int = 10_000
     batch: int = 10
-    progress: float = 0.99
+    progress: float = 0.97
     b: float = 1.0
     p_mutation: float | None = None
     max_evaluations: int | None = None
+    accept: str = "first"
 
     def __post_init__(self) -> None:
         if self.h_max < 1:
@@ -110,6 +114,8 @@ class LocalSearchSettings:
             raise ValueError(f"batch must be >= 1, got {self.batch}")
         if not 0.0 <= self.progress < 1.0:
             raise ValueError(f"progress must be in [0, 1), got {self.progress}")
+        if self.accept not in ("first", "best"):
+            raise ValueError(f"accept must be 'first' or 'best', got {self.accept!r}")
         if self.max_evaluations is not None and self.max_evaluations < 0:
             raise ValueError(f"max_evaluations must be >= 0 or None, got {self.max_evaluations}")
 
@@ -194,12 +200,9 @@ def local_search(
         Ft, Gt = evaluate(trial)
         Ft, Gt = np.asarray(Ft, float), np.asarray(Gt, float).reshape(len(trial), -1)
         n_eval += len(trial)
-        good = _feasible(Gt) & (composite(Ft, w[owner], f_min, f_max) < cur[owner])
-        # first improving perturbation per owner, in draw order
-        pos = np.where(good, slot, np.iinfo(np.int64).max)
-        best = np.full(k, np.iinfo(np.int64).max)
-        np.minimum.at(best, owner, pos)
-        take = np.flatnonzero(good & (slot == best[owner]))
+        ct = composite(Ft, w[owner], f_min, f_max)
+        good = _feasible(Gt) & (ct < cur[owner])
+        take = _chosen(good, slot if settings.accept == "first" else ct, owner, k)
         winners = owner[take]
         Xc[winners], Fc[winners], Gc[winners] = trial[take], Ft[take], Gt[take]
         cur[winners] = composite(Fc[winners], w[winners], f_min, f_max)
@@ -213,6 +216,16 @@ def local_search(
         composite_start=composite(F0, w, f_min, f_max), composite_end=cur, n_accepted=accepted,
         n_misses=misses, front=front, n_evaluations=n_eval, wall_time_s=time.perf_counter() - start,
     )
+
+
+def _chosen(good: np.ndarray, key: np.ndarray, owner: np.ndarray, k: int) -> np.ndarray:
+    """Row per owner with the smallest ``key`` among its ``good`` rows (ties: the earliest)."""
+    pos = np.where(good, key, np.inf)
+    best = np.full(k, np.inf)
+    np.minimum.at(best, owner, pos)
+    hit = np.flatnonzero(good & (pos == best[owner]))
+    _, first = np.unique(owner[hit], return_index=True)
+    return hit[first]
 
 
 def _trim_to_budget(count: np.ndarray, left: float) -> np.ndarray:
