@@ -21,9 +21,10 @@ Feasible seeds (``optimizer.feasible_seeds``, default true and used by every bui
 the initial population's first members are the straight start->goal line (through any via points)
 with its free control points lifted by 0, 1/8, ..., 8/8 of the height between the lower end point
 and the ceiling. The paper starts from a purely random population; in our boxes (x, y over the map,
-z from the lowest terrain to the ceiling) random B-splines almost never satisfy the clearance and
-turn-angle constraints together, so without seeds NSGA-II spends many generations on feasibility
-alone. Several lifts of the ladder are feasible on each built-in scenario.
+z from the lowest terrain to the ceiling) random B-splines rarely satisfy clearance and turn angle
+together: 0-2 of 1,000 random vectors are feasible on the built-in scenarios, and unseeded NSGA-II
+finds its first feasible path in generation 1-14 (paper-p4: 14 of 150). With seeds the search works
+on trade-offs from generation 1. Several lifts of the ladder are feasible on each built-in scenario.
 """
 
 from __future__ import annotations
