@@ -174,3 +174,18 @@ def test_hypervolume_against_analytic_front(name, b, threshold):
         assert res.n_evaluations == 15_000
         ratios.append(hypervolume_ratio(res.F[res.front], front))
     assert np.median(ratios) >= threshold, ratios
+
+
+def test_pymoo_tournament_on_a_population():
+    # the wrapper pymoo calls: CV from the population, rank/crowding unset (None) when infeasible
+    from pymoo.core.population import Population
+    from planner.operators import pymoo_tournament
+
+    pop = Population.new("X", np.zeros((3, 1)))
+    pop.set("CV", np.array([[0.0], [0.2], [0.0]]))
+    pop[0].set("rank", 1)
+    pop[0].set("crowding", 5.0)
+    pop[2].set("rank", 0)
+    pop[2].set("crowding", 0.1)
+    S = pymoo_tournament(pop, np.array([[0, 1], [1, 2], [0, 2]]), random_state=np.random.default_rng(0))
+    assert S.shape == (3, 1) and S[:, 0].tolist() == [0, 2, 2]

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from pymoo.indicators.hv import HV
 
+from planner.objectives import Evaluator
 from planner.plan import PlanResult, candidate_labels, plan
 from planner.scenario import load_scenario
 from planner.selection import non_dominated
@@ -99,3 +100,14 @@ def test_infeasible_scenario_reports_why(small_p1):
 def test_candidate_labels():
     assert candidate_labels(3) == ("A", "B", "C")
     assert candidate_labels(28)[25:] == ("Z", "A2", "B2")
+
+
+def test_type_ii_candidates_pass_through_the_via_point():
+    sc = load_scenario(SCENARIOS / "paper-p3.toml").with_optimizer(
+        pop_size=20, generations=10, local_search_h=10)
+    r = plan(sc)
+    assert r.success and len(r.labels) >= 1
+    enc = Evaluator.from_scenario(sc).encoding
+    # the curve at the via point's parameter, from the candidates' own control points
+    at_via = np.einsum("vc,ncd->nvd", enc.b_via, r.control_points)
+    np.testing.assert_allclose(at_via, np.broadcast_to(enc.via_m, at_via.shape), atol=1e-6)
