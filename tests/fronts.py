@@ -121,7 +121,7 @@ def bnh_front():
 
 
 def osy_front():
-    # Deb (2001), Table 22: x4 = x6 = 0 everywhere and five pieces
+    # Deb (2001), OSY: x4 = x6 = 0 everywhere and five pieces
     #   AB: x1=5, x2=1, x3 in [1,5], x5=5        BC: x1=5, x2=1, x3 in [1,5], x5=1
     #   CD: x1 in [4.056,5], x2=(x1-2)/3, x3=1, x5=1
     #   DE: x1=0, x2=2, x3 in [1,3.732], x5=1    EF: x1 in [0,1], x2=2-x1, x3=1, x5=1

@@ -174,6 +174,8 @@ def test_hypervolume_against_analytic_front(name, b, threshold):
         assert res.n_evaluations == 15_000
         ratios.append(hypervolume_ratio(res.F[res.front], front))
     assert np.median(ratios) >= threshold, ratios
+    # a wrong (too weak) analytic front would be beaten: ratios above 1
+    assert max(ratios) <= 1.0 + 1e-6, ratios
 
 
 def test_pymoo_tournament_on_a_population():
