@@ -135,10 +135,16 @@ class PathSpec:
 
 @dataclass(frozen=True)
 class ConstraintSpec:
-    """Feasibility limits.  The flight-envelope limits are off at 0."""
+    """Feasibility limits.  The flight-envelope limits are off at 0.
+
+    ``tracking_allowance_m``: the planner keeps its paths this much above terrain + margin and
+    below the ceiling, so that a flight tracking the plan within it still meets the limits
+    themselves (the flight check judges against the limits, with no tolerance).
+    """
 
     ceiling_m: float
     clearance_margin_m: float = 30.0
+    tracking_allowance_m: float = 5.0
     min_segment_angle_deg: float = 150.0
     min_turn_radius_m: float = 0.0
     max_climb_angle_deg: float = 0.0
@@ -146,11 +152,22 @@ class ConstraintSpec:
 
     def __post_init__(self):
         _require(self.clearance_margin_m >= 0, "constraints.clearance_margin_m", "must be >= 0")
+        _require(self.tracking_allowance_m >= 0, "constraints.tracking_allowance_m", "must be >= 0")
         _require(0 < self.min_segment_angle_deg < 180, "constraints.min_segment_angle_deg",
                  "must be in (0, 180) degrees")
         _require(self.min_turn_radius_m >= 0, "constraints.min_turn_radius_m", "must be >= 0 (0 = off)")
         for name in ("max_climb_angle_deg", "max_descent_angle_deg"):
             _require(0 <= getattr(self, name) < 90, f"constraints.{name}", "must be in [0, 90) (0 = off)")
+
+    @property
+    def planned_clearance_m(self) -> float:
+        """The clearance the planner demands: margin plus tracking allowance."""
+        return self.clearance_margin_m + self.tracking_allowance_m
+
+    @property
+    def planned_ceiling_m(self) -> float:
+        """The highest altitude the planner allows: ceiling minus tracking allowance."""
+        return self.ceiling_m - self.tracking_allowance_m
 
     @property
     def envelope_on(self) -> bool:
@@ -168,7 +185,7 @@ class AircraftSpec:
     def __post_init__(self):
         _require(bool(self.name), "aircraft.name", "must not be empty")
         _require(self.cruise_speed_mps > 0, "aircraft.cruise_speed_mps", "must be > 0")
-        _require(0 < self.bank_limit_deg < 80, "aircraft.bank_limit_deg", "must be in (0, 80) degrees")
+        _require(5 <= self.bank_limit_deg <= 75, "aircraft.bank_limit_deg", "must be in [5, 75] degrees")
 
 
 @dataclass(frozen=True)

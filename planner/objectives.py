@@ -5,11 +5,12 @@ f2 = eq. (2): r_safe^2 * sum over every curve sample i and every terrain node j 
 
 Constraints (feasible where ``G <= 0``), each scaled to be dimensionless and comparable:
 
-* ``clearance``   (margin - min height above terrain) / L, with the minimum taken *exactly*
+* ``clearance``   (margin + allowance - min height above terrain) / L, with the minimum taken *exactly*
   along a dense polyline of the curve against the bilinear terrain (every grid-line crossing
   is examined, so no ridge between samples is missed); L = max(margin, 1 m).
 * ``turn_angle``  (min allowed - min angle between successive segments) / (180 - min allowed).
-* ``ceiling``     (max altitude - ceiling) / L.
+* ``ceiling``     (max altitude - (ceiling - allowance)) / L.  The tracking allowance keeps
+  planned paths inside the limits by what the autopilot may deviate when flying them.
 * ``extent``      largest horizontal distance outside the terrain / L (Type II control points
   are solved, not bounded, so the curve could leave the map).
 * optional envelope: ``turn_radius`` (R_min * max ground-track curvature - 1),
@@ -101,9 +102,9 @@ class Evaluator:
         max_alt = np.maximum(line[..., 2].max(axis=1), max_alt)
         climb, descent = np.degrees(climb), np.degrees(descent)
         L = self.length_scale_m
-        cols = [(c.clearance_margin_m - clearance) / L,
+        cols = [(c.planned_clearance_m - clearance) / L,
                 (c.min_segment_angle_deg - angle) / (180.0 - c.min_segment_angle_deg),
-                (max_alt - c.ceiling_m) / L, outside / L]
+                (max_alt - c.planned_ceiling_m) / L, outside / L]
         if c.min_turn_radius_m > 0:
             cols.append(c.min_turn_radius_m * kappa - 1.0)
         if c.max_climb_angle_deg > 0:

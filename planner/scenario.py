@@ -146,11 +146,12 @@ def _check_geometry(path: PathSpec, con: ConstraintSpec, terrain: Terrain) -> No
                                 f"[{terrain.x_min_m:g}, {terrain.x_max_m:g}], y "
                                 f"[{terrain.y_min_m:g}, {terrain.y_max_m:g}] m")
         ground = float(terrain.height_m(x, y))
-        if z < ground + con.clearance_margin_m:
-            raise ScenarioError(where, f"altitude {z:g} m is below terrain + margin "
-                                f"({ground:.1f} + {con.clearance_margin_m:g} m)")
-        if z > con.ceiling_m:
-            raise ScenarioError(where, f"altitude {z:g} m is above the ceiling ({con.ceiling_m:g} m)")
+        if z < ground + con.planned_clearance_m:
+            raise ScenarioError(where, f"altitude {z:g} m is below terrain + margin + tracking allowance "
+                                f"({ground:.1f} + {con.clearance_margin_m:g} + {con.tracking_allowance_m:g} m)")
+        if z > con.planned_ceiling_m:
+            raise ScenarioError(where, f"altitude {z:g} m is above the ceiling - tracking allowance "
+                                f"({con.ceiling_m:g} - {con.tracking_allowance_m:g} m)")
 
 
 def load_scenario(path) -> Scenario:

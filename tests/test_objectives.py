@@ -116,7 +116,9 @@ def test_constraints_have_the_right_sign():
     G = ev_.G
     assert np.all(G[0] <= 0)
     assert G[1, 0] > 0 and G[2, 2] > 0
-    assert G[1, 0] == pytest.approx((20.0 - ev_.min_clearance_m[1]) / 20.0)
+    # margin 20 m + default tracking allowance 5 m, scaled by the margin
+    assert G[1, 0] == pytest.approx((25.0 - ev_.min_clearance_m[1]) / 20.0)
+    assert G[2, 2] == pytest.approx((900.0 - 595.0) / 20.0)
     # an order-2 spline is its control polygon: a 300 m kink over 225 m turns far beyond 30 deg
     zigzag = straight.copy()
     zigzag[1, 1] += 300.0
@@ -124,6 +126,17 @@ def test_constraints_have_the_right_sign():
     assert kinked.min_turn_angle_deg[0] < 150.0 and kinked.G[0, 1] > 0
     assert ev_.min_turn_angle_deg[0] == pytest.approx(180.0)
     assert ev_.max_altitude_m[0] == pytest.approx(300.0)
+
+
+def test_tracking_allowance_tightens_clearance_and_ceiling():
+    start, goal = np.array([50.0, 400.0, 300.0]), np.array([950.0, 400.0, 300.0])
+    X = np.linspace(start, goal, 5)[1:-1].ravel()[None]  # straight and level at 300 m
+    for allowance in (0.0, 40.0, 100.0):
+        sc = _scenario(constraints={"tracking_allowance_m": allowance, "ceiling_m": 400.0})
+        e = Evaluator(sc).evaluate(X)
+        # planned ceiling = 400 - allowance; planned clearance = margin 20 + allowance
+        assert e.G[0, 2] == pytest.approx((300.0 - (400.0 - allowance)) / 20.0)
+        assert e.G[0, 0] == pytest.approx((20.0 + allowance - e.min_clearance_m[0]) / 20.0)
 
 
 def test_envelope_constraints_switch_on():

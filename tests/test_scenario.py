@@ -116,3 +116,13 @@ def test_dem_scenario_relative_to_its_file(tmp_path):
         'kind = "analytic"', 'kind = "npy"\nfile = "flat.npy"\nspacing_m = 100.0')
     s = load_scenario(write(tmp_path, text=text))
     assert s.terrain.shape == (21, 21) and s.terrain.x_max_m == 2000.0
+
+
+def test_end_points_must_leave_room_for_the_tracking_allowance(tmp_path):
+    # start 300 m under a 302 m ceiling: fine without allowance, not with the default 5 m
+    text = GOOD.format(path_extra="", constraints_extra="", optimizer_extra="").replace(
+        "ceiling_m = 500.0", "ceiling_m = 302.0")
+    with pytest.raises(ScenarioError, match=r"path\.start_m: altitude 300 m is above the ceiling - tracking allowance"):
+        load_scenario(write(tmp_path, text=text))
+    ok = text.replace("ceiling_m = 302.0", "ceiling_m = 302.0\ntracking_allowance_m = 0.0")
+    assert load_scenario(write(tmp_path, text=ok)).constraints.planned_ceiling_m == 302.0
