@@ -102,13 +102,30 @@ class PathTrack:
         return i, self._s[i] + best_u, e
 
     def at(self, k: int, s: float) -> tuple[float, float, float]:
-        """(heading, planned z, slope dz/ds) on segment k at arc length s."""
-        u = s - self._s[k]
+        """(heading, planned z, slope dz/ds) of the reference point at arc length s on segment k.
+
+        The reference is the path's own point: s is clamped to [0, L], so past the goal the
+        planned height is the goal's and the slope 0 (level), and before the start it is the
+        start's with the first slope (the aircraft is about to join the path).  Extrapolating
+        the last slope instead made the "planned" height run away after an overshoot.
+        """
+        u = min(max(s - self._s[k], 0.0), self._seg[k])
         # Tangent heading interpolated between node tangents (mean of adjacent chords), so a
         # sampled circle gives its true tangent, not the chord's half-segment-early heading.
-        f = min(max(u / self._seg[k], 0.0), 1.0)
+        f = u / self._seg[k]
         h0, h1 = self._node_heading[k], self._node_heading[k + 1]
-        return h0 + f * wrap_pi(h1 - h0), self._z[k] + self._slope[k] * u, self._slope[k]
+        slope = 0.0 if s > self.length_m else self._slope[k]
+        return h0 + f * wrap_pi(h1 - h0), self._z[k] + self._slope[k] * u, slope
+
+    def offset(self, s: float, e: float) -> float:
+        """Signed horizontal distance to the path itself from `project`'s (s, e): e along the
+        path, the distance to the nearer end point beyond its ends (the sign is e's side)."""
+        over = s - self.clamp(s)
+        return e if over == 0.0 else math.copysign(math.hypot(e, over), e)
+
+    def clamp(self, s: float) -> float:
+        """Arc length s clamped to the path, [0, L]."""
+        return min(max(s, 0.0), self.length_m)
 
     def curvature(self, s: float, k: int) -> float:
         """Curvature at arc length s (linear between nodes), starting the search at segment k."""
@@ -183,14 +200,17 @@ class Autopilot:
         self.track, self.g, self.v_cmd = track, gains, cruise_speed_mps
         self.k = 0
         self.i_roll = self.i_pitch = self.i_speed = self.i_height = 0.0
-        self.xtrack = self.vertical_err = self.along = 0.0
+        self.xtrack = self.vertical_err = self.along = self.line_xtrack = 0.0
 
     def step(self, dt, x, y, z, vx, vy, vz, airspeed, phi, theta, p, q, r, alpha, beta):
         """One control update; returns (aileron, elevator, rudder, throttle) commands."""
         g, d, tr = self.g, self.g.derivs, self.track
         self.k, s, e = tr.project(x, y, self.k)
         heading_p, z_p, slope = tr.at(self.k, s)
-        self.xtrack, self.vertical_err, self.along = e, z - z_p, s
+        # Errors against the path itself (what is recorded and judged); the lateral guidance
+        # steers onto the end segments' extensions (e, `line_xtrack`): past the goal it flies on.
+        self.xtrack, self.vertical_err, self.along = tr.offset(s, e), z - z_p, tr.clamp(s)
+        self.line_xtrack = e
         vg = math.hypot(vx, vy)
         v = max(airspeed, 1.0)
         sched = (g.trim_airspeed_mps / v) ** 2

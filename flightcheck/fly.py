@@ -205,7 +205,7 @@ def _run(fdm, frame, ground, track, autopilot, config):
     n_out = round(config.rate_hz / config.output_hz)
     n_axes = n_ctl * max(1, round(config.control_hz))
     t_max = config.timeout_factor * track.length_m / config.cruise_speed_mps + 30.0
-    goal_x, goal_y = float(track.xyz[-1, 0]), float(track.xyz[-1, 1])
+    goal_x, goal_y, goal_z = (float(v) for v in track.xyz[-1])
     rows, energy_j, termination, crash_xyz = [], 0.0, "timeout", (math.nan, math.nan, math.nan)
     x = y = vx = vy = 0.0
     step, run, set_terrain, contact = 0, fdm.run, P.TERRAIN_ASL_FT, False
@@ -222,18 +222,12 @@ def _run(fdm, frame, ground, track, autopilot, config):
                                       fdm[P.Q_RAD_S], fdm[P.R_RAD_S], fdm[P.ALPHA_RAD], fdm[P.BETA_RAD])
                 fdm[P.AILERON_CMD], fdm[P.ELEVATOR_CMD], fdm[P.RUDDER_CMD], fdm[P.THROTTLE_CMD] = cmds
                 energy_j += P.hp_to_w(fdm[P.ENGINE_POWER_HP]) * n_ctl * dt
-                if step % n_out == 0:
+                ended = _ended(config, track, autopilot, step * dt > t_max, x - goal_x, y - goal_y,
+                               h - goal_z, (h, vt, phi, theta, x, y), vt)
+                if step % n_out == 0 or ended:      # the final state is always recorded
                     rows.append(_row(fdm, step * dt, x, y, h, autopilot))
-                if not all(math.isfinite(v) for v in (h, vt, phi, theta, x, y)) or \
-                        abs(autopilot.xtrack) > config.divergence_xtrack_m or \
-                        not 0.3 * config.cruise_speed_mps < vt < 3.0 * config.cruise_speed_mps:
-                    termination = "diverged"
-                    break
-                if math.hypot(x - goal_x, y - goal_y) <= config.capture_radius_m and \
-                        autopilot.along >= track.length_m - 2.0 * config.capture_radius_m:
-                    termination = "goal"
-                    break
-                if step * dt > t_max:
+                if ended:
+                    termination = ended
                     break
                 contact = fdm[P.GEAR_FZ_LBS] != 0.0 or fdm[P.GEAR_FX_LBS] != 0.0 or fdm[P.GEAR_FY_LBS] != 0.0
             else:
@@ -256,6 +250,17 @@ def _run(fdm, frame, ground, track, autopilot, config):
     if not rows:
         rows.append([math.nan] * len(SERIES))
     return rows, termination, crash_xyz, energy_j
+
+
+def _ended(config, track, ap, late, dx, dy, dz, values, vt) -> str | None:
+    """The termination this control step calls for, or None to fly on."""
+    if not all(math.isfinite(v) for v in values) or abs(ap.line_xtrack) > config.divergence_xtrack_m or \
+            not 0.3 * config.cruise_speed_mps < vt < 3.0 * config.cruise_speed_mps:
+        return "diverged"
+    if math.hypot(dx, dy) <= config.capture_radius_m and \
+            ap.along >= track.length_m - 2.0 * config.capture_radius_m:
+        return "goal"
+    return "timeout" if late else None
 
 
 def _row(fdm, t, x, y, h, ap):

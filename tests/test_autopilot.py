@@ -36,6 +36,22 @@ def test_slope_and_planned_height():
     assert z == pytest.approx(155.5) and slope == pytest.approx(0.1)
 
 
+def test_reference_is_clamped_to_the_path_ends():
+    # Guards the runaway "planned height" after an overshoot: the last slope (0.1) used to be
+    # extrapolated, 200 m past the goal giving 20 m of fictitious climb.
+    s = np.linspace(0.0, 1000.0, 11)
+    track = PathTrack(np.c_[0 * s, s, 100.0 + 0.1 * s])        # northbound, goal (0, 1000, 200)
+    k, along, e = track.project(30.0, 1200.0, 9)
+    _heading, z, slope = track.at(k, along)
+    assert z == pytest.approx(200.0) and slope == 0.0
+    assert track.clamp(along) == pytest.approx(1000.0)
+    # Distance to the path is the distance to the goal, hypot(30, 200), not 30 to the extension.
+    assert track.offset(along, e) == pytest.approx(math.hypot(30.0, 200.0))
+    k, along, e = track.project(-40.0, -30.0, 0)
+    assert track.at(k, along)[1] == pytest.approx(100.0)
+    assert track.offset(along, e) == pytest.approx(-50.0)       # left of track, 50 m from start
+
+
 def _autopilot(path):
     d = ControlDerivatives(50.0, -20.0, -14.0, -4.6, -88.0, -9.6, -2.4, 29.0, 3.3)
     g = AutopilotGains(25.0, 0.06, 0.06, 0.0, 0.33, -0.33, 0.015, -0.001, d, math.radians(40.0),

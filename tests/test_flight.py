@@ -61,6 +61,31 @@ def test_climbing_straight_path_tracked(flat, envelope):
     assert r.flown_max_altitude_m == pytest.approx(200.0 + 1000.0 * math.tan(math.radians(6.0)), abs=5.0)
 
 
+def test_errors_past_the_goal_are_against_the_goal(flat, envelope):
+    # A 1 mm capture radius is never met at 1.25 m per control step: the flight runs past the
+    # goal until its timeout, 2 * 400 / 25 + 30 = 62 s, i.e. about 1 km beyond the goal.  The
+    # recorded errors must be those to the path itself (distance to the goal point and height
+    # above the goal), computed here from the recorded positions; before the fix the 6 deg
+    # slope was extrapolated and both errors stayed near zero 100 m above the goal.
+    length, z0, climb = 400.0, 200.0, math.tan(math.radians(6.0))
+    config = FlightConfig(clearance_margin_m=20.0, ceiling_m=2000.0, capture_radius_m=1e-3)
+    r = fly(straight(length, 0.0, z0, climb_deg=6.0), flat, config, envelope)
+    assert r.termination == "timeout" and not r.reached_goal
+    assert r.y_m[-1] > length + 800.0
+    along = np.clip(r.y_m, 0.0, length)
+    assert r.along_track_m == pytest.approx(along, abs=1e-6)
+    assert np.abs(r.xtrack_m) == pytest.approx(np.hypot(r.x_m, r.y_m - along), abs=1e-6)
+    assert r.vertical_err_m == pytest.approx(r.z_m - (z0 + climb * along), abs=1e-6)
+    # Past the goal the reference is level at the goal: the aircraft holds it.
+    late = r.y_m > length + 500.0
+    assert np.max(np.abs(r.z_m[late] - (z0 + climb * length))) < 3.0
+    # Metrics are those of the recorded samples; the last sample is the final state.
+    assert r.vertical_max_m == np.max(np.abs(r.vertical_err_m))
+    assert r.xtrack_max_m == np.max(np.abs(r.xtrack_m))
+    assert r.vertical_rms_m == pytest.approx(np.sqrt(np.mean(r.vertical_err_m**2)))
+    assert r.flight_time_s == r.t_s[-1] == pytest.approx(2.0 * length / 25.0 + 30.0, abs=0.1)
+
+
 def test_path_into_a_hill_is_a_crash_at_the_hill(envelope):
     # A 400 m ridge across x = 1000 .. 1200 m; the path flies level at 250 m into it.
     x = np.linspace(-2000.0, 4000.0, 61)
