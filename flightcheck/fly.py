@@ -39,7 +39,10 @@ class FlightConfig:
     rate_hz: float = 120.0
     control_hz: float = 20.0            # autopilot rate; contact forces are checked at this rate
     output_hz: float = 10.0
+    # Goal capture: within capture_radius_m of the goal horizontally AND within capture_height_m
+    # of its altitude (a cylinder), near the end of the path; passing over or under it is a miss.
     capture_radius_m: float = 30.0
+    capture_height_m: float = 15.0
     timeout_factor: float = 2.0          # timeout = factor * length / speed + 30 s
     max_load_factor: float = 2.0
     stall_margin: float = 1.2            # airspeed must stay above margin * Vs * sqrt(n)
@@ -50,7 +53,7 @@ class FlightConfig:
 
     def __post_init__(self):
         for name in ("cruise_speed_mps", "bank_limit_deg", "rate_hz", "control_hz", "output_hz",
-                     "capture_radius_m", "timeout_factor", "max_load_factor", "stall_margin",
+                     "capture_radius_m", "capture_height_m", "timeout_factor", "max_load_factor", "stall_margin",
                      "divergence_xtrack_m"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
@@ -257,7 +260,7 @@ def _ended(config, track, ap, late, dx, dy, dz, values, vt) -> str | None:
     if not all(math.isfinite(v) for v in values) or abs(ap.line_xtrack) > config.divergence_xtrack_m or \
             not 0.3 * config.cruise_speed_mps < vt < 3.0 * config.cruise_speed_mps:
         return "diverged"
-    if math.hypot(dx, dy) <= config.capture_radius_m and \
+    if math.hypot(dx, dy) <= config.capture_radius_m and abs(dz) <= config.capture_height_m and \
             ap.along >= track.length_m - 2.0 * config.capture_radius_m:
         return "goal"
     return "timeout" if late else None

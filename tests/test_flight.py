@@ -86,6 +86,26 @@ def test_errors_past_the_goal_are_against_the_goal(flat, envelope):
     assert r.flight_time_s == r.t_s[-1] == pytest.approx(2.0 * length / 25.0 + 30.0, abs=0.1)
 
 
+def test_passing_high_over_the_goal_is_not_reaching_it(flat, envelope):
+    # Guards the horizontal-only capture that counted flights 150-400 m above the goal as
+    # reached.  100 m level at 400 m, then 300 m down at 20 deg (109 m), far steeper than the
+    # 7 deg the aircraft can descend at 25 m/s: it passes over the goal some 70 m high.
+    s = np.linspace(0.0, 400.0, 81)
+    z = 400.0 - np.maximum(s - 100.0, 0.0) * math.tan(math.radians(20.0))
+    r = fly(np.c_[0 * s, s, z], flat, CONFIG, envelope)
+    assert not r.reached_goal and r.termination == "timeout"
+    assert "goal_not_reached" in r.flown_reasons
+    over = np.argmin(np.hypot(r.x_m, r.y_m - 400.0))          # closest horizontal approach
+    assert np.hypot(r.x_m[over], r.y_m[over] - 400.0) < CONFIG.capture_radius_m
+    assert r.z_m[over] - z[-1] > 40.0 > CONFIG.capture_height_m
+    # The same path with a 6 deg descent is flown down to the goal and captured.
+    z6 = 400.0 - np.maximum(s - 100.0, 0.0) * math.tan(math.radians(6.0))
+    r6 = fly(np.c_[0 * s, s, z6], flat, CONFIG, envelope)
+    assert r6.reached_goal and r6.termination == "goal"
+    assert math.hypot(r6.x_m[-1], r6.y_m[-1] - 400.0) <= CONFIG.capture_radius_m
+    assert abs(r6.z_m[-1] - z6[-1]) <= CONFIG.capture_height_m
+
+
 def test_path_into_a_hill_is_a_crash_at_the_hill(envelope):
     # A 400 m ridge across x = 1000 .. 1200 m; the path flies level at 250 m into it.
     x = np.linspace(-2000.0, 4000.0, 61)
