@@ -6,8 +6,16 @@ machine pays the compilation.
 
 from __future__ import annotations
 
-import numba as nb
-import numpy as np
+import os
+
+# numba's OpenMP layer spins its idle threads by default; on shared or virtualised cores that
+# made every small parallel call cost ~8 ms (a single-path evaluation 16 ms instead of 0.6 ms).
+# Passive waiting costs nothing measurable on large calls.  Read when libgomp starts, i.e. at the
+# first parallel call, so it must be set here; a value the user set is kept.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
+import numba as nb  # noqa: E402
+import numpy as np  # noqa: E402
 
 
 @nb.njit(cache=True)
