@@ -103,7 +103,7 @@ def dense_sample_count(terrain, start_m, goal_m) -> int:
     """Dense samples for the clearance/envelope checks: ~1/3 cell per sample on a path twice the
     straight distance (the check is exact on the polyline; this bounds the chord error)."""
     span = 2.0 * np.linalg.norm(np.subtract(goal_m, start_m)[:2]) + terrain.min_spacing_m
-    return int(np.clip(np.ceil(3.0 * span / terrain.min_spacing_m), 400, 6000))
+    return int(np.clip(np.ceil(3.0 * span / terrain.min_spacing_m), 100, 6000))
 
 
 @dataclass(frozen=True, eq=False)
