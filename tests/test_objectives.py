@@ -118,7 +118,7 @@ def test_constraints_have_the_right_sign():
     assert G[1, 0] > 0 and G[2, 2] > 0
     # margin 20 m + default tracking allowance 5 m, scaled by the margin
     assert G[1, 0] == pytest.approx((25.0 - ev_.min_clearance_m[1]) / 20.0)
-    assert G[2, 2] == pytest.approx((900.0 - 595.0) / 20.0)
+    assert G[2, 2] == pytest.approx((ev_.max_altitude_m[2] - 595.0) / 20.0)  # ceiling 600 - 5
     # an order-2 spline is its control polygon: a 300 m kink over 225 m turns far beyond 30 deg
     zigzag = straight.copy()
     zigzag[1, 1] += 300.0
