@@ -18,7 +18,7 @@ import numba as nb  # noqa: E402
 import numpy as np  # noqa: E402
 
 
-@nb.njit(cache=True)
+@nb.njit(parallel=True, cache=True)
 def basis_apply(basis, P):
     """``basis (s, c)`` times control points ``P (n, c, 3)`` -> ``(n, s, 3)``.
 
@@ -28,7 +28,7 @@ def basis_apply(basis, P):
     n, c = P.shape[0], P.shape[1]
     s = basis.shape[0]
     out = np.zeros((n, s, 3))
-    for p in range(n):
+    for p in nb.prange(n):
         for i in range(s):
             x = y = z = 0.0
             for k in range(c):
@@ -165,13 +165,13 @@ def min_clearance(paths, xg, yg, z):
     return out
 
 
-@nb.njit(cache=True)
+@nb.njit(parallel=True, cache=True)
 def dense_metrics(dense, d1, d2, x_lo, x_hi, y_lo, y_hi):
     """Per path ``(n, m, 3)``: max altitude, max distance outside the x/y box, max ground-track
     curvature |x'y'' - y'x''| / (x'^2 + y'^2)^1.5, steepest climb and descent angles (rad)."""
     n, m = dense.shape[0], dense.shape[1]
     out = np.empty((n, 5))
-    for p in range(n):
+    for p in nb.prange(n):
         z_max, outside, kappa, climb, descent = -np.inf, 0.0, 0.0, -np.inf, -np.inf
         for i in range(m):
             x, y = dense[p, i, 0], dense[p, i, 1]
