@@ -7,8 +7,10 @@ no script or output directive is loaded.
 """
 from __future__ import annotations
 
+import io
 import math
 import os
+from contextlib import redirect_stdout
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -47,6 +49,9 @@ def load_fdm(name: str, rate_hz: float) -> jsbsim.FGFDMExec:
     if not 20.0 <= rate_hz <= 1000.0:
         raise FlightCheckError(f"rate_hz must be within 20..1000, got {rate_hz}")
     root = Path(jsbsim.get_default_root_dir())
+    # JSBSim prints its start-up banner when the first FGFDMExec of a process is made
+    # unless the (process-wide, static) debug level is 0 beforehand; set_debug_level is too late.
+    jsbsim.FGJSBBase().debug_lvl = 0
     fdm = jsbsim.FGFDMExec(root_dir=str(root), pm=None)
     fdm.set_debug_level(0)
     fdm.disable_output()
@@ -199,7 +204,10 @@ def _jsbsim_trim(fdm, airspeed_mps, gamma_rad, bank_rad, heading_rad) -> TrimPoi
     are folded into the main commands so that the autopilot owns every control."""
     set_condition(fdm, airspeed_mps, gamma_rad, bank_rad, 0.05, 0.0, heading_rad)
     try:
-        fdm[P.DO_TRIM] = 5 if bank_rad else 1
+        # FGTrim's turn set-up prints "load factor, turn rate" whatever the debug level; the
+        # jsbsim module sends std::cout to Python's sys.stdout.
+        with redirect_stdout(io.StringIO()):
+            fdm[P.DO_TRIM] = 5 if bank_rad else 1
     except RuntimeError:
         return None
     g_fps2 = P.m_to_ft(P.G0_MPS2)

@@ -7,10 +7,7 @@ where each stage runs; the results do not depend on that.
 
 from __future__ import annotations
 
-import os
-import sys
 import time
-from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -148,37 +145,11 @@ def flight_config(scenario: Scenario):
                         ceiling_m=c.ceiling_m)
 
 
-def _quiet_jsbsim() -> None:
-    """Turn off JSBSim's start-up banner (printed per model load) in this process."""
-    import jsbsim
-
-    jsbsim.FGJSBBase().debug_lvl = 0
-
-
-@contextmanager
-def _c_stdout_to_devnull():
-    """Send what C++ code prints on file descriptor 1 to /dev/null for the duration.  JSBSim
-    prints two model-file notices ("Engine location ignored ...") on every model load, i.e. per
-    flight, straight to fd 1, past Python's sys.stdout."""
-    sys.stdout.flush()
-    saved = os.dup(1)
-    try:
-        with open(os.devnull, "w") as null:
-            os.dup2(null.fileno(), 1)
-        yield
-    finally:
-        sys.stdout.flush()
-        os.dup2(saved, 1)
-        os.close(saved)
-
-
 def envelope(config):
     """The aircraft's measured flight envelope (once per aircraft, speed and bank limit)."""
     from flightcheck.envelope import flight_envelope
 
-    _quiet_jsbsim()
-    with _c_stdout_to_devnull():
-        return flight_envelope(config.aircraft, config.cruise_speed_mps, config.bank_limit_deg)
+    return flight_envelope(config.aircraft, config.cruise_speed_mps, config.bank_limit_deg)
 
 
 def fly_stage(label: str, path_xyz_m: np.ndarray, terrain, config, env=None) -> FlightStage:
@@ -186,8 +157,6 @@ def fly_stage(label: str, path_xyz_m: np.ndarray, terrain, config, env=None) -> 
     :func:`envelope` (measured here when None)."""
     from flightcheck.fly import fly
 
-    _quiet_jsbsim()
     t0 = time.perf_counter()
-    with _c_stdout_to_devnull():
-        result = fly(np.asarray(path_xyz_m, float), terrain, config, env)
+    result = fly(np.asarray(path_xyz_m, float), terrain, config, env)
     return FlightStage(label, result, time.perf_counter() - t0)

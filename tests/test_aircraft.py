@@ -28,6 +28,33 @@ def test_level_trim_over_speed_range(aerosonde, speed):
     assert tp.alpha_rad == pytest.approx(alpha_expected, abs=math.radians(0.4))
 
 
+# aircraft/aerosonde/README.md's trim table (500 m ISA): (V m/s, throttle, alpha deg, elevator deg).
+README_TRIM = [(20.0, 0.203, 6.56, -17.36), (25.0, 0.326, 3.30, -8.36), (30.0, 0.516, 1.53, -3.46),
+               (35.0, 0.786, 0.46, -0.49)]
+
+
+@pytest.mark.parametrize("speed, throttle, alpha_deg, elevator_deg", README_TRIM)
+def test_trim_reproduces_the_readme_table(aerosonde, speed, throttle, alpha_deg, elevator_deg):
+    # Guards edits of the model files (e.g. dropping the engine's ignored location/orient):
+    # the documented trim must come out to its printed digits.
+    tp = trim(aerosonde, speed)
+    assert tp.success
+    assert tp.throttle == pytest.approx(throttle, abs=0.0006)
+    assert math.degrees(tp.alpha_rad) == pytest.approx(alpha_deg, abs=0.006)
+    assert 25.0 * tp.elevator == pytest.approx(elevator_deg, abs=0.006)     # +-1 is +-25 deg
+
+
+def test_models_load_and_trim_silently(capfd):
+    # JSBSim wrote its banner, two "Engine location/orientation ignored" notices per Aerosonde
+    # load and, in the c172p's turn trim (FGTrim), "load factor, turn rate" on fd 1 or 2.
+    fdm = prepare("aerosonde", 120.0, 45.0, 7.0, 500.0, 0.0)
+    trim(fdm, 25.0, bank_rad=math.radians(30.0))
+    c172 = prepare("c172p", 120.0, 45.0, 7.0, 1000.0, 0.0)
+    assert trim(c172, 45.0, bank_rad=math.radians(30.0)).success
+    out, err = capfd.readouterr()
+    assert (out, err) == ("", "")
+
+
 def test_trim_holds_for_ten_seconds(aerosonde):
     tp = trim(aerosonde, 25.0)
     h0 = aerosonde[P.H_SL_FT]

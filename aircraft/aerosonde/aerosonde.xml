@@ -78,9 +78,9 @@
   </ground_reactions>
 
   <propulsion>
+    <!-- No <location>/<orient> on the engine: JSBSim ignores them (FGEngine::Load warns on
+         every load); the thruster's below place the propeller hub. -->
     <engine file="aerosonde_motor">
-      <location unit="M"><x>0.0</x><y>0.0</y><z>0.0</z></location>
-      <orient unit="DEG"><roll>0</roll><pitch>0</pitch><yaw>0</yaw></orient>
       <feed>0</feed>
       <thruster file="aerosonde_prop">
         <location unit="M"><x>0.0</x><y>0.0</y><z>0.0</z></location>
