@@ -189,8 +189,8 @@ def fly(path_xyz_m, terrain, config: FlightConfig, envelope: FlightEnvelope | No
     max_climb = envelope.max_climb_rad if math.isfinite(envelope.max_climb_rad) else math.radians(10.0)
     max_descent = envelope.max_descent_rad if math.isfinite(envelope.max_descent_rad) else math.radians(-6.0)
     gamma0 = min(max(track.start_gamma_rad(), 0.8 * max_descent), 0.8 * max_climb)
-    tp = trim(fdm, config.cruise_speed_mps, gamma0, 0.0,
-              heading_rad=frame.true_heading_rad(lat, lon, track.start_heading_rad()))
+    tp = _start_trim(fdm, config.cruise_speed_mps, gamma0,
+                     frame.true_heading_rad(lat, lon, track.start_heading_rad()))
     derivs = control_derivatives(fdm, tp)
     gains = AutopilotGains(config.cruise_speed_mps, tp.alpha_rad, tp.theta_rad, tp.gamma_rad, tp.throttle,
                            tp.elevator, tp.aileron, tp.rudder, derivs, math.radians(config.bank_limit_deg),
@@ -199,6 +199,21 @@ def fly(path_xyz_m, terrain, config: FlightConfig, envelope: FlightEnvelope | No
     rec, termination, crash_xyz, energy_j = _run(fdm, frame, ground, track, autopilot, config)
     planned_clear = float(np.min(track.xyz[:, 2] - terrain.height_m(track.xyz[:, 0], track.xyz[:, 1])))
     return _result(config, envelope, tp, rec, termination, crash_xyz, energy_j, planned_clear)
+
+
+def _start_trim(fdm, speed_mps: float, gamma0: float, heading_rad: float) -> TrimPoint:
+    """Trim at the path's initial path angle; where that does not trim at this start (the
+    envelope is measured at ENVELOPE_ALTITUDE_M, and chords can be steeper than the curve), at
+    the steepest angle between it and level that does (bisection to gamma0 / 256), leaving the
+    autopilot to capture the slope.  It fails only if level flight does not trim either."""
+    tp = trim(fdm, speed_mps, gamma0, 0.0, heading_rad=heading_rad)
+    if tp.success or gamma0 == 0.0:
+        return tp
+    lo, hi = 0.0, 1.0
+    for _ in range(8):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if trim(fdm, speed_mps, mid * gamma0, 0.0, heading_rad=heading_rad).success else (lo, mid)
+    return trim(fdm, speed_mps, lo * gamma0, 0.0, heading_rad=heading_rad)   # leaves the FDM trimmed there
 
 
 def _run(fdm, frame, ground, track, autopilot, config):

@@ -65,6 +65,20 @@ def test_trim_holds_for_ten_seconds(aerosonde):
     assert tp.success
 
 
+def test_steep_climb_start_trims_at_700_m():
+    # The Jacksboro start: 700 m ASL, a 9.2 deg climb (the planner's limit is 80 % of 11.66 deg).
+    # Trimmed, it must climb steadily at V sin(gamma) = 4.00 m/s on part throttle.
+    fdm = prepare("aerosonde", 120.0, 36.59, -84.25, 700.0, 625.0)
+    tp = trim(fdm, 25.0, math.radians(9.2), heading_rad=math.radians(130.0))
+    assert tp.success and tp.max_residual < 1e-6
+    assert 0.80 < tp.throttle < 0.9
+    h0 = P.ft_to_m(fdm[P.H_SL_FT])
+    for _ in range(600):                  # 5 s
+        fdm.run()
+    assert P.ft_to_m(fdm[P.H_SL_FT]) - h0 == pytest.approx(5.0 * 25.0 * math.sin(math.radians(9.2)), abs=0.5)
+    assert P.ft_to_m(fdm[P.VT_FPS]) == pytest.approx(25.0, abs=0.2)
+
+
 def test_banked_turn_trim_has_steady_turn_rate(aerosonde):
     tp = trim(aerosonde, 25.0, bank_rad=math.radians(30.0))
     assert tp.success

@@ -1,5 +1,6 @@
 """Flights of hand-made paths: straight-and-level hold, a circle, a climb, a path into a
 hill, the result's contract, and that JSBSim writes no files."""
+import dataclasses
 import math
 import os
 import pickle
@@ -104,6 +105,21 @@ def test_passing_high_over_the_goal_is_not_reaching_it(flat, envelope):
     assert r6.reached_goal and r6.termination == "goal"
     assert math.hypot(r6.x_m[-1], r6.y_m[-1] - 400.0) <= CONFIG.capture_radius_m
     assert abs(r6.z_m[-1] - z6[-1]) <= CONFIG.capture_height_m
+
+
+def test_start_steeper_than_trimmable_starts_at_the_steepest_trim(flat, envelope):
+    # An envelope overstating the climb (20 deg; the clamp lets 16 deg through) asks for a start
+    # trim that full throttle cannot hold at 700 m (about 11.7 deg there).  The flight starts
+    # trimmed at the steepest angle that trims and the autopilot captures the path; before,
+    # this start was reported as trim_failed.
+    rough = dataclasses.replace(envelope, max_climb_angle_deg=20.0)
+    s = np.linspace(0.0, 900.0, 91)
+    z = 700.0 + np.minimum(s, 150.0) * math.tan(math.radians(16.0))
+    r = fly(np.c_[s, 0 * s, z], flat, CONFIG, rough)
+    assert r.trim.success and "trim_failed" not in r.flown_reasons
+    assert math.degrees(r.trim.gamma_rad) == pytest.approx(11.7, abs=0.3)
+    assert r.trim.throttle > 0.98
+    assert r.reached_goal, r.flown_reasons
 
 
 def test_path_into_a_hill_is_a_crash_at_the_hill(envelope):
