@@ -176,7 +176,7 @@ class _Run:
             return self._report(name)
         config = flight_config(stage.scenario)
         self.bars.update(name, "flights", 0, len(labels))
-        for label, xyz in zip(labels, stage.plan.samples):
+        for label, xyz in zip(labels, stage.plan.track):
             self.submit("fly", name, label, fly_stage, label, xyz, stage.scenario.terrain, config,
                         self.envelopes[config])
 

@@ -153,7 +153,7 @@ def envelope(config):
 
 
 def fly_stage(label: str, path_xyz_m: np.ndarray, terrain, config, env=None) -> FlightStage:
-    """Fly one planned path (``(n_line, 3)`` samples) over ``terrain``; ``env`` from
+    """Fly one planned path (its dense ``track`` samples, ``(n, 3)``) over ``terrain``; ``env`` from
     :func:`envelope` (measured here when None)."""
     from flightcheck.fly import fly
 

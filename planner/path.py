@@ -191,6 +191,11 @@ class PathEncoding:
         P = self.control_points(X)
         return tuple(_apply(b, P) for b in (self.b_dense, self.d1_dense, self.d2_dense))
 
+    def curve(self, P: np.ndarray, n: int) -> np.ndarray:
+        """Control points ``(m, n_ctrl, 3)`` sampled at ``n`` uniform parameters -> ``(m, n, 3)``."""
+        t = np.linspace(0.0, parameter_max(self.n_ctrl, self.order), n)
+        return _apply(basis_matrix(self.n_ctrl, self.order, t), P)
+
     def straight_line_seed(self, lift_m: float) -> np.ndarray:
         """Free control points on the start->via->goal polyline, lifted by ``lift_m``."""
         anchors = np.vstack([self.start_m, *self.via_m, self.goal_m])

@@ -42,6 +42,9 @@ from planner.selection import LocalSearchResult, LocalSearchSettings, cluster_fr
 
 N_SEED_LIFTS = 9
 LOCAL_SEARCH_BATCH = 10
+#: Spacing of the dense ``track`` handed to the flight check: the ``n_line`` samples of f1/f2
+#: are hundreds of metres apart on long paths, far coarser than a 95 m turn radius.
+TRACK_SPACING_M = 10.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -53,7 +56,9 @@ class PlanResult:
     ``local``: each local search's start and end (``X/F/G_start``, ``X/F/G_end``) -- the arrows of
     the paper's Fig. 5 -- and ``front``, the non-dominated ends.
     Candidates (m rows, by increasing f1): ``labels``, ``X (m, n_var)``, ``control_points
-    (m, n_ctrl, 3)``, ``samples (m, n_line, 3)``, ``F (m, 2)``, ``G (m, n_con)``.
+    (m, n_ctrl, 3)``, ``samples (m, n_line, 3)`` (the points of f1, f2 and the turn-angle
+    constraint), ``track (m, n_track, 3)`` (the same curves about ``TRACK_SPACING_M`` apart, to
+    be flown), ``F (m, 2)``, ``G (m, n_con)``.
     Wall times: per step, and the total including building the evaluator.
     ``success`` is False when no feasible path was found; ``message`` then names the constraints
     that no evaluated path ever satisfied.
@@ -71,6 +76,7 @@ class PlanResult:
     X: np.ndarray
     control_points: np.ndarray
     samples: np.ndarray
+    track: np.ndarray
     F: np.ndarray
     G: np.ndarray
     never_satisfied: tuple[str, ...]
@@ -102,6 +108,14 @@ class _Recorder:
 def _rows(func, X: np.ndarray, n_points: int) -> np.ndarray:
     """``func(X)`` -> (m, n_points, 3), also for m = 0 (the encoding needs at least one row)."""
     return func(X) if len(X) else np.zeros((0, n_points, 3))
+
+
+def _track(enc, X: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """Dense samples of the candidates for flying, the same count for all (the longest decides)."""
+    if not len(X):
+        return np.zeros((0, 2, 3))
+    n = int(np.clip(np.ceil(F[:, 0].max() / TRACK_SPACING_M), 200, 20_000))
+    return enc.curve(enc.control_points(X), n)
 
 
 def candidate_labels(m: int) -> tuple[str, ...]:
@@ -170,7 +184,7 @@ def plan(scenario: Scenario, *, callback: ProgressCallback | None = None,
         scenario_name=scenario.name, seed=scenario.seed, success=success, message=message,
         constraint_names=tuple(ev.constraint_names), nsga2=ga, clustered=clustered, local=ls,
         labels=candidate_labels(len(X)), X=X, control_points=_rows(enc.control_points, X, enc.n_ctrl),
-        samples=_rows(enc.sample, X, enc.n_line),
+        samples=_rows(enc.sample, X, enc.n_line), track=_track(enc, X, ls.F_end[ls.front]),
         F=ls.F_end[ls.front], G=ls.G_end[ls.front], never_satisfied=never,
         n_evaluations_nsga2=ga.n_evaluations, n_evaluations_local_search=ls.n_evaluations,
         wall_time_nsga2_s=t1 - t0, wall_time_clustering_s=t2 - t1, wall_time_local_search_s=t3 - t2,

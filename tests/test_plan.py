@@ -51,6 +51,21 @@ def test_result_is_complete_and_consistent(result, small_p1):
         assert 0.0 <= t <= r.wall_time_total_s
 
 
+def test_track_is_the_same_curve_densely_sampled(result):
+    from planner.path import polyline_length
+    from planner.plan import TRACK_SPACING_M
+
+    r = result
+    assert r.track.shape[0] == len(r.labels) and r.track.shape[1] >= 200
+    np.testing.assert_allclose(r.track[:, 0], r.samples[:, 0], atol=1e-9)
+    np.testing.assert_allclose(r.track[:, -1], r.samples[:, -1], atol=1e-9)
+    length = polyline_length(r.track)
+    # the chord polyline of 100 samples is a little shorter than the dense one, never longer
+    assert np.all(length >= r.F[:, 0] - 1e-6) and np.all(length <= 1.01 * r.F[:, 0])
+    # about TRACK_SPACING_M apart on the longest candidate (uniform parameter, so not exactly)
+    assert length.max() / (r.track.shape[1] - 1) <= 1.01 * TRACK_SPACING_M
+
+
 def test_deterministic_same_seed_identical_different_seed_different(result, small_p1):
     again = plan(small_p1)
     for a, b in [(result.nsga2.F, again.nsga2.F), (result.nsga2.X, again.nsga2.X),
