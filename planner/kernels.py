@@ -168,7 +168,13 @@ def min_clearance(paths, xg, yg, z):
 @nb.njit(parallel=True, cache=True)
 def dense_metrics(dense, d1, d2, x_lo, x_hi, y_lo, y_hi):
     """Per path ``(n, m, 3)``: max altitude, max distance outside the x/y box, max ground-track
-    curvature |x'y'' - y'x''| / (x'^2 + y'^2)^1.5, steepest climb and descent angles (rad)."""
+    curvature, steepest climb and descent angles (rad).
+
+    The curvature is the larger of the analytic |x'y'' - y'x''| / (x'^2 + y'^2)^1.5 at the samples
+    and the turning angle of the sampled ground track per unit length.  The second catches what
+    the first cannot: where the curve's speed passes through zero (control points doubling back)
+    the track reverses in a cusp that the analytic formula, evaluated between samples, sees as 0.
+    """
     n, m = dense.shape[0], dense.shape[1]
     out = np.empty((n, 5))
     for p in nb.prange(n):
@@ -183,5 +189,12 @@ def dense_metrics(dense, d1, d2, x_lo, x_hi, y_lo, y_hi):
                 kappa = max(kappa, abs(vx * d2[p, i, 1] - vy * d2[p, i, 0]) / h2**1.5)
             gamma = np.arctan2(vz, np.sqrt(h2))
             climb, descent = max(climb, gamma), max(descent, -gamma)
+            if 0 < i < m - 1:
+                ax, ay = x - dense[p, i - 1, 0], y - dense[p, i - 1, 1]
+                bx, by = dense[p, i + 1, 0] - x, dense[p, i + 1, 1] - y
+                la, lb = np.sqrt(ax * ax + ay * ay), np.sqrt(bx * bx + by * by)
+                if la > 0.0 and lb > 0.0:
+                    turn = np.arctan2(abs(ax * by - ay * bx), ax * bx + ay * by)
+                    kappa = max(kappa, 2.0 * turn / (la + lb))
         out[p] = (z_max, outside, kappa, climb, descent)
     return out

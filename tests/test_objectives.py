@@ -154,6 +154,24 @@ def test_envelope_constraints_switch_on():
     assert e.G[0, ev.constraint_names.index("descent_angle")] > 0
 
 
+def test_turn_radius_catches_a_track_that_doubles_back():
+    # Free control points on the start-goal line but doubling back (x: 300, 700, 250): the curve
+    # stays on y = 400 and its speed passes through zero where it reverses, a cusp whose
+    # analytic curvature is 0/0 -- seen on a planned path that then diverged in flight.
+    sc = _scenario(constraints={"min_turn_radius_m": 100.0})
+    ev = Evaluator(sc)
+    X = np.array([[300.0, 400.0, 300.0, 700.0, 400.0, 300.0, 250.0, 400.0, 300.0]])
+    e = ev.evaluate(X)
+    assert e.min_turn_radius_m[0] < 10.0
+    assert e.G[0, ev.constraint_names.index("turn_radius")] > 0
+    # a gentle arc is not penalised: its discrete and analytic curvature agree
+    arc = np.array([[300.0, 500.0, 300.0, 500.0, 550.0, 300.0, 700.0, 500.0, 300.0]])
+    d, d1, d2 = ev.encoding.sample_dense(arc)
+    from planner.path import horizontal_curvature
+    analytic = horizontal_curvature(d1, d2).max()
+    assert 1.0 / ev.evaluate(arc).min_turn_radius_m[0] == pytest.approx(analytic, rel=0.02)
+
+
 def test_evaluation_shapes_and_determinism():
     sc = _scenario()
     ev = Evaluator(sc)
