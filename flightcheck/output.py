@@ -59,7 +59,16 @@ def write_scenario(outcome: ScenarioOutcome, out_dir: Path) -> dict:
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+    remove_leftovers(out_dir, outcome.scenario.name)
     return summary_row(outcome, meta)
+
+
+def remove_leftovers(out_dir: Path, name: str) -> None:
+    """Delete temporary folders of ``name`` that a killed earlier run left behind."""
+    for pattern in (f".{name}.tmp-*", f".{name}.old-*"):
+        for stale in Path(out_dir).glob(pattern):
+            if stale.is_dir():
+                shutil.rmtree(stale, ignore_errors=True)
 
 
 def summary_row(outcome: ScenarioOutcome, meta: dict) -> dict:

@@ -142,6 +142,15 @@ def test_rewrite_replaces_the_whole_folder(tmp_path, plan_only_outcome):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["tiny"]
 
 
+def test_leftovers_of_a_killed_run_are_removed(tmp_path, plan_only_outcome):
+    # a run killed mid-write leaves its hidden temp folder (and maybe the renamed-away old one)
+    for stale in (".tiny.tmp-dead1", ".tiny.old-dead2", ".other.tmp-keep"):
+        (tmp_path / stale).mkdir()
+        (tmp_path / stale / "candidates.csv").write_text("half a report")
+    output.write_scenario(plan_only_outcome, tmp_path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".other.tmp-keep", "tiny"]
+
+
 def test_progress_bars_draw_one_line_per_scenario_and_stage():
     import io
 
