@@ -9,7 +9,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from planner.terrain import Terrain, TerrainError, analytic_terrain
+from planner.terrain import Terrain, analytic_terrain
 
 
 class ScenarioError(ValueError):
@@ -168,10 +168,6 @@ class ConstraintSpec:
     def planned_ceiling_m(self) -> float:
         """The highest altitude the planner allows: ceiling minus tracking allowance."""
         return self.ceiling_m - self.tracking_allowance_m
-
-    @property
-    def envelope_on(self) -> bool:
-        return self.min_turn_radius_m > 0 or self.max_climb_angle_deg > 0 or self.max_descent_angle_deg > 0
 
 
 @dataclass(frozen=True)

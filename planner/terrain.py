@@ -10,9 +10,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.geodesy import local_to_geodetic
-
-
 class TerrainError(ValueError):
     """A terrain source that cannot be read or is malformed (message names the problem)."""
 
@@ -109,12 +106,6 @@ class Terrain:
         iy = np.unique(np.r_[np.arange(0, self.y_m.size, step), self.y_m.size - 1])
         return Terrain(self.x_m[ix], self.y_m[iy], self.z_m[np.ix_(iy, ix)], self.name,
                        self.origin_lat_deg, self.origin_lon_deg)
-
-    def geodetic(self, x, y):
-        """Local metres -> (lat, lon) in degrees; only for terrain with a real origin."""
-        if self.origin_lat_deg is None or self.origin_lon_deg is None:
-            raise TerrainError(f"{self.name}: synthetic terrain has no geodetic origin")
-        return local_to_geodetic(x, y, self.origin_lat_deg, self.origin_lon_deg)
 
 
 def terrain_from_grid(x_m, y_m, z_m, name: str = "grid", origin_lat_deg=None, origin_lon_deg=None):

@@ -2,7 +2,6 @@
 hill, the result's contract, and that JSBSim writes no files."""
 import dataclasses
 import math
-import os
 import pickle
 
 import numpy as np
