@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+
 class TerrainError(ValueError):
     """A terrain source that cannot be read or is malformed (message names the problem)."""
 
