@@ -8,9 +8,9 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from flightcheck import batch, output
-from flightcheck.batch import main, scenario_files
-from flightcheck.pipeline import QUICK_OPTIMIZER, RunOptions, ScenarioOutcome, plan_stage, prepare
+from plan_then_fly import cli as batch, output
+from plan_then_fly.cli import main, scenario_files
+from plan_then_fly.pipeline import QUICK_OPTIMIZER, RunOptions, ScenarioOutcome, plan_stage, prepare
 from planner.scenario import load_scenario
 
 TINY = Path(__file__).parent / "scenarios" / "tiny.toml"
@@ -64,7 +64,7 @@ def test_two_scenarios_with_one_name_is_a_user_error(tmp_path, capsys):
 
 def test_cli_subprocess_reports_the_field_and_exits_2(tmp_path):
     bad = bad_copy(tmp_path, "pop_size = 16", "pop_size = 15")
-    proc = subprocess.run([sys.executable, "-m", "flightcheck.batch", str(bad), "--out",
+    proc = subprocess.run([sys.executable, "-m", "plan_then_fly.cli", str(bad), "--out",
                            str(tmp_path / "r")], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
@@ -154,7 +154,7 @@ def test_leftovers_of_a_killed_run_are_removed(tmp_path, plan_only_outcome):
 def test_progress_bars_draw_one_line_per_scenario_and_stage():
     import io
 
-    from flightcheck.progress import Bars
+    from plan_then_fly.progress import Bars
 
     stream = io.StringIO()
     bars = Bars(["p1", "jacksboro"], stream=stream, enabled=True)

@@ -11,8 +11,8 @@ import pandas as pd
 import pytest
 from matplotlib import image
 
-from flightcheck.batch import main
-from flightcheck.report import CANDIDATE_COLUMNS, FLIGHT_COLUMNS
+from plan_then_fly.cli import main
+from plan_then_fly.report.tables import CANDIDATE_COLUMNS, FLIGHT_COLUMNS
 from planner.scenario import load_scenario
 
 TINY = Path(__file__).parent / "scenarios" / "tiny.toml"

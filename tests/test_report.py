@@ -9,9 +9,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from flightcheck import html, output, report
-from flightcheck.batch import main
-from flightcheck.pipeline import RunOptions, ScenarioOutcome, plan_stage, prepare
+from plan_then_fly import output
+from plan_then_fly.report import html, tables as report
+from plan_then_fly.cli import main
+from plan_then_fly.pipeline import RunOptions, ScenarioOutcome, plan_stage, prepare
 from planner.objectives import Evaluator
 from planner.scenario import load_scenario
 

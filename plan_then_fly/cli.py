@@ -21,15 +21,15 @@ from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wai
 from pathlib import Path
 
 from flightcheck.errors import FlightCheckError
-from flightcheck.output import error_row, write_scenario, write_summary
-from flightcheck.pipeline import (
+from plan_then_fly.output import error_row, write_scenario, write_summary
+from plan_then_fly.pipeline import (
     QUICK_OPTIMIZER, RunOptions, ScenarioOutcome, envelope, flight_config, fly_stage, plan_stage,
     prepare,
 )
-from flightcheck.progress import Bars, QueueProgress
+from plan_then_fly.progress import Bars, QueueProgress
 from planner.scenario import ScenarioError, load_scenario
 
-BUILTIN_SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
+BUILTIN_SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
 
 class UsageError(Exception):

@@ -15,8 +15,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from flightcheck.pipeline import ScenarioOutcome
-from flightcheck.report import FLOAT_FORMAT, candidates_table, write_report
+from plan_then_fly.pipeline import ScenarioOutcome
+from plan_then_fly.report.tables import FLOAT_FORMAT, candidates_table, write_report
 
 SUMMARY_COLUMNS = ("scenario", "status", "error", "candidates", "planner_feasible", "flown_feasible",
                    "min_f1_length_m", "min_f2_risk", "plan_wall_time_s", "fly_wall_time_s")
@@ -95,7 +95,7 @@ def error_row(name: str, message: str) -> dict:
 
 def write_summary(rows: list[dict], out_dir: Path, note: str = "") -> pd.DataFrame:
     """summary.csv and index.html across scenarios (each by temp file + rename)."""
-    from flightcheck import html
+    from plan_then_fly.report import html
 
     summary = pd.DataFrame(rows, columns=list(SUMMARY_COLUMNS))
     for name in ("candidates", "planner_feasible", "flown_feasible"):  # counts stay integers

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from flightcheck.pipeline import ScenarioOutcome
+from plan_then_fly.pipeline import ScenarioOutcome
 
 FLOAT_FORMAT = "%.6f"
 
@@ -145,7 +145,7 @@ def run_metadata(outcome: ScenarioOutcome) -> dict:
 def write_report(outcome: ScenarioOutcome, folder: Path) -> dict:
     """Write every file of one scenario's report into ``folder`` (which must exist); returns the
     run metadata.  Nothing is written outside ``folder``."""
-    from flightcheck import html, plots
+    from plan_then_fly.report import html, plots
 
     folder = Path(folder)
     candidates = candidates_table(outcome)

@@ -1,7 +1,7 @@
 """One scenario through the pipeline: plan it, fly every candidate, keep everything in one result.
 
 The stage functions are pure and module-level so that a process pool (spawn context) can run them;
-they take and return plain picklable objects.  The batch command (:mod:`flightcheck.batch`) decides
+they take and return plain picklable objects.  The batch command (:mod:`plan_then_fly.cli`) decides
 where each stage runs; the results do not depend on that.
 """
 

@@ -1,0 +1,1 @@
+"""One scenario's report: tables (CSV), plots (PNG) and the HTML page."""
