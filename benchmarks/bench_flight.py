@@ -21,7 +21,7 @@ from flightcheck.envelope import flight_envelope
 from planner.terrain import flat_terrain
 
 # The module, not the `fly` function that flightcheck/__init__ re-exports under the same name.
-fly_module = importlib.import_module("flightcheck.fly")
+fly_module = importlib.import_module("flightcheck.flight")
 
 
 def curves(r_min: float, climb_deg: float, descent_deg: float) -> dict:

@@ -6,6 +6,6 @@
 """
 from flightcheck.envelope import FlightEnvelope, flight_envelope
 from flightcheck.errors import FlightCheckError
-from flightcheck.fly import SERIES, FlightConfig, FlightResult, fly
+from flightcheck.flight import SERIES, FlightConfig, FlightResult, fly
 
 __all__ = ["FlightCheckError", "FlightConfig", "FlightEnvelope", "FlightResult", "SERIES", "flight_envelope", "fly"]

@@ -14,7 +14,7 @@ import math
 from dataclasses import dataclass
 
 from flightcheck import properties as P
-from flightcheck.aircraft import SEA_LEVEL_RHO, TrimPoint, max_lift_coefficient, prepare, trim
+from flightcheck.model import SEA_LEVEL_RHO, TrimPoint, max_lift_coefficient, prepare, trim
 
 ENVELOPE_ALTITUDE_M = 500.0
 

@@ -67,6 +67,14 @@ WING_AREA_SQFT = "metrics/Sw-sqft"
 SIM_TIME_S = "simulation/sim-time-sec"
 DO_TRIM = "simulation/do_simple_trim"           # write 1 (full) or 5 (turn): JSBSim FGTrim
 RHO_SLUGFT3 = "atmosphere/rho-slugs_ft3"
+# Wind and turbulence (flightcheck.wind).  The air mass velocity, NED, towards which it blows.
+WIND_NORTH_FPS = "atmosphere/wind-north-fps"
+WIND_EAST_FPS = "atmosphere/wind-east-fps"
+WIND_DOWN_FPS = "atmosphere/wind-down-fps"
+TURB_TYPE = "atmosphere/turb-type"              # 0 none, 3 MIL-spec Dryden, 4 Tustin
+TURB_WINDSPEED_20FT_FPS = "atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"
+TURB_SEVERITY = "atmosphere/turbulence/milspec/severity"  # probability-of-exceedance row
+TURB_RANDOM_SEED = "atmosphere/randomseed"      # the turbulence's own generator
 # Integrators: 0 holds a state (used to freeze the airframe while the rotor spins up).
 INTEGRATORS = (
     "simulation/integrator/rate/rotational",
@@ -88,6 +96,11 @@ IC_PSI_RAD = "ic/psi-true-rad"
 IC_P_RAD_S = "ic/p-rad_sec"
 IC_Q_RAD_S = "ic/q-rad_sec"
 IC_R_RAD_S = "ic/r-rad_sec"
+IC_VN_FPS = "ic/vn-fps"                         # ground velocity, local NED, ft/s
+IC_VE_FPS = "ic/ve-fps"
+IC_VD_FPS = "ic/vd-fps"
+IC_WIND_MAG_FPS = "ic/vw-mag-fps"               # initial wind speed, ft/s
+IC_WIND_DIR_DEG = "ic/vw-dir-deg"               # direction it blows towards, deg true
 
 ALL = tuple(v for k, v in dict(globals()).items() if k.isupper() and isinstance(v, str)) + INTEGRATORS
 

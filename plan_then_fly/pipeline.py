@@ -60,7 +60,7 @@ class PlanStage:
 
 @dataclass(frozen=True, eq=False)
 class FlightStage:
-    """One candidate flown: ``flight`` is the :class:`flightcheck.fly.FlightResult`."""
+    """One candidate flown: ``flight`` is the :class:`flightcheck.flight.FlightResult`."""
 
     label: str
     flight: object
@@ -137,7 +137,7 @@ def _empty_evaluation(evaluator: Evaluator) -> Evaluation:
 
 def flight_config(scenario: Scenario):
     """The flight check's settings from the scenario's aircraft and constraint tables."""
-    from flightcheck.fly import FlightConfig
+    from flightcheck.flight import FlightConfig
 
     a, c = scenario.aircraft, scenario.constraints
     return FlightConfig(aircraft=a.name, cruise_speed_mps=a.cruise_speed_mps,
@@ -155,7 +155,7 @@ def envelope(config):
 def fly_stage(label: str, path_xyz_m: np.ndarray, terrain, config, env=None) -> FlightStage:
     """Fly one planned path (its dense ``track`` samples, ``(n, 3)``) over ``terrain``; ``env`` from
     :func:`envelope` (measured here when None)."""
-    from flightcheck.fly import fly
+    from flightcheck.flight import fly
 
     t0 = time.perf_counter()
     result = fly(np.asarray(path_xyz_m, float), terrain, config, env)

@@ -6,7 +6,7 @@ import pytest
 
 from flightcheck import FlightCheckError
 from flightcheck import properties as P
-from flightcheck.aircraft import load_fdm, prepare, trim
+from flightcheck.model import load_fdm, prepare, trim
 from flightcheck.envelope import flight_envelope
 
 

@@ -9,7 +9,7 @@ import pytest
 
 from flightcheck import FlightCheckError
 from flightcheck.envelope import flight_envelope
-from flightcheck.fly import SERIES, FlightConfig, TerrainLookup, fly
+from flightcheck.flight import SERIES, FlightConfig, TerrainLookup, fly
 from planner.terrain import flat_terrain, terrain_from_grid
 
 CONFIG = FlightConfig(clearance_margin_m=20.0, ceiling_m=2000.0)

@@ -15,6 +15,7 @@ import numpy as np
 import pandas as pd
 
 from plan_then_fly.pipeline import ScenarioOutcome
+from planner import kernels
 
 FLOAT_FORMAT = "%.6f"
 
@@ -28,14 +29,19 @@ CANDIDATE_COLUMNS = (
 FLOWN_METRICS = CANDIDATE_COLUMNS[CANDIDATE_COLUMNS.index("reached_goal"):]
 #: columns after the required ones
 EXTRA_CANDIDATE_COLUMNS = ("planned_min_turn_radius_m", "planned_max_climb_angle_deg",
-                           "planned_max_descent_angle_deg")
+                           "planned_max_descent_angle_deg", "planned_min_clearance_enroute_m",
+                           "planned_min_clearance_along_m", "flown_min_clearance_enroute_m",
+                           "flown_min_clearance_along_m")
+#: en-route clearance leaves out the departure and arrival: track points within this horizontal
+#: distance of the start or the goal (the flight check's default goal capture radius)
+ENROUTE_EXCLUSION_M = 30.0
 FLIGHT_COLUMNS = ("t_s", "x_m", "y_m", "z_m", "agl_m", "airspeed_mps", "roll_deg", "pitch_deg",
                   "heading_deg", "throttle", "load_factor", "xtrack_m", "vertical_err_m",
                   "along_track_m")
 FRONT_COLUMNS = ("stage", "label", "f1_length_m", "f2_risk", "feasible")
 
 
-# -- the flight result (flightcheck.fly.FlightResult) -----------------------------------------
+# -- the flight result (flightcheck.flight.FlightResult) -----------------------------------------
 def flight_metric(flight, name: str):
     """One scalar metric of a FlightResult, by its candidates.csv column name."""
     return getattr(flight, name)
@@ -72,8 +78,34 @@ def candidates_table(outcome: ScenarioOutcome) -> pd.DataFrame:
         row["planned_min_turn_radius_m"] = ev.min_turn_radius_m[i]
         row["planned_max_climb_angle_deg"] = ev.max_climb_angle_deg[i]
         row["planned_max_descent_angle_deg"] = ev.max_descent_angle_deg[i]
+        row["planned_min_clearance_enroute_m"], row["planned_min_clearance_along_m"] = \
+            enroute_clearance(p.track[i], outcome.scenario.terrain)
+        for name in ("flown_min_clearance_enroute_m", "flown_min_clearance_along_m"):
+            row[name] = getattr(flight, name, None)  # FlightResult fields of the flight check
         rows.append(row)
     return pd.DataFrame(rows, columns=list(CANDIDATE_COLUMNS + EXTRA_CANDIDATE_COLUMNS))
+
+
+def enroute_clearance(track_xyz_m: np.ndarray, terrain,
+                      exclusion_m: float = ENROUTE_EXCLUSION_M) -> tuple[float, float]:
+    """Closest terrain approach of a planned track ``(n, 3)`` en route, and where it is.
+
+    Only segments whose both ends lie more than ``exclusion_m`` horizontally from the start and
+    from the goal count; on each the clearance above the bilinear terrain is minimised exactly
+    (the planner's kernel).  Returns ``(min_clearance_m, along_track_m)`` (horizontal distance
+    from the start to the worst segment's middle); NaN, NaN when no segment is en route."""
+    xyz = np.asarray(track_xyz_m, float)
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xyz[:, :2], axis=0).T))])
+    far = np.ones(len(xyz), bool)
+    for end in (xyz[0], xyz[-1]):
+        far &= np.hypot(xyz[:, 0] - end[0], xyz[:, 1] - end[1]) > exclusion_m
+    keep = np.flatnonzero(far[:-1] & far[1:])
+    if keep.size == 0:
+        return math.nan, math.nan
+    segments = np.ascontiguousarray(np.stack([xyz[keep], xyz[keep + 1]], axis=1))
+    per_segment = kernels.min_clearance(segments, terrain.x_m, terrain.y_m, terrain.z_m)
+    k = int(np.argmin(per_segment))
+    return float(per_segment[k]), float(0.5 * (s[keep[k]] + s[keep[k] + 1]))
 
 
 def front_table(outcome: ScenarioOutcome) -> pd.DataFrame:

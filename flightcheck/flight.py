@@ -17,7 +17,7 @@ import numpy as np
 import pandas as pd
 
 from flightcheck import properties as P
-from flightcheck.aircraft import TrimPoint, control_derivatives, prepare, trim
+from flightcheck.model import TrimPoint, control_derivatives, prepare, trim
 from flightcheck.autopilot import Autopilot, AutopilotGains, PathTrack
 from flightcheck.envelope import FlightEnvelope, flight_envelope
 from flightcheck.errors import FlightCheckError
