@@ -184,6 +184,51 @@ class AircraftSpec:
         _require(5 <= self.bank_limit_deg <= 75, "aircraft.bank_limit_deg", "must be in [5, 75] degrees")
 
 
+WIND_TURBULENCE = ("none", "light", "moderate", "severe")
+MAX_WIND_MPS = 60.0      # beyond any small UAV's cruise speed: a typo, not weather
+MAX_WIND_RUNS = 1000     # Monte Carlo flights per candidate: 1000 already gives +-3 % at 95 %
+
+
+@dataclass(frozen=True)
+class WindSpec:
+    """The weather the candidates are flown in ([wind]; absent = calm, no Monte Carlo).
+
+    ``speed_mps``: mean wind, a number or ``[min, max]`` sampled uniformly per run;
+    ``from_deg``: meteorological direction it blows from, degrees true, or ``"any"`` (uniform per
+    run); ``turbulence``: MIL-spec level; ``runs``: Monte Carlo flights per candidate (0 = none,
+    only the calm flight); ``required_success``: the fraction of runs that must be flown-feasible
+    for a candidate to be ``robust_feasible``.
+    """
+
+    speed_mps: float | tuple[float, ...] = 0.0
+    from_deg: float | str = "any"
+    turbulence: str = "none"
+    runs: int = 0
+    required_success: float = 0.95
+
+    def __post_init__(self):
+        lo, hi = self.speed_range_mps
+        _require(0 <= lo <= hi <= MAX_WIND_MPS, "wind.speed_mps",
+                 f"must be a number or [min, max] with 0 <= min <= max <= {MAX_WIND_MPS:g} m/s")
+        if isinstance(self.from_deg, str):
+            _require(self.from_deg == "any", "wind.from_deg", f"must be a number (deg) or \"any\", got {self.from_deg!r}")
+        else:
+            _require(0 <= self.from_deg <= 360, "wind.from_deg", "must be in [0, 360] degrees or \"any\"")
+        _require(self.turbulence in WIND_TURBULENCE, "wind.turbulence",
+                 f"{self.turbulence!r} is not one of {', '.join(WIND_TURBULENCE)}")
+        _require(0 <= self.runs <= MAX_WIND_RUNS, "wind.runs", f"must be in [0, {MAX_WIND_RUNS}]")
+        _require(0 < self.required_success <= 1, "wind.required_success", "must be in (0, 1]")
+
+    @property
+    def speed_range_mps(self) -> tuple[float, float]:
+        """(min, max) mean wind speed; equal for a fixed speed."""
+        s = self.speed_mps
+        if isinstance(s, tuple):
+            _require(len(s) == 2, "wind.speed_mps", "a range must be [min, max]")
+            return float(s[0]), float(s[1])
+        return float(s), float(s)
+
+
 @dataclass(frozen=True)
 class OptimizerSettings:
     """NSGA-II (paper 5.1, 6.1), clustering (5.2) and local search (5.3) settings.

@@ -14,13 +14,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from planner.config import (
-    AircraftSpec, ConstraintSpec, OptimizerSettings, PathSpec, ScenarioError, TerrainSpec,
+    AircraftSpec, ConstraintSpec, OptimizerSettings, PathSpec, ScenarioError, TerrainSpec, WindSpec,
 )
 from planner.terrain import Terrain, TerrainError
 
 __all__ = [
     "Scenario", "ScenarioError", "load_scenario", "scenario_from_dict",
-    "AircraftSpec", "ConstraintSpec", "OptimizerSettings", "PathSpec", "TerrainSpec",
+    "AircraftSpec", "ConstraintSpec", "OptimizerSettings", "PathSpec", "TerrainSpec", "WindSpec",
 ]
 
 
@@ -37,6 +37,7 @@ class Scenario:
     terrain: Terrain
     description: str = ""
     source: Path | None = None
+    wind: WindSpec = WindSpec()
 
     # Short names used across the pipeline.
     n_clusters = property(lambda self: self.optimizer.n_clusters)
@@ -56,13 +57,17 @@ class Scenario:
 
 _TABLES = {
     "terrain": TerrainSpec, "path": PathSpec, "constraints": ConstraintSpec,
-    "aircraft": AircraftSpec, "optimizer": OptimizerSettings,
+    "aircraft": AircraftSpec, "optimizer": OptimizerSettings, "wind": WindSpec,
 }
 
 
 def _coerce(value, annotation: str, where: str):
     """Check one TOML value against a dataclass field annotation (as a string)."""
     kind = annotation.replace(" ", "")
+    if "|" in kind and "None" not in kind:  # a union: the alternative of the value's own type
+        alts = kind.split("|")
+        kind = next((a for a in alts if a.startswith("tuple") == isinstance(value, (list, tuple))
+                     and (a == "str") == isinstance(value, str)), alts[0])
     if kind.startswith("float"):
         if value is None and "None" in kind:
             return None
