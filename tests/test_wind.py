@@ -1,0 +1,97 @@
+"""Wind and turbulence: injection into a trimmed JSBSim model keeps the air-relative state, the
+ground velocity is the air velocity plus the wind, turbulence is reproducible per seed."""
+import math
+
+import numpy as np
+import pytest
+
+from flightcheck import FlightCheckError
+from flightcheck import properties as P
+from flightcheck.model import prepare, trim
+from flightcheck.wind import WindCondition, inject_wind
+
+HEADING_DEG = 30.0
+
+
+def trimmed(climb_deg=0.0):
+    fdm = prepare("aerosonde", 120.0, 47.0, 8.0, 500.0, 0.0)
+    tp = trim(fdm, 25.0, math.radians(climb_deg), 0.0, heading_rad=math.radians(HEADING_DEG))
+    assert tp.success
+    return fdm
+
+
+def air_state(fdm):
+    return np.array([fdm[n] for n in (P.VT_FPS, P.ALPHA_RAD, P.BETA_RAD, P.PHI_RAD, P.THETA_RAD, P.PSI_RAD)])
+
+
+def ground_velocity_mps(fdm):
+    return np.array([P.ft_to_m(fdm[n]) for n in (P.V_NORTH_FPS, P.V_EAST_FPS, P.V_DOWN_FPS)])
+
+
+def wind_mps(fdm):
+    return np.array([P.ft_to_m(fdm[n]) for n in (P.WIND_NORTH_FPS, P.WIND_EAST_FPS, P.WIND_DOWN_FPS)])
+
+
+@pytest.mark.parametrize("from_deg, climb_deg", [(270.0, 0.0), (45.0, 5.0), (200.0, -3.0)])
+def test_injection_keeps_airspeed_alpha_beta_and_adds_the_wind(from_deg, climb_deg):
+    fdm = trimmed(climb_deg)
+    before, v_before = air_state(fdm), ground_velocity_mps(fdm)
+    wind = WindCondition(8.0, from_deg)
+    inject_wind(fdm, wind)
+    # Airspeed (ft/s), alpha, beta and the attitude at t = 0 exactly as trimmed.
+    np.testing.assert_allclose(air_state(fdm), before, rtol=0.0, atol=1e-6)
+    # A wind from `from_deg` blows towards from_deg + 180: a westerly (270) blows east.
+    towards = math.radians(from_deg + 180.0)
+    expected = 8.0 * np.array([math.cos(towards), math.sin(towards), 0.0])
+    np.testing.assert_allclose(wind_mps(fdm), expected, atol=1e-9)
+    np.testing.assert_allclose(ground_velocity_mps(fdm), v_before + expected, atol=1e-6)
+
+
+def test_ground_velocity_is_air_velocity_plus_wind_in_flight():
+    # Steady wind, controls held: at every step |v_ground - wind| is the airspeed JSBSim reports.
+    fdm = trimmed()
+    inject_wind(fdm, WindCondition(10.0, 300.0))
+    for _ in range(600):
+        fdm.run()
+        air = ground_velocity_mps(fdm) - wind_mps(fdm)
+        assert np.linalg.norm(air) == pytest.approx(P.ft_to_m(fdm[P.VT_FPS]), abs=1e-6)
+    # Held controls keep the trimmed airspeed in a steady wind (no jump by the along-track wind).
+    assert P.ft_to_m(fdm[P.VT_FPS]) == pytest.approx(25.0, abs=0.3)
+
+
+def airspeed_trace(wind, seconds=10.0):
+    fdm = trimmed()
+    inject_wind(fdm, wind)
+    out = []
+    for _ in range(int(seconds * 120)):
+        fdm.run()
+        out.append((fdm[P.VT_FPS], fdm[P.ALPHA_RAD], fdm[P.BETA_RAD], fdm[P.H_SL_FT]))
+    return np.array(out)
+
+
+def test_same_turbulence_seed_reproduces_bit_for_bit_and_another_does_not():
+    a = airspeed_trace(WindCondition(5.0, 90.0, "light", 7))
+    b = airspeed_trace(WindCondition(5.0, 90.0, "light", 7))
+    c = airspeed_trace(WindCondition(5.0, 90.0, "light", 8))
+    assert np.array_equal(a, b)
+    assert not np.array_equal(a, c)
+    # Light turbulence really moves the air: airspeed varies by more than a few tenths of a knot.
+    assert np.std(P.ft_to_m(a[:, 0])) > 0.1
+
+
+def test_severe_turbulence_is_rougher_than_light():
+    # MIL-spec intensity grows with the 20 ft wind (15 -> 45 kt) and the exceedance row.
+    light = airspeed_trace(WindCondition(5.0, 90.0, "light", 3))
+    severe = airspeed_trace(WindCondition(5.0, 90.0, "severe", 3))
+    for col in (1, 2):              # alpha and sideslip from vertical and lateral gusts
+        assert np.std(severe[:, col]) > 1.5 * np.std(light[:, col])
+
+
+@pytest.mark.parametrize("kwargs, field", [
+    ({"speed_mps": -1.0}, "speed_mps"), ({"speed_mps": 100.0}, "speed_mps"),
+    ({"from_deg": math.nan}, "from_deg"), ({"turbulence": "strong"}, "turbulence"),
+    ({"seed": 0}, "seed"), ({"seed": 2**31}, "seed"), ({"seed": 1.5}, "seed"),
+])
+def test_bad_wind_conditions_are_named(kwargs, field):
+    with pytest.raises(FlightCheckError, match=f"WindCondition.{field}"):
+        WindCondition(**kwargs)
