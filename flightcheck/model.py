@@ -11,6 +11,7 @@ import io
 import math
 from contextlib import redirect_stdout
 from dataclasses import dataclass
+from importlib.resources import files
 from pathlib import Path
 
 import jsbsim
@@ -20,7 +21,9 @@ from scipy.optimize import least_squares
 from flightcheck import properties as P
 from flightcheck.errors import FlightCheckError
 
-PROJECT_AIRCRAFT_DIR = Path(__file__).resolve().parents[1] / "aircraft"
+# The repo's aircraft/ folder, installed as package data (pyproject.toml); JSBSim needs a real
+# folder, which a regular (not zipped) install is.
+PROJECT_AIRCRAFT_DIR = Path(files("flightcheck.aircraft"))
 SPIN_UP_S = 2.0          # frozen-airframe rotor spin-up before trimming, s
 SETTLE_S = 2.0           # frozen steps per trim evaluation: servo lag (50 ms) and rotor settle
 SEA_LEVEL_RHO = 1.225    # kg/m^3, ISA

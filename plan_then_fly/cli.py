@@ -15,25 +15,55 @@ from __future__ import annotations
 import argparse
 import multiprocessing
 import os
+import signal
 import sys
+import threading
 import traceback
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, Future, wait
+from multiprocessing.managers import SyncManager
+from importlib.resources import files
 from pathlib import Path
 
 from flightcheck.errors import FlightCheckError
+from plan_then_fly import outdir
+from plan_then_fly.executor import RetryingPool, watch_parent
 from plan_then_fly.output import error_row, write_scenario, write_summary
 from plan_then_fly.pipeline import (
     QUICK_OPTIMIZER, RunOptions, ScenarioOutcome, envelope, flight_config, fly_stage, plan_stage,
     prepare,
 )
-from plan_then_fly.progress import Bars, QueueProgress
+from plan_then_fly.progress import Bars, QueueProgress, silence_stdout
 from planner.scenario import ScenarioError, load_scenario
 
-BUILTIN_SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+# The repo's scenarios/ folder, installed as package data (pyproject.toml).
+BUILTIN_SCENARIOS = Path(files("plan_then_fly.scenarios"))
+
+
+#: More processes than this is a typo, not a machine (each worker is a Python process of
+#: ~200 MB with numba and JSBSim loaded).
+MAX_WORKERS = 256
 
 
 class UsageError(Exception):
     """Bad command-line input (argparse errors included)."""
+
+
+class Stopped(BaseException):
+    """SIGTERM or SIGHUP reached the parent: stop the run, exit 128 + the signal number."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _stop(signum, _frame):
+    raise Stopped(signum)
+
+
+def _out_path(text: str) -> Path:
+    if not text:
+        raise argparse.ArgumentTypeError("must not be empty")  # Path("") would mean "."
+    return Path(text)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -54,7 +84,7 @@ def parse_args(argv) -> argparse.Namespace:
                 "fly every candidate in JSBSim, write CSV/PNG/HTML reports.")
     p.add_argument("paths", nargs="*", type=Path, metavar="SCENARIO_FILE_OR_DIR",
                    help=f"scenario .toml files or folders of them (default: {BUILTIN_SCENARIOS})")
-    p.add_argument("--out", type=Path, default=Path("reports"), help="output folder (default: reports)")
+    p.add_argument("--out", type=_out_path, default=Path("reports"), help="output folder (default: reports)")
     p.add_argument("--seed", type=int, default=None, help="override every scenario's optimizer seed")
     p.add_argument("--workers", type=int, default=_cores(),
                    help="processes for planning and flights (default: number of cores)")
@@ -64,10 +94,11 @@ def parse_args(argv) -> argparse.Namespace:
     args = p.parse_args(argv)
     if args.seed is not None and not 0 <= args.seed < 2**63:
         raise UsageError(f"--seed: must be a non-negative integer, got {args.seed}")
-    if args.out.exists() and not args.out.is_dir():
-        raise UsageError(f"--out: {args.out} exists and is not a folder")
-    if args.workers < 1:
-        raise UsageError(f"--workers: must be >= 1, got {args.workers}")
+    problem = outdir.out_problem(args.out)
+    if problem:
+        raise UsageError(f"--out: {problem}")
+    if not 1 <= args.workers <= MAX_WORKERS:
+        raise UsageError(f"--workers: must be in [1, {MAX_WORKERS}], got {args.workers}")
     return args
 
 
@@ -94,6 +125,9 @@ def load_all(files: list[Path], options: RunOptions) -> tuple[list, dict]:
     scenarios, seen, envelopes = [], {}, {}
     for f in files:
         s = prepare(load_scenario(f), options)
+        problem = outdir.name_problem(s.name)
+        if problem:
+            raise UsageError(f"{f}: name: {problem}")
         if s.name in seen:
             raise UsageError(f"{f}: name: {s.name!r} is also the name of {seen[s.name]}")
         seen[s.name] = f
@@ -130,6 +164,8 @@ class _Inline:
 
     def shutdown(self, *args, **kwargs):
         pass
+
+    poll = terminate = shutdown  # nothing runs in the background
 
 
 def versions() -> dict:
@@ -207,25 +243,31 @@ def run_all(scenarios: list, envelopes: dict, options: RunOptions, out_dir: Path
     manager = queue = None
     if workers > 1:
         spawn = multiprocessing.get_context("spawn")
-        manager = spawn.Manager()
+        manager = SyncManager(ctx=spawn)
+        manager.start(watch_parent, (os.getpid(),))  # gone within a second if we are killed
         queue = manager.Queue()
         threads = max(1, _cores() // workers)
-        pool = ProcessPoolExecutor(workers, mp_context=spawn, initializer=_worker_init,
-                                   initargs=(threads,))
+        pool = RetryingPool(workers, spawn, initializer=_worker_init, initargs=(threads,))
         progress = QueueProgress(queue)
     else:
         pool, progress = _Inline(), bars.update
     run = _Run(pool, progress, bars, envelopes, options, out_dir)
+    finished = False
     try:
         for s in scenarios:
             run.submit("plan", s.name, None, plan_stage, s, progress)
         while run.pending:
             done, _ = wait(list(run.pending), timeout=0.2, return_when=FIRST_COMPLETED)
+            pool.poll()  # rebuilds the pool if a worker died
             bars.drain(queue)
             for future in done:
                 run.finished(future)
+        finished = True
     finally:
-        pool.shutdown(wait=True, cancel_futures=True)
+        if finished:
+            pool.shutdown(wait=True)
+        else:  # a signal or Ctrl-C: stop the running jobs now, do not wait for them
+            pool.terminate()
         if manager is not None:
             manager.shutdown()
         bars.close()
