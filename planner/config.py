@@ -34,6 +34,9 @@ def _vec3(v, field: str) -> None:
 
 
 TERRAIN_KINDS = ("analytic", "jacksboro", "npz", "npy", "esri_ascii")
+#: ``radius``: f2 over the nodes within ``risk_radius_m`` (horizontally) of each curve point;
+#: ``paper``: eq. (2) over every node of the map.
+RISK_MODELS = ("radius", "paper")
 
 
 @dataclass(frozen=True)
@@ -105,7 +108,11 @@ class PathSpec:
     """End points, via points (Type II) and the B-spline.  ``order`` is the B-spline *order*
     K (degree K - 1) as in the appendix; the paper's parameter list calls it a degree.
     ``r_safe_m`` only scales f2 (f2 = r_safe^2 * sum 1/r^2), so it never changes which paths
-    are optimal; 100 m (about one mesh cell) keeps f2 values of order 1-1000."""
+    are optimal; 100 m (about one mesh cell) keeps f2 values of order 1-1000.
+    ``risk_model`` "radius" sums f2 over the nodes within ``risk_radius_m`` (horizontal distance)
+    of each curve point, "paper" over every node (eq. 2).  ``flyable_area`` ``[x_min, x_max,
+    y_min, y_max]`` (m) bounds the paths; empty = the terrain inset by ``risk_radius_m`` (radius
+    model) or the whole terrain (paper model).  ``allow_loops`` lets the ground track cross itself."""
 
     start_m: tuple[float, ...]
     goal_m: tuple[float, ...]
@@ -114,6 +121,10 @@ class PathSpec:
     order: int = 5
     n_line: int = 100
     r_safe_m: float = 100.0
+    risk_model: str = "radius"
+    risk_radius_m: float = 200.0
+    flyable_area: tuple[float, ...] = ()
+    allow_loops: bool = False
 
     def __post_init__(self):
         _vec3(self.start_m, "path.start_m")
@@ -130,6 +141,13 @@ class PathSpec:
                      "must be >= the number of via points (each needs free neighbours)")
         _require(10 <= self.n_line <= 5000, "path.n_line", "must be in [10, 5000]")
         _require(self.r_safe_m > 0, "path.r_safe_m", "must be > 0")
+        _require(self.risk_model in RISK_MODELS, "path.risk_model",
+                 f"{self.risk_model!r} is not one of {', '.join(RISK_MODELS)}")
+        _require(self.risk_radius_m > 0, "path.risk_radius_m", "must be > 0")
+        if self.flyable_area:
+            a = self.flyable_area
+            _require(len(a) == 4 and a[0] < a[1] and a[2] < a[3], "path.flyable_area",
+                     "must be [x_min, x_max, y_min, y_max] in m with min < max")
         _require(math.dist(self.start_m, self.goal_m) > 0, "path.goal_m", "must differ from start_m")
 
 

@@ -1,4 +1,5 @@
-"""Compiled kernels for the hot path: the risk factor (eq. 2) and exact terrain clearance.
+"""Compiled kernels for the hot path: the risk factor (eq. 2, over all nodes or within a radius)
+and exact terrain clearance.
 
 Compiled once and cached on disk by numba (``cache=True``), so only the first run on a
 machine pays the compilation.
@@ -79,6 +80,30 @@ def inverse_square_sums(points, xg, yg, z, r_min2):
                 e = pz - z[k, j]
                 acc += 1.0 / max(ax[j] + ay[k] + e * e, r_min2)
             k += 1
+        out[p] = acc
+    return out
+
+
+@nb.njit(parallel=True, fastmath=True, cache=True)
+def inverse_square_sums_within(points, xg, yg, z, r_min2, radius_m):
+    """Like :func:`inverse_square_sums`, over only the nodes within ``radius_m`` of each point
+    horizontally (``dx^2 + dy^2 <= radius^2``); the window of rows and columns that can hold
+    such nodes is found by bisection, so the cost is per node near the path, not per map node."""
+    n = points.shape[0]
+    r2 = radius_m * radius_m
+    out = np.empty(n)
+    for p in nb.prange(n):
+        px, py, pz = points[p, 0], points[p, 1], points[p, 2]
+        i0, i1 = np.searchsorted(xg, px - radius_m), np.searchsorted(xg, px + radius_m, side="right")
+        j0, j1 = np.searchsorted(yg, py - radius_m), np.searchsorted(yg, py + radius_m, side="right")
+        acc = 0.0
+        for j in range(j0, j1):
+            ay = (py - yg[j]) ** 2
+            for i in range(i0, i1):
+                h2 = (px - xg[i]) ** 2 + ay
+                if h2 <= r2:
+                    e = pz - z[j, i]
+                    acc += 1.0 / max(h2 + e * e, r_min2)
         out[p] = acc
     return out
 

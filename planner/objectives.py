@@ -1,7 +1,12 @@
 """Objectives and constraints for whole populations: ``X (n, n_var) -> F (n, 2), G (n, n_con)``.
 
 f1 = length of the ``n_line``-point sampled curve (paper 4.1.1).
-f2 = eq. (2): r_safe^2 * sum over every curve sample i and every terrain node j of 1 / r_ij^2.
+f2 = eq. (2): r_safe^2 * sum over every curve sample i and terrain node j of 1 / r_ij^2, the nodes
+being those within ``risk_radius_m`` of sample i horizontally (``risk_model = "radius"``, default)
+or every node of the map (``"paper"``).  Over the whole map, a path near the map's edge has half
+its neighbours missing and looks safer; within a radius, and with paths kept in the flyable area
+(the map inset by that radius), every sample sees complete terrain and f2 does not fall because
+the data ends.
 
 Constraints (feasible where ``G <= 0``), each scaled to be dimensionless and comparable:
 
@@ -11,8 +16,8 @@ Constraints (feasible where ``G <= 0``), each scaled to be dimensionless and com
 * ``turn_angle``  (min allowed - min angle between successive segments) / (180 - min allowed).
 * ``ceiling``     (max altitude - (ceiling - allowance)) / L.  The tracking allowance keeps
   planned paths inside the limits by what the autopilot may deviate when flying them.
-* ``extent``      largest horizontal distance outside the terrain / L (Type II control points
-  are solved, not bounded, so the curve could leave the map).
+* ``extent``      largest horizontal distance outside the flyable area / L (the curve can leave
+  it between control points, and Type II control points are solved, not bounded).
 * optional envelope: ``turn_radius`` (R_min * max ground-track curvature - 1),
   ``climb_angle`` / ``descent_angle`` (steepest flight-path angle / limit - 1).
 """
@@ -59,6 +64,7 @@ class Evaluator:
         self.encoding = PathEncoding.from_scenario(scenario)
         rt = scenario.risk_terrain()
         self._risk_grid = (rt.x_m, rt.y_m, rt.z_m)
+        self.flyable_extent_m = scenario.flyable_extent_m
         self.length_scale_m = max(c.clearance_margin_m, 1.0)
         names = ["clearance", "turn_angle", "ceiling", "extent"]
         if c.min_turn_radius_m > 0:
@@ -82,9 +88,14 @@ class Evaluator:
         return self.encoding.n_var
 
     def risk(self, samples: np.ndarray) -> np.ndarray:
-        """Eq. (2) for sampled curves ``(n, n_line, 3)`` -> ``(n,)``."""
+        """f2 for sampled curves ``(n, n_line, 3)`` -> ``(n,)``: eq. (2) over the nodes within
+        ``risk_radius_m`` of each sample (``risk_model = "radius"``) or over all (``"paper"``)."""
         n, m, _ = samples.shape
-        sums = kernels.inverse_square_sums(samples.reshape(n * m, 3), *self._risk_grid, R_MIN2_M2)
+        pts, p = np.ascontiguousarray(samples.reshape(n * m, 3)), self.scenario.path
+        if p.risk_model == "radius":
+            sums = kernels.inverse_square_sums_within(pts, *self._risk_grid, R_MIN2_M2, p.risk_radius_m)
+        else:
+            sums = kernels.inverse_square_sums(pts, *self._risk_grid, R_MIN2_M2)
         return self.scenario.path.r_safe_m**2 * sums.reshape(n, m).sum(axis=1)
 
     def evaluate(self, X: np.ndarray) -> Evaluation:
@@ -97,7 +108,7 @@ class Evaluator:
         f2 = self.risk(line)
         clearance = kernels.min_clearance(np.ascontiguousarray(dense), t.x_m, t.y_m, t.z_m)
         angle = turn_angles_deg(line).min(axis=1)
-        box = (t.x_min_m, t.x_max_m, t.y_min_m, t.y_max_m)
+        box = self.flyable_extent_m
         max_alt, outside, kappa, climb, descent = kernels.dense_metrics(dense, d1, d2, *box).T
         max_alt = np.maximum(line[..., 2].max(axis=1), max_alt)
         climb, descent = np.degrees(climb), np.degrees(descent)

@@ -152,11 +152,12 @@ class PathEncoding:
 
     @classmethod
     def from_scenario(cls, scenario, terrain=None) -> "PathEncoding":
-        """Bounds: x, y in the terrain extent, z in [lowest terrain, planned ceiling] (paper 5.1.1)."""
+        """Bounds: x, y in the flyable area, z in [lowest terrain, planned ceiling] (paper 5.1.1)."""
         t = terrain if terrain is not None else scenario.terrain
         p, c = scenario.path, scenario.constraints
-        lo = np.tile([t.x_min_m, t.y_min_m, t.z_min_m], p.free_control_points)
-        hi = np.tile([t.x_max_m, t.y_max_m, c.planned_ceiling_m], p.free_control_points)
+        x0, x1, y0, y1 = scenario.flyable_extent_m
+        lo = np.tile([x0, y0, t.z_min_m], p.free_control_points)
+        hi = np.tile([x1, y1, c.planned_ceiling_m], p.free_control_points)
         return cls(np.array(p.start_m, float), np.array(p.goal_m, float),
                    np.array(p.via_points_m, float).reshape(-1, 3), p.free_control_points, p.order,
                    p.n_line, dense_sample_count(t, p.start_m, p.goal_m), lo, hi)

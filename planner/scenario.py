@@ -45,6 +45,11 @@ class Scenario:
     seed = property(lambda self: self.optimizer.seed)
     is_type_ii = property(lambda self: len(self.path.via_points_m) > 0)
 
+    @property
+    def flyable_extent_m(self) -> tuple[float, float, float, float]:
+        """``(x_min, x_max, y_min, y_max)`` (m) of the flyable area (see :func:`flyable_extent`)."""
+        return flyable_extent(self.path, self.terrain)
+
     def risk_terrain(self) -> Terrain:
         """The mesh whose nodes enter f2 (optionally decimated; clearance always uses all)."""
         step = self.terrain_spec.risk_decimate
@@ -138,18 +143,47 @@ def scenario_from_dict(data: dict, source: Path | None = None) -> Scenario:
                     source=source, **parts)
 
 
+def _risk_buffer_m(path: PathSpec) -> float:
+    """How far inside the terrain a path must stay for f2 to see complete terrain."""
+    return path.risk_radius_m if path.risk_model == "radius" else 0.0
+
+
+def flyable_extent(path: PathSpec, terrain: Terrain) -> tuple[float, float, float, float]:
+    """``path.flyable_area``, or the terrain extent inset by the risk radius (radius model) or
+    the whole terrain (paper model): every point inside sees all nodes within its risk radius."""
+    if path.flyable_area:
+        return tuple(float(v) for v in path.flyable_area)
+    b = _risk_buffer_m(path)
+    return (terrain.x_min_m + b, terrain.x_max_m - b, terrain.y_min_m + b, terrain.y_max_m - b)
+
+
+def _check_flyable(path: PathSpec, terrain: Terrain) -> tuple[float, float, float, float]:
+    b = _risk_buffer_m(path)
+    inner = (terrain.x_min_m + b, terrain.x_max_m - b, terrain.y_min_m + b, terrain.y_max_m - b)
+    if inner[0] >= inner[1] or inner[2] >= inner[3]:
+        raise ScenarioError("path.risk_radius_m", f"{path.risk_radius_m:g} m leaves no flyable area "
+                            f"inside the terrain ({terrain.x_max_m - terrain.x_min_m:g} x "
+                            f"{terrain.y_max_m - terrain.y_min_m:g} m)")
+    box = flyable_extent(path, terrain)
+    if box[0] < inner[0] or box[1] > inner[1] or box[2] < inner[2] or box[3] > inner[3]:
+        raise ScenarioError("path.flyable_area", f"must lie inside the terrain inset by the risk radius "
+                            f"({b:g} m): x [{inner[0]:g}, {inner[1]:g}], y [{inner[2]:g}, {inner[3]:g}] m")
+    return box
+
+
 def _check_geometry(path: PathSpec, con: ConstraintSpec, terrain: Terrain) -> None:
-    """Cross-field checks that need the terrain: end and via points in the box, above ground."""
+    """Cross-field checks that need the terrain: end and via points in the flyable area, above
+    ground."""
     points = [("path.start_m", path.start_m), ("path.goal_m", path.goal_m)]
     points += [(f"path.via_points_m[{i}]", p) for i, p in enumerate(path.via_points_m)]
     if con.ceiling_m <= terrain.z_min_m:
         raise ScenarioError("constraints.ceiling_m", f"{con.ceiling_m:g} m is below the lowest terrain "
                             f"({terrain.z_min_m:.1f} m)")
+    x0, x1, y0, y1 = _check_flyable(path, terrain)
     for where, (x, y, z) in points:
-        if not terrain.contains(x, y):
-            raise ScenarioError(where, f"({x:g}, {y:g}) is outside the terrain extent x "
-                                f"[{terrain.x_min_m:g}, {terrain.x_max_m:g}], y "
-                                f"[{terrain.y_min_m:g}, {terrain.y_max_m:g}] m")
+        if not (x0 <= x <= x1 and y0 <= y <= y1):
+            raise ScenarioError(where, f"({x:g}, {y:g}) is outside the flyable area x [{x0:g}, {x1:g}], "
+                                f"y [{y0:g}, {y1:g}] m (path.flyable_area)")
         ground = float(terrain.height_m(x, y))
         if z < ground + con.planned_clearance_m:
             raise ScenarioError(where, f"altitude {z:g} m is below terrain + margin + tracking allowance "

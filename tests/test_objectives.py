@@ -15,7 +15,8 @@ def _scenario(**over):
         "terrain": {"kind": "analytic", "nx": 6, "ny": 5, "extent_x_m": 1000.0, "extent_y_m": 800.0,
                     "vertical_scale_m": 40.0, "vertical_offset_m": 100.0},
         "path": {"start_m": [50.0, 400.0, 300.0], "goal_m": [950.0, 400.0, 300.0],
-                 "free_control_points": 3, "order": 4, "n_line": 12, "r_safe_m": 7.0},
+                 "free_control_points": 3, "order": 4, "n_line": 12, "r_safe_m": 7.0,
+                 "risk_model": "paper"},
         "constraints": {"ceiling_m": 600.0, "clearance_margin_m": 20.0},
     }
     for k, v in over.items():
@@ -36,6 +37,52 @@ def test_risk_equals_a_plain_double_loop():
                 r = np.sqrt(sum((line[p, i, k] - nodes[j, k]) ** 2 for k in range(3)))
                 ref += 1.0 / (r / 7.0) ** 2
         assert ev.evaluate(X[p : p + 1]).F[0, 1] == pytest.approx(ref, rel=1e-12)
+
+
+def test_radius_risk_equals_a_plain_double_loop_over_the_nodes_within_the_radius():
+    sc = _scenario(path={"risk_model": "radius", "risk_radius_m": 150.0, "start_m": [200.0, 400.0, 300.0],
+                         "goal_m": [800.0, 400.0, 300.0]})
+    ev = Evaluator(sc)
+    assert sc.flyable_extent_m == (150.0, 850.0, 150.0, 650.0)
+    X = np.random.default_rng(4).uniform(ev.encoding.xl, ev.encoding.xu, (3, ev.n_var))
+    line, nodes = ev.encoding.sample(X), sc.terrain.nodes_m()
+    for p in range(3):
+        d = line[p, :, None, :] - nodes[None]
+        near = np.hypot(d[..., 0], d[..., 1]) <= 150.0
+        ref = np.sum(np.where(near, 49.0 / (d**2).sum(-1), 0.0))
+        assert near.sum() > 0
+        assert ev.evaluate(X[p]).F[0, 1] == pytest.approx(ref, rel=1e-12)
+
+
+def test_padding_the_dem_beyond_the_buffer_leaves_f2_unchanged():
+    # A path inside the flyable area sees complete terrain within its risk radius, so adding
+    # terrain (of any height) outside the map changes nothing; the paper's sum over the whole map
+    # grows, i.e. a path near the old edge looked safer only because the data ended.
+    rng = np.random.default_rng(5)
+    x = y = np.arange(0.0, 2001.0, 100.0)
+    z = rng.uniform(0.0, 150.0, (y.size, x.size))
+    pad = 6
+    xp = yp = np.arange(-pad * 100.0, 2001.0 + pad * 100.0, 100.0)
+    zp = rng.uniform(0.0, 150.0, (yp.size, xp.size))
+    zp[pad:-pad, pad:-pad] = z
+    path = {"start_m": [300.0, 250.0, 400.0], "goal_m": [1700.0, 1700.0, 400.0], "n_line": 40,
+            "risk_radius_m": 250.0, "flyable_area": [250.0, 1750.0, 250.0, 1750.0]}
+    X = np.random.default_rng(6).uniform([250, 250, 300], [1750, 1750, 500], (5, 5, 3)).reshape(5, 15)
+    f2 = {}
+    for name, grid in (("map", (x, y, z)), ("padded", (xp, yp, zp))):
+        for model in ("radius", "paper"):
+            sc = _grid_scenario(terrain_from_grid(*grid), path | {"risk_model": model})
+            f2[name, model] = Evaluator(sc).evaluate(X).F[:, 1]
+    np.testing.assert_allclose(f2["padded", "radius"], f2["map", "radius"], rtol=1e-12)
+    assert np.all(f2["padded", "paper"] > 1.05 * f2["map", "paper"])
+
+
+def _grid_scenario(terrain, path):
+    import dataclasses
+    base = scenario_from_dict({"name": "g", "terrain": {"kind": "analytic", "extent_x_m": 4000.0,
+                                                        "extent_y_m": 4000.0},
+                               "path": path, "constraints": {"ceiling_m": 900.0}})
+    return dataclasses.replace(base, terrain=terrain)
 
 
 def test_inverse_square_sums_handles_every_row_remainder():

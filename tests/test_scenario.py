@@ -18,8 +18,8 @@ extent_y_m = 2000.0
 vertical_scale_m = 50.0
 vertical_offset_m = 100.0
 [path]
-start_m = [100.0, 1000.0, 300.0]
-goal_m = [1900.0, 1000.0, 300.0]
+start_m = [300.0, 1000.0, 300.0]
+goal_m = [1700.0, 1000.0, 300.0]
 {path_extra}
 [constraints]
 ceiling_m = 500.0
@@ -58,9 +58,14 @@ def test_defaults_are_the_papers(tmp_path):
     ({"path_extra": "r_safe_m = nan"}, "path.r_safe_m", "finite"),
     ({"path_extra": "r_safe_m = -1.0"}, "path.r_safe_m", "> 0"),
     ({"constraints_extra": "clearance_margin_m = -5.0"}, "constraints.clearance_margin_m", ">= 0"),
-    ({"path_extra": "via_points_m = [[5000.0, 1000.0, 300.0]]"}, "path.via_points_m[0]", "outside the terrain"),
+    ({"path_extra": "via_points_m = [[5000.0, 1000.0, 300.0]]"}, "path.via_points_m[0]", "outside the flyable area"),
     ({"path_extra": "via_points_m = [[1000.0, 1000.0, 900.0]]"}, "path.via_points_m[0]", "above the ceiling"),
     ({"path_extra": "via_points_m = [[1000.0, 1000.0]]"}, "path.via_points_m[0]", "3 components"),
+    ({"path_extra": "flyable_area = [0.0, 2000.0, 0.0, 2000.0]"}, "path.flyable_area", "inside the terrain inset"),
+    ({"path_extra": "flyable_area = [400.0, 1600.0, 200.0, 1800.0]"}, "path.start_m", "outside the flyable area"),
+    ({"path_extra": "flyable_area = [400.0, 300.0, 200.0, 1800.0]"}, "path.flyable_area", "min < max"),
+    ({"path_extra": "risk_model = 'eq2'"}, "path.risk_model", "not one of"),
+    ({"path_extra": "risk_radius_m = 1500.0"}, "path.risk_radius_m", "no flyable area"),
     ({"optimizer_extra": "pop_size = 7"}, "optimizer.pop_size", "even"),
     ({"optimizer_extra": "seed = -3"}, "optimizer.seed", "non-negative"),
     ({"constraints_extra": "min_segment_angle_deg = 200.0"}, "constraints.min_segment_angle_deg", "(0, 180)"),
@@ -75,7 +80,7 @@ def test_bad_fields_are_named(tmp_path, kwargs, field, problem):
 
 def test_start_below_terrain(tmp_path):
     f = write(tmp_path, text=GOOD.format(path_extra="", constraints_extra="", optimizer_extra="")
-              .replace("start_m = [100.0, 1000.0, 300.0]", "start_m = [100.0, 1000.0, 10.0]"))
+              .replace("start_m = [300.0, 1000.0, 300.0]", "start_m = [300.0, 1000.0, 10.0]"))
     with pytest.raises(ScenarioError, match=r"path\.start_m: altitude 10 m is below terrain"):
         load_scenario(f)
 
