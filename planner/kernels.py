@@ -190,6 +190,36 @@ def min_clearance(paths, xg, yg, z):
     return out
 
 
+@nb.njit(cache=True)
+def _orient(ax, ay, bx, by, cx, cy):
+    return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+
+
+@nb.njit(parallel=True, cache=True)
+def self_crossings(paths):
+    """Number of pairs of non-adjacent segments of the ground track (x, y of ``paths (n, m, 3)``)
+    that cross each other (proper crossings: each segment's ends strictly on both sides of the
+    other).  A bounding-box test rejects most pairs before the orientation tests."""
+    n, m = paths.shape[0], paths.shape[1]
+    out = np.zeros(n)
+    for p in nb.prange(n):
+        count = 0
+        for a in range(m - 3):
+            ax, ay, bx, by = paths[p, a, 0], paths[p, a, 1], paths[p, a + 1, 0], paths[p, a + 1, 1]
+            lox, hix, loy, hiy = min(ax, bx), max(ax, bx), min(ay, by), max(ay, by)
+            for c in range(a + 2, m - 1):
+                cx, cy, dx, dy = paths[p, c, 0], paths[p, c, 1], paths[p, c + 1, 0], paths[p, c + 1, 1]
+                if max(cx, dx) < lox or min(cx, dx) > hix or max(cy, dy) < loy or min(cy, dy) > hiy:
+                    continue
+                o1, o2 = _orient(ax, ay, bx, by, cx, cy), _orient(ax, ay, bx, by, dx, dy)
+                if o1 * o2 < 0.0:
+                    o3, o4 = _orient(cx, cy, dx, dy, ax, ay), _orient(cx, cy, dx, dy, bx, by)
+                    if o3 * o4 < 0.0:
+                        count += 1
+        out[p] = count
+    return out
+
+
 @nb.njit(parallel=True, cache=True)
 def dense_metrics(dense, d1, d2, x_lo, x_hi, y_lo, y_hi):
     """Per path ``(n, m, 3)``: max altitude, max distance outside the x/y box, max ground-track

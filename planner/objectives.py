@@ -18,6 +18,8 @@ Constraints (feasible where ``G <= 0``), each scaled to be dimensionless and com
   planned paths inside the limits by what the autopilot may deviate when flying them.
 * ``extent``      largest horizontal distance outside the flyable area / L (the curve can leave
   it between control points, and Type II control points are solved, not bounded).
+* ``self_crossing`` number of crossings of the sampled ground track with itself (a loop), unless
+  the scenario sets ``path.allow_loops``.
 * optional envelope: ``turn_radius`` (R_min * max ground-track curvature - 1),
   ``climb_angle`` / ``descent_angle`` (steepest flight-path angle / limit - 1).
 """
@@ -67,11 +69,15 @@ class Evaluator:
         self.flyable_extent_m = scenario.flyable_extent_m
         self.length_scale_m = max(c.clearance_margin_m, 1.0)
         names = ["clearance", "turn_angle", "ceiling", "extent"]
-        if c.min_turn_radius_m > 0:
+        if not scenario.path.allow_loops:
+            names.append("self_crossing")
+        # None means "derived from the aircraft by the workflow", which fills it in before
+        # planning; seen here, it is off like 0.
+        if (c.min_turn_radius_m or 0.0) > 0:
             names.append("turn_radius")
-        if c.max_climb_angle_deg > 0:
+        if (c.max_climb_angle_deg or 0.0) > 0:
             names.append("climb_angle")
-        if c.max_descent_angle_deg > 0:
+        if (c.max_descent_angle_deg or 0.0) > 0:
             names.append("descent_angle")
         self.constraint_names = tuple(names)
 
@@ -116,11 +122,14 @@ class Evaluator:
         cols = [(c.planned_clearance_m - clearance) / L,
                 (c.min_segment_angle_deg - angle) / (180.0 - c.min_segment_angle_deg),
                 (max_alt - c.planned_ceiling_m) / L, outside / L]
-        if c.min_turn_radius_m > 0:
+        on = self.constraint_names
+        if "self_crossing" in on:
+            cols.append(kernels.self_crossings(line))
+        if "turn_radius" in on:
             cols.append(c.min_turn_radius_m * kappa - 1.0)
-        if c.max_climb_angle_deg > 0:
+        if "climb_angle" in on:
             cols.append(climb / c.max_climb_angle_deg - 1.0)
-        if c.max_descent_angle_deg > 0:
+        if "descent_angle" in on:
             cols.append(descent / c.max_descent_angle_deg - 1.0)
         with np.errstate(divide="ignore"):
             radius = np.where(kappa > 0, 1.0 / kappa, np.inf)

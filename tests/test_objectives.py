@@ -152,7 +152,7 @@ def test_random_polylines_match_brute_force_clearance():
 def test_constraints_have_the_right_sign():
     sc = _scenario()
     ev = Evaluator(sc)
-    assert ev.constraint_names == ("clearance", "turn_angle", "ceiling", "extent")
+    assert ev.constraint_names == ("clearance", "turn_angle", "ceiling", "extent", "self_crossing")
     start, goal = np.array(sc.path.start_m), np.array(sc.path.goal_m)
     straight = np.linspace(start, goal, 5)[1:-1]
     low = straight.copy()
@@ -224,8 +224,40 @@ def test_evaluation_shapes_and_determinism():
     ev = Evaluator(sc)
     X = np.random.default_rng(2).uniform(ev.encoding.xl, ev.encoding.xu, (9, ev.n_var))
     a, b = ev.evaluate(X), ev.evaluate(X)
-    assert a.F.shape == (9, 2) and a.G.shape == (9, 4) and a.min_clearance_m.shape == (9,)
+    assert a.F.shape == (9, 2) and a.G.shape == (9, 5) and a.min_clearance_m.shape == (9,)
     np.testing.assert_array_equal(a.F, b.F)
     np.testing.assert_array_equal(a.G, b.G)
     # single-path calls give the same numbers as the batch
     np.testing.assert_allclose(ev.evaluate(X[3]).F[0], a.F[3], rtol=1e-14)
+
+
+def test_a_self_crossing_ground_track_is_infeasible_unless_loops_are_allowed():
+    # order 2: the curve is its control polygon.  Start (50, 400) -> (600, 400) -> (600, 600)
+    # -> (400, 600) -> (400, 200) -> goal (950, 400): the leg down x = 400 crosses the first leg
+    # at (400, 400), one crossing; the same points reordered to go round without crossing are fine.
+    loop = np.array([[600.0, 400.0, 300.0, 600.0, 600.0, 300.0, 400.0, 600.0, 300.0,
+                      400.0, 200.0, 300.0]])
+    sc = _scenario(path={"order": 2, "free_control_points": 4, "n_line": 200})
+    ev = Evaluator(sc)
+    k = ev.constraint_names.index("self_crossing")
+    e = ev.evaluate(loop)
+    assert e.G[0, k] == 1.0 and not e.feasible[0]
+    detour = np.array([[300.0, 200.0, 300.0, 500.0, 200.0, 300.0, 700.0, 600.0, 300.0,
+                        800.0, 600.0, 300.0]])
+    assert ev.evaluate(detour).G[0, k] == 0.0
+    free = Evaluator(_scenario(path={"order": 2, "free_control_points": 4, "n_line": 200,
+                                     "allow_loops": True}))
+    assert "self_crossing" not in free.constraint_names
+    # a figure of eight crosses once, two loops twice (kernel on hand-made polylines)
+    eight = np.array([[[0, 0, 0], [1, 1, 0], [1, 0, 0], [0, 1, 0], [0, 0.5, 0]]], float)
+    assert kernels.self_crossings(eight)[0] == 1.0
+    twice = np.array([[[0, 0, 0], [4, 0, 0], [3, 1, 0], [3, -1, 0], [1, -1, 0], [1, 1, 0], [0, 2, 0]]], float)
+    assert kernels.self_crossings(twice)[0] == 2.0
+
+
+def test_envelope_limits_left_to_the_workflow_count_as_off():
+    import dataclasses
+    sc = _scenario(constraints={"min_turn_radius_m": 100.0})
+    undecided = dataclasses.replace(sc, constraints=dataclasses.replace(sc.constraints, min_turn_radius_m=0.0))
+    object.__setattr__(undecided.constraints, "min_turn_radius_m", None)  # as the workflow sees it
+    assert "turn_radius" not in Evaluator(undecided).constraint_names
