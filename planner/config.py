@@ -274,3 +274,19 @@ class OptimizerSettings:
         _require(0 <= self.seed < 2**63, "optimizer.seed", "must be a non-negative integer")
         _require(self.n_clusters >= 1, "optimizer.n_clusters", "must be >= 1")
         _require(self.local_search_h >= 0, "optimizer.local_search_h", "must be >= 0")
+
+
+@dataclass(frozen=True)
+class SelectionSpec:
+    """How the recommended candidate is chosen among those that pass the flight check: empty
+    ``weights`` = the knee of the front; ``[w_length, w_risk]`` = the smallest weighted sum of
+    the objectives normalised to [0, 1] over those candidates
+    (:func:`planner.selection.recommend`)."""
+
+    weights: tuple[float, ...] = ()
+
+    def __post_init__(self):
+        if self.weights:
+            w = self.weights
+            _require(len(w) == 2 and min(w) >= 0 and sum(w) > 0, "selection.weights",
+                     "must be [w_length, w_risk], both >= 0, not both 0")

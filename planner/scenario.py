@@ -14,13 +14,15 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from planner.config import (
-    AircraftSpec, ConstraintSpec, OptimizerSettings, PathSpec, ScenarioError, TerrainSpec, WindSpec,
+    AircraftSpec, ConstraintSpec, OptimizerSettings, PathSpec, ScenarioError, SelectionSpec, TerrainSpec,
+    WindSpec,
 )
 from planner.terrain import Terrain, TerrainError
 
 __all__ = [
     "Scenario", "ScenarioError", "load_scenario", "scenario_from_dict",
     "AircraftSpec", "ConstraintSpec", "OptimizerSettings", "PathSpec", "TerrainSpec", "WindSpec",
+    "SelectionSpec",
 ]
 
 
@@ -38,6 +40,7 @@ class Scenario:
     description: str = ""
     source: Path | None = None
     wind: WindSpec = WindSpec()
+    selection: SelectionSpec = SelectionSpec()
 
     # Short names used across the pipeline.
     n_clusters = property(lambda self: self.optimizer.n_clusters)
@@ -63,6 +66,7 @@ class Scenario:
 _TABLES = {
     "terrain": TerrainSpec, "path": PathSpec, "constraints": ConstraintSpec,
     "aircraft": AircraftSpec, "optimizer": OptimizerSettings, "wind": WindSpec,
+    "selection": SelectionSpec,
 }
 
 

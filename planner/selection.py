@@ -1,4 +1,5 @@
-"""Steps 2 and 3 of the hybrid planner: clustering of the front (paper 5.2) and local search (5.3).
+"""Steps 2 and 3 of the hybrid planner: clustering of the front (paper 5.2) and local search (5.3);
+and the recommended candidate (:func:`recommend`).
 
 Local search, batched. The paper perturbs one clustered solution at a time, replaces it by the first
 perturbation that improves its composite objective, and stops after ``H`` consecutive perturbations
@@ -88,6 +89,34 @@ def composite_weights(F: np.ndarray, f_min: np.ndarray, f_max: np.ndarray) -> np
 def composite(F: np.ndarray, w: np.ndarray, f_min: np.ndarray, f_max: np.ndarray) -> np.ndarray:
     """Weighted sum of the objectives normalised by the front's range (the search direction of Fig. 4)."""
     return np.sum(w * _normalise(F, f_min, f_max), axis=-1)
+
+
+def recommend(F: np.ndarray, eligible: np.ndarray, weights=()) -> int | None:
+    """Row of ``F (n, 2)`` to recommend among the ``eligible (n,)`` rows; None if there are none.
+
+    Objectives are normalised to [0, 1] over the eligible rows.  Without ``weights`` the choice
+    is the *knee*: the row farthest below the chord joining the two extremes (the shortest and
+    the safest eligible row); on a non-dominated set this is the smallest z1 + z2.  With
+    ``weights = (w_length, w_risk)`` it is the smallest weighted sum of the normalised
+    objectives.  Ties go to the shorter path, then to the earlier row.
+    """
+    F = np.asarray(F, float)
+    idx = np.flatnonzero(np.asarray(eligible, bool))
+    if len(idx) == 0:
+        return None
+    Z = _normalise(F[idx], F[idx].min(axis=0), F[idx].max(axis=0))
+    if len(weights):
+        score = Z @ np.asarray(weights, float)
+    else:
+        a = Z[np.lexsort((Z[:, 1], Z[:, 0]))[0]]  # shortest
+        b = Z[np.lexsort((Z[:, 0], Z[:, 1]))[0]]  # safest
+        d = b - a
+        # cross product with the chord a -> b: |chord| times the signed distance from it,
+        # negative below it (towards the ideal point); the most negative is the knee
+        cross = d[0] * (Z[:, 1] - a[1]) - d[1] * (Z[:, 0] - a[0])
+        score = cross if np.any(d) else Z.sum(axis=1)
+    best = np.flatnonzero(np.isclose(score, score.min(), rtol=0.0, atol=1e-12))
+    return int(idx[best[np.lexsort((best, F[idx[best], 0]))[0]]])
 
 
 @dataclass(frozen=True)

@@ -66,6 +66,8 @@ def test_defaults_are_the_papers(tmp_path):
     ({"path_extra": "flyable_area = [400.0, 300.0, 200.0, 1800.0]"}, "path.flyable_area", "min < max"),
     ({"path_extra": "risk_model = 'eq2'"}, "path.risk_model", "not one of"),
     ({"path_extra": "risk_radius_m = 1500.0"}, "path.risk_radius_m", "no flyable area"),
+    ({"optimizer_extra": "[selection]\nweights = [1.0, -1.0]"}, "selection.weights", "both >= 0"),
+    ({"optimizer_extra": "[selection]\nweights = [1.0]"}, "selection.weights", "[w_length, w_risk]"),
     ({"optimizer_extra": "pop_size = 7"}, "optimizer.pop_size", "even"),
     ({"optimizer_extra": "seed = -3"}, "optimizer.seed", "non-negative"),
     ({"constraints_extra": "min_segment_angle_deg = 200.0"}, "constraints.min_segment_angle_deg", "(0, 180)"),

@@ -134,3 +134,28 @@ def test_local_search_rejects_infeasible_starts():
     with pytest.raises(ValueError, match="feasible start"):
         local_search(_zdt1_with_constraint, np.zeros(30), np.ones(30), X, F, G, F[0], F[0] + 1,
                      LocalSearchSettings(), np.random.default_rng(0))
+
+
+def test_recommend_picks_the_hand_worked_knee():
+    from planner.selection import recommend
+    # normalised (f1 / 20, f2 / 100): (0, 1), (.15, .3), (.25, .1), (1, 0); the chord from the
+    # shortest to the safest is z1 + z2 = 1, farthest below it is (.25, .1) (sum .35 < .45)
+    F = np.array([[0.0, 100.0], [3.0, 30.0], [5.0, 10.0], [20.0, 0.0]])
+    everyone = np.ones(4, bool)
+    assert recommend(F, everyone) == 2
+    # only candidates that passed the flight check are eligible: without row 2, (3, 30) is the knee
+    assert recommend(F, np.array([True, True, False, True])) == 1
+    # weights on the normalised objectives: 3 z1 + z2 = 1, .75, .85, 3 -> row 1
+    assert recommend(F, everyone, (3.0, 1.0)) == 1
+    assert recommend(F, everyone, (1.0, 0.0)) == 0 and recommend(F, everyone, (0.0, 1.0)) == 3
+    # the knee does not depend on the units of the objectives
+    assert recommend(F * [1000.0, 0.01], everyone) == 2
+
+
+def test_recommend_ties_and_empty():
+    from planner.selection import recommend
+    two = np.array([[5.0, 1.0], [1.0, 5.0]])  # both on the chord: the shorter one
+    assert recommend(two, np.ones(2, bool)) == 1
+    assert recommend(np.array([[3.0, 3.0]]), np.ones(1, bool)) == 0
+    assert recommend(two, np.zeros(2, bool)) is None
+    assert recommend(np.zeros((0, 2)), np.zeros(0, bool)) is None
