@@ -27,9 +27,10 @@ from pathlib import Path
 from flightcheck.errors import FlightCheckError
 from plan_then_fly import outdir
 from plan_then_fly.executor import RetryingPool, watch_parent
-from plan_then_fly.output import error_row, write_scenario, write_summary
+from plan_then_fly.output import error_row, remove_leftovers, write_scenario, write_summary
 from plan_then_fly.pipeline import (
-    QUICK_OPTIMIZER, RunOptions, ScenarioOutcome, envelope, flight_config, fly_stage, plan_stage,
+    QUICK_OPTIMIZER, RunOptions, ScenarioOutcome, envelope, envelope_key, flight_config, fly_stage, plan_stage,
+    with_derived_limits,
     prepare,
 )
 from plan_then_fly.progress import Bars, QueueProgress, silence_stdout
@@ -120,8 +121,9 @@ def scenario_files(paths: list[Path]) -> list[Path]:
 
 def load_all(files: list[Path], options: RunOptions) -> tuple[list, dict]:
     """Load and validate every scenario before anything runs (a user error stops the run), and
-    measure the flight envelope of each aircraft setting (which checks that its model loads).
-    Returns the scenarios and ``{FlightConfig: FlightEnvelope}``."""
+    measure the flight envelope of each aircraft setting (which checks that its model loads and
+    gives the envelope limits a scenario leaves to the aircraft).
+    Returns the scenarios and ``{envelope_key: FlightEnvelope}``."""
     scenarios, seen, envelopes = [], {}, {}
     for f in files:
         s = prepare(load_scenario(f), options)
@@ -131,14 +133,13 @@ def load_all(files: list[Path], options: RunOptions) -> tuple[list, dict]:
         if s.name in seen:
             raise UsageError(f"{f}: name: {s.name!r} is also the name of {seen[s.name]}")
         seen[s.name] = f
-        if not options.plan_only:
-            try:
-                config = flight_config(s)
-                if config not in envelopes:
-                    envelopes[config] = envelope(config)
-            except FlightCheckError as exc:
-                raise UsageError(f"{f}: aircraft: {exc}") from None
-        scenarios.append(s)
+        try:
+            key = envelope_key(s)
+            if key not in envelopes:
+                envelopes[key] = envelope(s)
+        except FlightCheckError as exc:
+            raise UsageError(f"{f}: aircraft: {exc}") from None
+        scenarios.append(with_derived_limits(s, envelopes[key]))
     return scenarios, envelopes
 
 
@@ -214,7 +215,7 @@ class _Run:
         self.bars.update(name, "flights", 0, len(labels))
         for label, xyz in zip(labels, stage.plan.track):
             self.submit("fly", name, label, fly_stage, label, xyz, stage.scenario.terrain, config,
-                        self.envelopes[config])
+                        self.envelopes[envelope_key(stage.scenario)])
 
     def _after_fly(self, name, label, flight) -> None:
         done, labels = self.flights[name], self.plans[name].plan.labels
@@ -274,28 +275,71 @@ def run_all(scenarios: list, envelopes: dict, options: RunOptions, out_dir: Path
     return [run.rows[s.name] for s in scenarios]
 
 
+def _targets_free(scenarios: list, out: Path) -> None:
+    """Refuse before anything runs when ``<out>/<name>`` is something this tool did not write."""
+    for s in scenarios:
+        problem = outdir.target_problem(out, s.name)
+        if problem:
+            raise UsageError(f"{s.source or s.name}: name: {problem}")
+
+
+def _say(text: str) -> None:
+    """Print to stdout; a closed stdout (``plan-then-fly | head -1``) silences the rest."""
+    try:
+        print(text, flush=True)
+    except BrokenPipeError:
+        silence_stdout()
+
+
+def _write_and_report(rows: list[dict], args, options: RunOptions) -> int:
+    note = "quick run (reduced budget). " if options.quick else ""
+    note += "plan only (no flights). " if options.plan_only else ""
+    summary = write_summary(rows, args.out, note + f"{len(rows)} scenario(s).")
+    _say(summary.to_string(index=False))
+    _say(f"reports in {args.out}/ (open {args.out / 'index.html'})")
+    return 1 if (summary["status"] == "error").any() else 0
+
+
+def _run_locked(scenarios: list, envelopes: dict, options: RunOptions, args) -> int:
+    """Hold the ``--out`` lock for the whole run; a run stopped early removes its temporary
+    folders (its workers are dead by then and no other run can own them)."""
+    try:
+        args.out.mkdir(parents=True, exist_ok=True)
+        lock = outdir.RunLock(args.out).__enter__()
+    except OSError as exc:
+        raise UsageError(f"--out: cannot create or lock {args.out} ({exc.strerror or exc})") from None
+    with lock:
+        try:
+            rows = run_all(scenarios, envelopes, options, args.out, args.workers)
+        except BaseException:
+            for s in scenarios:
+                remove_leftovers(args.out, s.name)
+            raise
+        return _write_and_report(rows, args, options)
+
+
 def main(argv: list[str] | None = None) -> int:
     """The console script; returns the exit status."""
+    handlers = {}
     try:
         args = parse_args(argv)
         options = RunOptions(seed=args.seed, quick=args.quick, plan_only=args.plan_only)
         scenarios, envelopes = load_all(scenario_files(args.paths), options)
-    except (UsageError, ScenarioError, FlightCheckError) as exc:
+        _targets_free(scenarios, args.out)
+        if threading.current_thread() is threading.main_thread():
+            handlers = {sig: signal.signal(sig, _stop) for sig in (signal.SIGTERM, signal.SIGHUP)}
+        return _run_locked(scenarios, envelopes, options, args)
+    except (UsageError, ScenarioError, FlightCheckError, outdir.OutDirError) as exc:
         print(f"plan-then-fly: error: {exc}", file=sys.stderr)
         return 2
-    args.out.mkdir(parents=True, exist_ok=True)
-    try:
-        rows = run_all(scenarios, envelopes, options, args.out, args.workers)
-    except KeyboardInterrupt:
-        print("plan-then-fly: interrupted; finished scenario folders are complete, "
+    except (KeyboardInterrupt, Stopped) as exc:
+        code = 128 + exc.signum if isinstance(exc, Stopped) else 130
+        print(f"plan-then-fly: stopped (exit {code}); finished scenario folders are complete, "
               "summary.csv not updated", file=sys.stderr)
-        return 130
-    note = "quick run (reduced budget). " if options.quick else ""
-    note += "plan only (no flights). " if options.plan_only else ""
-    summary = write_summary(rows, args.out, note + f"{len(rows)} scenario(s).")
-    print(summary.to_string(index=False))
-    print(f"reports in {args.out}/ (open {args.out / 'index.html'})")
-    return 1 if (summary["status"] == "error").any() else 0
+        return code
+    finally:
+        for sig, handler in handlers.items():
+            signal.signal(sig, handler)
 
 
 if __name__ == "__main__":

@@ -2,7 +2,9 @@
 
 A scenario's report is written into ``<out>/.<name>.tmp-XXXX/`` and swapped into ``<out>/<name>/``
 only once every file is there (old folder renamed away, new one renamed in, old one deleted), so an
-interrupted run leaves either the previous report or the new one, never half of one.
+interrupted run leaves either the previous report or the new one, never half of one.  Only a
+previous report of this tool is replaced (:mod:`plan_then_fly.outdir`); anything else of that name
+is left alone and the write fails.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from plan_then_fly.outdir import OLD, TMP, is_report, temp_names
 from plan_then_fly.pipeline import ScenarioOutcome
 from plan_then_fly.report.tables import FLOAT_FORMAT, candidates_table, write_report
 
@@ -37,10 +40,13 @@ def atomic_write_text(path: Path, text: str) -> None:
 
 
 def replace_dir(new: Path, final: Path) -> None:
-    """Move the finished folder ``new`` to ``final``, replacing any previous ``final``."""
+    """Move the finished folder ``new`` to ``final``, replacing a previous report there (anything
+    else at ``final`` raises FileExistsError and is left untouched)."""
     old = None
-    if final.exists():
-        old = Path(tempfile.mkdtemp(prefix=f".{final.name}.old-", dir=final.parent))
+    if os.path.lexists(final):
+        if not is_report(final, final.name):
+            raise FileExistsError(f"{final} exists and is not a plan-then-fly report; left untouched")
+        old = Path(tempfile.mkdtemp(prefix=f".{final.name}{OLD}", dir=final.parent))
         os.rename(final, old / final.name)
     os.rename(new, final)
     if old is not None:
@@ -51,7 +57,7 @@ def write_scenario(outcome: ScenarioOutcome, out_dir: Path) -> dict:
     """The complete report of one scenario into ``out_dir/<name>/`` (atomically); returns its
     summary row."""
     out_dir = Path(out_dir)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{outcome.scenario.name}.tmp-", dir=out_dir))
+    tmp = Path(tempfile.mkdtemp(prefix=f".{outcome.scenario.name}{TMP}", dir=out_dir))
     try:
         os.chmod(tmp, 0o755)
         meta = write_report(outcome, tmp)
@@ -64,11 +70,12 @@ def write_scenario(outcome: ScenarioOutcome, out_dir: Path) -> dict:
 
 
 def remove_leftovers(out_dir: Path, name: str) -> None:
-    """Delete temporary folders of ``name`` that a killed earlier run left behind."""
-    for pattern in (f".{name}.tmp-*", f".{name}.old-*"):
-        for stale in Path(out_dir).glob(pattern):
-            if stale.is_dir():
-                shutil.rmtree(stale, ignore_errors=True)
+    """Delete the temporary folders of ``name`` (exact names, :func:`outdir.temp_names`) that a
+    killed earlier run left behind.  The caller holds the :class:`outdir.RunLock` of
+    ``out_dir``, so no live run owns them."""
+    for stale in temp_names(out_dir, name):
+        if stale.is_dir() and not stale.is_symlink():
+            shutil.rmtree(stale, ignore_errors=True)
 
 
 def summary_row(outcome: ScenarioOutcome, meta: dict) -> dict:

@@ -7,10 +7,23 @@ a terminal (tqdm ``disable=None``), so logs and tests stay clean.
 
 from __future__ import annotations
 
+import os
 import queue as queue_module
 import sys
 
 from tqdm import tqdm
+
+
+def silence_stdout() -> None:
+    """Point stdout at /dev/null after the reader went away (``plan-then-fly | head -1``), so
+    that the run goes on quietly and the interpreter's final flush does not fail."""
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):  # not a real file (e.g. captured in tests)
+        return
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, fd)
+    os.close(devnull)
 
 
 class QueueProgress:
@@ -58,7 +71,10 @@ class Bars:
                 return
 
     def write(self, text: str, err: bool = False) -> None:
-        tqdm.write(text, file=sys.stderr if err else sys.stdout)
+        try:
+            tqdm.write(text, file=sys.stderr if err else sys.stdout)
+        except BrokenPipeError:
+            silence_stdout()
 
     def close(self) -> None:
         for _, bar in self.bars.values():

@@ -132,7 +132,7 @@ def test_a_failed_rewrite_leaves_the_previous_report_untouched(tmp_path, monkeyp
 
 
 def test_rewrite_replaces_the_whole_folder(tmp_path, plan_only_outcome):
-    (tmp_path / "tiny").mkdir()
+    output.write_scenario(plan_only_outcome, tmp_path)
     (tmp_path / "tiny" / "stale.csv").write_text("from an older run")
     row = output.write_scenario(plan_only_outcome, tmp_path)
     assert not (tmp_path / "tiny" / "stale.csv").exists()
@@ -144,11 +144,14 @@ def test_rewrite_replaces_the_whole_folder(tmp_path, plan_only_outcome):
 
 def test_leftovers_of_a_killed_run_are_removed(tmp_path, plan_only_outcome):
     # a run killed mid-write leaves its hidden temp folder (and maybe the renamed-away old one)
-    for stale in (".tiny.tmp-dead1", ".tiny.old-dead2", ".other.tmp-keep"):
+    # (names matched exactly: the temp folders of "tiny.tmp-x" or "tiny*" are not tiny's)
+    keep = [".other.tmp-keep0000", ".tiny.tmp-x.tmp-abcd1234", ".tiny*.tmp-abcd1234",
+            ".tiny.tmp-abc", ".tiny.tmp-abcd12345"]
+    for stale in [".tiny.tmp-dead1234", ".tiny.old-dead5678"] + keep:
         (tmp_path / stale).mkdir()
         (tmp_path / stale / "candidates.csv").write_text("half a report")
     output.write_scenario(plan_only_outcome, tmp_path)
-    assert sorted(p.name for p in tmp_path.iterdir()) == [".other.tmp-keep", "tiny"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(keep + ["tiny"])
 
 
 def test_progress_bars_draw_one_line_per_scenario_and_stage():
