@@ -114,3 +114,13 @@ def test_a_different_seed_gives_a_different_front(tmp_path):
     seven, eight = ((tmp_path / s / "tiny" / "front.csv").read_bytes() for s in ("7", "8"))
     assert seven != eight
     assert json.loads((tmp_path / "8" / "tiny" / "run.json").read_text())["seed"] == 8
+
+
+def test_exactly_one_candidate_is_recommended(tiny, walled):
+    from planner.selection import recommend
+    c = report.candidates_table(tiny)
+    assert c["recommended"].dtype == bool and c["recommended"].sum() == 1
+    # plan-only: chosen among the planner-feasible candidates, as recommend() chooses
+    p = tiny.plan
+    assert list(c["recommended"]).index(True) == recommend(p.F, np.all(p.G <= 0, axis=1))
+    assert report.candidates_table(walled)["recommended"].sum() == 0  # nothing feasible

@@ -31,7 +31,7 @@ FLOWN_METRICS = CANDIDATE_COLUMNS[CANDIDATE_COLUMNS.index("reached_goal"):]
 EXTRA_CANDIDATE_COLUMNS = ("planned_min_turn_radius_m", "planned_max_climb_angle_deg",
                            "planned_max_descent_angle_deg", "planned_min_clearance_enroute_m",
                            "planned_min_clearance_along_m", "flown_min_clearance_enroute_m",
-                           "flown_min_clearance_along_m")
+                           "flown_min_clearance_along_m", "recommended")
 #: en-route clearance leaves out the departure and arrival: track points within this horizontal
 #: distance of the start or the goal (the flight check's default goal capture radius)
 ENROUTE_EXCLUSION_M = 30.0
@@ -83,7 +83,26 @@ def candidates_table(outcome: ScenarioOutcome) -> pd.DataFrame:
         for name in ("flown_min_clearance_enroute_m", "flown_min_clearance_along_m"):
             row[name] = getattr(flight, name, None)  # FlightResult fields of the flight check
         rows.append(row)
-    return pd.DataFrame(rows, columns=list(CANDIDATE_COLUMNS + EXTRA_CANDIDATE_COLUMNS))
+    df = pd.DataFrame(rows, columns=list(CANDIDATE_COLUMNS + EXTRA_CANDIDATE_COLUMNS))
+    df["recommended"] = recommended_mask(outcome)
+    return df
+
+
+def recommended_mask(outcome: ScenarioOutcome) -> np.ndarray:
+    """``recommended`` of candidates.csv: True for exactly one candidate when any is eligible --
+    planner-feasible and, when flown, passing the flight check -- chosen by
+    :func:`planner.selection.recommend` (knee, or the scenario's ``[selection] weights``)."""
+    from planner.selection import recommend
+
+    p = outcome.plan
+    flown = {f.label: bool(f.flight.flown_feasible) for f in outcome.flights}
+    eligible = np.array([bool(np.all(p.G[i] <= 0.0)) and flown.get(label, not outcome.flights)
+                         for i, label in enumerate(p.labels)], bool)
+    mask = np.zeros(len(p.labels), bool)
+    best = recommend(p.F, eligible, outcome.scenario.selection.weights)
+    if best is not None:
+        mask[best] = True
+    return mask
 
 
 def enroute_clearance(track_xyz_m: np.ndarray, terrain,
@@ -163,6 +182,9 @@ def run_metadata(outcome: ScenarioOutcome) -> dict:
         "budget": "quick run (reduced budget)" if o.quick else "full budget",
         "plan_only": o.plan_only, "seed_override": o.seed, "success": p.success, "message": p.message,
         "labels": list(p.labels), "constraint_names": list(p.constraint_names),
+        "flyable_extent_m": list(outcome.scenario.flyable_extent_m),
+        "terrain_cell_m": [float(np.diff(outcome.scenario.terrain.x_m).mean()),
+                           float(np.diff(outcome.scenario.terrain.y_m).mean())],
         "n_evaluations": {"nsga2": p.n_evaluations_nsga2, "local_search": p.n_evaluations_local_search},
         "wall_time_s": {"plan": outcome.plan_stage.wall_time_s, "nsga2": p.wall_time_nsga2_s,
                         "clustering": p.wall_time_clustering_s,
