@@ -1,148 +1,50 @@
 """Path-following autopilot: L1 guidance along the sampled curve with curvature feed-forward,
-inverse-dynamics attitude loops, altitude/airspeed hold.  Pure Python on floats.
+inverse-dynamics attitude loops, and a total-energy (TECS) height/airspeed controller.  Pure
+Python on floats; every gain and clamp is a named field of `AutopilotGains` with its reason.
 
 Guidance (lateral).  Park, Deyst & How (2004) as in ArduPlane: the lateral acceleration
 is K V^2 / L1 sin(eta) with L1 = zeta T V / pi and K = 4 zeta^2, which makes the
 linearised cross-track error a second-order system of period T and damping zeta.  eta is
 taken against the planned curve itself (heading error to the local tangent plus
-asin(cross-track / L1)), and the curve's own centripetal acceleration V^2 kappa is fed
-forward from a point roll_lead_s ahead, so a circle is flown at the right bank with no
-steady error; T = 15 s, zeta = 0.75 (ArduPlane NAVL1 defaults 17-20 s, 0.75; shorter
-since our curves are smooth and known).  Bank command atan(a / g), clipped at the limit.
+asin(cross-track / L1)), and the curve's own centripetal acceleration Vg^2 kappa is fed
+forward from a point roll_lead_s ahead, at the *ground* speed Vg (a tailwind turn over the
+ground needs more bank).  Bank command atan(a / g), clipped at the limit.
 
 Attitude loops.  Each axis is written as the angular acceleration wanted, then divided by
-the control effectiveness measured on the trimmed model (`aircraft.control_derivatives`),
-so one design serves the Aerosonde and the c172p and no gain is hand-tuned per aircraft:
-roll: pdot = w_r^2 (phi_c - phi) - (2 z w_r + L_p) p + integral, w_r chosen from the
-model's own roll damping (fast-rolling UAV: up to 10 rad/s, well below the 20 rad/s servo);
-pitch: qdot = w_p^2 (theta_c - theta) - (2 z w_p + M_q)(q - q_turn) - M_alpha (alpha_c -
-alpha_trim) + integral, the M_alpha term feeding forward the extra elevator a turn or a
-slower speed needs; yaw (turn coordination and yaw damper): rdot = N_beta beta - k_d (r -
-r_turn), doubling the weathercock stiffness to drive sideslip to zero, with damping added
-up to zeta 0.7.  Gains are scheduled with dynamic pressure (V_trim / V)^2.
+the control effectiveness measured on the trimmed model (`model.control_derivatives`), so
+one design serves the Aerosonde and the c172p: roll pdot = w_r^2 (phi_c - phi) - (2 z w_r +
+L_p) p + integral; pitch qdot = w_p^2 (theta_c - theta) - (2 z w_p + M_q)(q - q_turn) -
+M_alpha (alpha_c - alpha_trim) + integral; yaw rdot = N_beta beta - k_d (r - r_turn).  Gains
+are scheduled with dynamic pressure (V_trim / V)^2.  Every integrator stops integrating while
+its output is saturated in the direction the error pushes (conditional anti-windup): an
+S-turn at 34 m/s ground speed saturated the aileron and overshot a 40 deg bank to 50 deg.
 
-Vertical.  gamma_c = planned slope (feed-forward) + (z_p - z) / (tau_h V) + integral;
-theta_c = theta_trim + (gamma_c - gamma_trim) + (alpha_c - alpha_trim).  Airspeed by
-throttle: udot wanted = k_v (V_c - V) + integral + g (sin gamma_c - sin gamma_trim), divided
-by the measured thrust effectiveness; this splits total energy rate to the throttle and
-its distribution (path angle) to the elevator, the core of TECS.
+Height and airspeed (Lambregts' total energy control).  Rates are per unit weight, in m/s:
+the total energy rate is hdot + V Vdot / g, its distribution (balance) hdot - V Vdot / g.
+* The climb-rate demand is the path slope times the ground speed along it (in a tailwind the
+  air-relative path angle needed is steeper by Vg / V) plus the height error over
+  height_time_s and its integral.  The demanded airspeed change is speed_gain (V_c - V).
+* Throttle <- total energy rate: the thrust that the demanded energy rate needs (feed-forward
+  through the measured thrust effectiveness) plus PI on the energy-rate error, so updrafts and
+  tailwind gusts are absorbed by the throttle, not by a height error.
+* Pitch <- energy balance: the air-relative path angle the climb-rate demand needs, plus PI
+  on the balance-rate error weighted towards height (speed_weight < 1): height has priority
+  because terrain clearance and the ceiling are what the verdict judges, airspeed only has to
+  stay inside its band.  When the throttle saturates (idle in an updraft, full in a downdraft)
+  pitch keeps the height and the airspeed absorbs the energy; the path-angle command may then
+  dive beyond the calm-air idle descent (dive_factor) until the airspeed reaches
+  overspeed_ratio V_c, and climbs less once it falls to underspeed_ratio V_c.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 
-import numpy as np
+from flightcheck.track import PathTrack, wrap_pi
+
+__all__ = ["Autopilot", "AutopilotGains", "ControlDerivatives", "PathTrack", "wrap_pi", "G"]
 
 G = 9.80665
-
-
-def wrap_pi(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
-
-
-# A sampled planned path prepared for guidance: horizontal arc length s, tangent, curvature
-# d(heading)/ds (positive turning right) and slope; queries use Python floats and lists.
-class PathTrack:
-    """Planned path `path_xyz_m` (n, 3), x east, y north, z up ASL, start -> goal."""
-
-    def __init__(self, path_xyz_m):
-        p = np.asarray(path_xyz_m, dtype=float)
-        if p.ndim != 2 or p.shape[1] != 3 or p.shape[0] < 2 or not np.all(np.isfinite(p)):
-            raise ValueError(f"path_xyz_m must be a finite (n >= 2, 3) array, got shape {p.shape}")
-        d = np.diff(p[:, :2], axis=0)
-        seg = np.hypot(d[:, 0], d[:, 1])
-        keep = np.concatenate([[True], seg > 1e-6])          # drop repeated points
-        p = p[keep]
-        d = np.diff(p[:, :2], axis=0)
-        seg = np.hypot(d[:, 0], d[:, 1])
-        if len(seg) == 0:
-            raise ValueError("path_xyz_m has no horizontal extent")
-        heading = np.arctan2(d[:, 0], d[:, 1])
-        dturn = (np.diff(heading) + np.pi) % (2 * np.pi) - np.pi
-        kappa_nodes = np.zeros(len(p))
-        kappa_nodes[1:-1] = dturn / (0.5 * (seg[1:] + seg[:-1]))
-        s = np.concatenate([[0.0], np.cumsum(seg)])
-        self.xyz = p
-        self.length_m = float(s[-1])
-        self._x, self._y, self._z = p[:, 0].tolist(), p[:, 1].tolist(), p[:, 2].tolist()
-        self._tx, self._ty = (d[:, 0] / seg).tolist(), (d[:, 1] / seg).tolist()
-        self._seg, self._s = seg.tolist(), s.tolist()
-        self._heading = heading.tolist()
-        end_turn = (dturn[0], dturn[-1]) if len(dturn) else (0.0, 0.0)   # end tangents extrapolated
-        node_heading = np.concatenate([[heading[0] - 0.5 * end_turn[0]], heading[:-1] + 0.5 * dturn,
-                                       [heading[-1] + 0.5 * end_turn[1]]])
-        self._node_heading = node_heading.tolist()
-        self._kappa = kappa_nodes.tolist()
-        self._slope = (np.diff(p[:, 2]) / seg).tolist()
-        self.n_seg = len(seg)
-
-    def project(self, x: float, y: float, k: int) -> tuple[int, float, float]:
-        """Nearest segment near hint `k`: returns (k, s along track, signed cross-track, +right)."""
-        best_k, best_d2, best_u = k, math.inf, 0.0
-        lo, hi = max(0, k - 1), min(self.n_seg, k + 4)
-        i = lo
-        while i < hi:
-            dx, dy = x - self._x[i], y - self._y[i]
-            u = dx * self._tx[i] + dy * self._ty[i]
-            if i > 0:                      # only the first segment extends backwards
-                u = max(u, 0.0)
-            if i < self.n_seg - 1:         # only the last extends beyond the goal
-                u = min(u, self._seg[i])
-            px, py = dx - u * self._tx[i], dy - u * self._ty[i]
-            d2 = px * px + py * py
-            if d2 < best_d2:
-                best_k, best_d2, best_u = i, d2, u
-            if i == hi - 1 and best_k == i and hi < self.n_seg:   # still approaching: look further
-                hi = min(self.n_seg, hi + 4)
-            i += 1
-        i = best_k
-        dx, dy = x - self._x[i], y - self._y[i]
-        e = dx * self._ty[i] - dy * self._tx[i]
-        return i, self._s[i] + best_u, e
-
-    def at(self, k: int, s: float) -> tuple[float, float, float]:
-        """(heading, planned z, slope dz/ds) of the reference point at arc length s on segment k.
-
-        The reference is the path's own point: s is clamped to [0, L], so past the goal the
-        planned height is the goal's and the slope 0 (level), and before the start it is the
-        start's with the first slope (the aircraft is about to join the path).  Extrapolating
-        the last slope instead made the "planned" height run away after an overshoot.
-        """
-        u = min(max(s - self._s[k], 0.0), self._seg[k])
-        # Tangent heading interpolated between node tangents (mean of adjacent chords), so a
-        # sampled circle gives its true tangent, not the chord's half-segment-early heading.
-        f = u / self._seg[k]
-        h0, h1 = self._node_heading[k], self._node_heading[k + 1]
-        slope = 0.0 if s > self.length_m else self._slope[k]
-        return h0 + f * wrap_pi(h1 - h0), self._z[k] + self._slope[k] * u, slope
-
-    def offset(self, s: float, e: float) -> float:
-        """Signed horizontal distance to the path itself from `project`'s (s, e): e along the
-        path, the distance to the nearer end point beyond its ends (the sign is e's side)."""
-        over = s - self.clamp(s)
-        return e if over == 0.0 else math.copysign(math.hypot(e, over), e)
-
-    def clamp(self, s: float) -> float:
-        """Arc length s clamped to the path, [0, L]."""
-        return min(max(s, 0.0), self.length_m)
-
-    def curvature(self, s: float, k: int) -> float:
-        """Curvature at arc length s (linear between nodes), starting the search at segment k."""
-        n = self.n_seg
-        while k < n - 1 and self._s[k + 1] < s:
-            k += 1
-        if s >= self.length_m:
-            return self._kappa[-1]
-        f = min(max((s - self._s[k]) / self._seg[k], 0.0), 1.0)
-        return (1.0 - f) * self._kappa[k] + f * self._kappa[k + 1]
-
-    def start_heading_rad(self) -> float:
-        return self._node_heading[0]
-
-    def start_gamma_rad(self) -> float:
-        return math.atan(self._slope[0])
-
 
 
 @dataclass(frozen=True)
@@ -162,7 +64,7 @@ class ControlDerivatives:
 
 @dataclass(frozen=True)
 class AutopilotGains:
-    """Everything the control laws need; see the module docstring for the reasoning."""
+    """Everything the control laws need; the trim and envelope first, then the gains."""
 
     trim_airspeed_mps: float
     trim_alpha_rad: float
@@ -176,21 +78,54 @@ class AutopilotGains:
     bank_limit_rad: float
     max_climb_rad: float
     max_descent_rad: float
-    l1_period_s: float = 15.0
-    l1_damping: float = 0.75
-    roll_lead_s: float = 0.4
+    l1_period_s: float = 15.0        # ArduPlane 17-20 s; shorter since our curves are smooth and known
+    l1_damping: float = 0.75         # ArduPlane's default
+    roll_lead_s: float = 0.4         # curvature read ahead by the roll response time
     roll_zeta: float = 0.8
-    pitch_omega: float = 5.0
+    roll_integral_gain: float = 0.3  # fraction of w_r^2 per rad s: trims the aileron in long turns
+    roll_integral_max_rad_s: float = 0.2
+    pitch_omega: float = 5.0         # rad/s, a quarter of the 20 rad/s servo bandwidth
     pitch_zeta: float = 0.8
-    height_time_s: float = 4.0
-    height_integral_s: float = 20.0
+    pitch_integral_gain: float = 0.5  # fraction of w_p^2 per rad s: the elevator a turn needs
+    pitch_integral_max_rad_s: float = 0.3
+    height_time_s: float = 4.0       # height error -> climb rate; ~5 pitch-loop time constants
+    height_integral_s: float = 20.0  # removes steady height errors (a steady vertical wind)
+    height_integral_max_m_s: float = 200.0
+    climb_rate_gain: float = 1.0     # balance-rate error -> path angle: reacts to gusts in hdot
+    balance_integral_per_s: float = 0.1
+    balance_integral_max_rad: float = 0.1
+    speed_weight: float = 0.2        # 0: pitch holds height only; 1: height and speed alike
     speed_gain: float = 0.4          # 1/s: airspeed error -> acceleration wanted
-    speed_integral: float = 0.05     # 1/s^2
+    speed_rate_max_mps2: float = 1.5  # the speed demand's rate; a gust's speed error is not chased
+    energy_rate_gain: float = 0.5    # of the energy-rate error, put on the throttle at once
+    energy_integral_per_s: float = 0.1
+    energy_integral_max_mps: float = 3.0  # m/s of climb rate, ~the full-throttle climb rate
+    vdot_filter_s: float = 0.3       # low-pass on the differentiated airspeed (turbulence)
+    dive_factor: float = 2.0         # x the idle descent angle: pitch may dive while speed allows
+    overspeed_ratio: float = 1.35    # V / V_c where the dive is limited to the idle descent
+    underspeed_ratio: float = 0.75   # V / V_c where the climb command is cut back
 
     @property
     def roll_omega(self) -> float:
         # Critically damped with the airframe's own roll damping where that is fast, 4-10 rad/s.
         return min(max(-self.derivs.l_p / (2.0 * self.roll_zeta), 4.0), 10.0)
+
+
+def _clamp(v: float, lo: float, hi: float) -> float:
+    return min(max(v, lo), hi)
+
+
+def _integrate(i: float, rate: float, dt: float, limit: float, pushing: float) -> float:
+    """Anti-windup integration: hold `i` while the output is saturated (`pushing` = +1 at its
+    upper limit, -1 at the lower, 0 free) in the direction `rate` would drive it further."""
+    if pushing * rate > 0.0:
+        return i
+    return _clamp(i + rate * dt, -limit, limit)
+
+
+def _saturation(value: float, lo: float, hi: float, sign: float) -> float:
+    """+1 / -1 if a command is at its upper / lower limit, in the direction of its effect."""
+    return sign if value >= hi else (-sign if value <= lo else 0.0)
 
 
 class Autopilot:
@@ -199,66 +134,97 @@ class Autopilot:
     def __init__(self, track: PathTrack, gains: AutopilotGains, cruise_speed_mps: float):
         self.track, self.g, self.v_cmd = track, gains, cruise_speed_mps
         self.k = 0
-        self.i_roll = self.i_pitch = self.i_speed = self.i_height = 0.0
+        self.i_roll = self.i_pitch = self.i_height = self.i_energy = self.i_balance = 0.0
+        self.sat_roll = self.sat_pitch = self.sat_throttle = self.sat_gamma = 0.0
+        self.v_prev, self.vdot = None, 0.0
         self.xtrack = self.vertical_err = self.along = self.line_xtrack = 0.0
 
     def step(self, dt, x, y, z, vx, vy, vz, airspeed, phi, theta, p, q, r, alpha, beta):
-        """One control update; returns (aileron, elevator, rudder, throttle) commands."""
-        g, d, tr = self.g, self.g.derivs, self.track
+        """One control update; returns (aileron, elevator, rudder, throttle) commands.
+        vx, vy, vz: ground velocity east, north, up (m/s); airspeed true (m/s)."""
+        tr = self.track
         self.k, s, e = tr.project(x, y, self.k)
         heading_p, z_p, slope = tr.at(self.k, s)
         # Errors against the path itself (what is recorded and judged); the lateral guidance
         # steers onto the end segments' extensions (e, `line_xtrack`): past the goal it flies on.
         self.xtrack, self.vertical_err, self.along = tr.offset(s, e), z - z_p, tr.clamp(s)
         self.line_xtrack = e
-        vg = math.hypot(vx, vy)
         v = max(airspeed, 1.0)
-        sched = (g.trim_airspeed_mps / v) ** 2
+        sched = (self.g.trim_airspeed_mps / v) ** 2
+        self.vdot += (((v - self.v_prev) / dt if self.v_prev is not None else 0.0) - self.vdot) \
+            * min(dt / self.g.vdot_filter_s, 1.0)
+        self.v_prev = v
+        aileron = self._roll(dt, s, e, heading_p, vx, vy, phi, p, sched)
+        vg_along = vx * math.sin(heading_p) + vy * math.cos(heading_p)
+        gamma_c, throttle = self._energy(dt, z_p - z, slope * vg_along, vz, v)
+        elevator = self._pitch(dt, gamma_c, phi, theta, q, v, sched)
+        rudder = self._yaw(phi, theta, r, beta, v, sched)
+        return aileron, elevator, rudder, throttle
 
-        # Lateral: L1 on the curve plus curvature feed-forward.
-        l1 = g.l1_damping * g.l1_period_s * vg / math.pi
-        k_l1 = 4.0 * g.l1_damping ** 2
-        eta = wrap_pi(heading_p - math.atan2(vx, vy)) - math.asin(min(max(e / max(l1, 1.0), -0.9), 0.9))
-        eta = min(max(eta, -0.5 * math.pi), 0.5 * math.pi)
+    def _roll(self, dt, s, e, heading_p, vx, vy, phi, p, sched):
+        g, d, tr = self.g, self.g.derivs, self.track
+        vg = math.hypot(vx, vy)
+        l1 = max(g.l1_damping * g.l1_period_s * vg / math.pi, 1.0)
+        eta = wrap_pi(heading_p - math.atan2(vx, vy)) - math.asin(_clamp(e / l1, -0.9, 0.9))
+        eta = _clamp(eta, -0.5 * math.pi, 0.5 * math.pi)
         kappa = tr.curvature(s + vg * g.roll_lead_s, self.k)
-        a_lat = k_l1 * vg * vg / max(l1, 1.0) * math.sin(eta) + vg * vg * kappa
-        phi_c = min(max(math.atan(a_lat / G), -g.bank_limit_rad), g.bank_limit_rad)
+        a_lat = 4.0 * g.l1_damping ** 2 * vg * vg / l1 * math.sin(eta) + vg * vg * kappa
+        phi_c = _clamp(math.atan(a_lat / G), -g.bank_limit_rad, g.bank_limit_rad)
         w = g.roll_omega
-        err_phi = phi_c - phi
-        self.i_roll = min(max(self.i_roll + err_phi * dt, -0.2), 0.2)
-        pdot = w * w * err_phi - max(2.0 * g.roll_zeta * w + d.l_p, 0.0) * p + 0.3 * w * w * self.i_roll
-        aileron = g.trim_aileron + sched * pdot / d.b_aileron
+        err = phi_c - phi
+        self.i_roll = _integrate(self.i_roll, err, dt, g.roll_integral_max_rad_s, self.sat_roll)
+        pdot = w * w * err - max(2.0 * g.roll_zeta * w + d.l_p, 0.0) * p + g.roll_integral_gain * w * w * self.i_roll
+        raw = g.trim_aileron + sched * pdot / d.b_aileron
+        self.sat_roll = _saturation(raw, -1.0, 1.0, math.copysign(1.0, d.b_aileron))
+        return _clamp(raw, -1.0, 1.0)
 
-        # Vertical: path slope feed-forward, height error, integral.
-        dz = z_p - z
-        self.i_height = min(max(self.i_height + dz * dt, -200.0), 200.0)
-        gamma_c = math.atan(slope) + (dz + self.i_height / g.height_integral_s) / (g.height_time_s * v)
-        gamma_c = min(max(gamma_c, g.max_descent_rad), g.max_climb_rad)
-        cphi = max(math.cos(phi), 0.5)
-        n_c = math.cos(gamma_c) / cphi
+    def _energy(self, dt, dz, hdot_path, vz, v):
+        """TECS: (air-relative path-angle command, throttle) from the height and speed errors."""
+        g = self.g
+        self.i_height = _integrate(self.i_height, dz, dt, g.height_integral_max_m_s, self.sat_gamma)
+        hdot_dem = hdot_path + (dz + self.i_height / g.height_integral_s) / g.height_time_s
+        vdot_dem = _clamp(g.speed_gain * (self.v_cmd - v), -g.speed_rate_max_mps2, g.speed_rate_max_mps2)
+        kin_dem, kin = v * vdot_dem / G, v * self.vdot / G          # kinetic energy rates, m/s
+        # Throttle: total energy rate, feed-forward of the demand plus PI on its error.
+        e_err = (hdot_dem + kin_dem) - (vz + kin)
+        self.i_energy = _integrate(self.i_energy, g.energy_integral_per_s * e_err, dt,
+                                   g.energy_integral_max_mps, self.sat_throttle)
+        e_dem = hdot_dem + kin_dem + g.energy_rate_gain * e_err + self.i_energy
+        raw_thr = g.trim_throttle + G * (e_dem / v - math.sin(g.trim_gamma_rad)) / g.derivs.b_throttle
+        self.sat_throttle = _saturation(raw_thr, 0.0, 1.0, 1.0)
+        # Pitch: the path angle the climb-rate demand needs, plus PI on the balance-rate error.
+        w_h, w_v = 2.0 - g.speed_weight, g.speed_weight
+        b_err = (w_h * (hdot_dem - vz) - w_v * (kin_dem - kin)) / (2.0 * v)
+        self.i_balance = _integrate(self.i_balance, g.balance_integral_per_s * b_err, dt,
+                                    g.balance_integral_max_rad, self.sat_gamma)
+        gamma_c = math.asin(_clamp(hdot_dem / v, -0.9, 0.9)) + g.climb_rate_gain * b_err + self.i_balance
+        over = _clamp((v / self.v_cmd - 1.0) / (g.overspeed_ratio - 1.0), 0.0, 1.0)
+        under = _clamp((1.0 - v / self.v_cmd) / (1.0 - g.underspeed_ratio), 0.0, 1.0)
+        lo = g.max_descent_rad * (g.dive_factor - (g.dive_factor - 1.0) * over)
+        hi = g.max_climb_rad * (1.0 - under) + g.max_descent_rad * under
+        self.sat_gamma = 1.0 if gamma_c >= hi else (-1.0 if gamma_c <= lo else 0.0)
+        return _clamp(gamma_c, lo, hi), _clamp(raw_thr, 0.0, 1.0)
+
+    def _pitch(self, dt, gamma_c, phi, theta, q, v, sched):
+        g, d = self.g, self.g.derivs
+        n_c = math.cos(gamma_c) / max(math.cos(phi), 0.5)
         alpha_c = g.trim_alpha_rad * n_c * sched
         theta_c = g.trim_theta_rad + (gamma_c - g.trim_gamma_rad) + (alpha_c - g.trim_alpha_rad)
-        psidot = G * math.tan(phi) / v
-        q_turn = psidot * math.sin(phi) * math.cos(theta)
-        r_turn = psidot * math.cos(phi) * math.cos(theta)
+        q_turn = G * math.tan(phi) / v * math.sin(phi) * math.cos(theta)
         wp = g.pitch_omega
-        err_th = theta_c - theta
-        self.i_pitch = min(max(self.i_pitch + err_th * dt, -0.3), 0.3)
-        qdot = (wp * wp * err_th - max(2.0 * g.pitch_zeta * wp + d.m_q, 0.0) * (q - q_turn)
-                - d.m_alpha * (alpha_c - g.trim_alpha_rad) + 0.5 * wp * wp * self.i_pitch)
-        elevator = g.trim_elevator + sched * qdot / d.b_elevator
+        err = theta_c - theta
+        self.i_pitch = _integrate(self.i_pitch, err, dt, g.pitch_integral_max_rad_s, self.sat_pitch)
+        qdot = (wp * wp * err - max(2.0 * g.pitch_zeta * wp + d.m_q, 0.0) * (q - q_turn)
+                - d.m_alpha * (alpha_c - g.trim_alpha_rad) + g.pitch_integral_gain * wp * wp * self.i_pitch)
+        raw = g.trim_elevator + sched * qdot / d.b_elevator
+        self.sat_pitch = _saturation(raw, -1.0, 1.0, math.copysign(1.0, d.b_elevator))
+        return _clamp(raw, -1.0, 1.0)
 
-        # Yaw: turn coordination (sideslip) and damper about the turn rate.
+    def _yaw(self, phi, theta, r, beta, v, sched):
+        """Turn coordination (sideslip) and damper about the turn rate."""
+        d = self.g.derivs
+        r_turn = G * math.tan(phi) / v * math.cos(phi) * math.cos(theta)
         n_beta = max(d.n_beta, 0.0)
         wd = math.sqrt(2.0 * n_beta) if n_beta > 0 else 1.0
         rdot = n_beta * beta - max(1.4 * wd + d.n_r, 0.0) * (r - r_turn)
-        rudder = g.trim_rudder + sched * rdot / d.b_rudder
-
-        # Airspeed by throttle with the climb's energy rate fed forward.
-        dv = self.v_cmd - airspeed
-        self.i_speed = min(max(self.i_speed + dv * dt, -50.0), 50.0)
-        udot = (g.speed_gain * dv + g.speed_integral * self.i_speed
-                + G * (math.sin(gamma_c) - math.sin(g.trim_gamma_rad)))
-        throttle = g.trim_throttle + udot / d.b_throttle
-        return (min(max(aileron, -1.0), 1.0), min(max(elevator, -1.0), 1.0),
-                min(max(rudder, -1.0), 1.0), min(max(throttle, 0.0), 1.0))
+        return _clamp(self.g.trim_rudder + sched * rdot / d.b_rudder, -1.0, 1.0)
