@@ -21,7 +21,7 @@ from flightcheck.model import TrimPoint, control_derivatives, prepare, trim
 from flightcheck.autopilot import Autopilot, AutopilotGains, PathTrack
 from flightcheck.envelope import FlightEnvelope, flight_envelope
 from flightcheck.errors import FlightCheckError
-from flightcheck.geodesy import LocalFrame
+from flightcheck.geodesy import map_frame
 
 SERIES = ("t_s", "x_m", "y_m", "z_m", "agl_m", "airspeed_mps", "roll_deg", "pitch_deg", "heading_deg",
           "throttle", "load_factor", "xtrack_m", "vertical_err_m", "along_track_m")
@@ -178,9 +178,8 @@ def fly(path_xyz_m, terrain, config: FlightConfig, envelope: FlightEnvelope | No
         raise FlightCheckError(str(exc)) from None
     if envelope is None:
         envelope = flight_envelope(config.aircraft, config.cruise_speed_mps, config.bank_limit_deg)
-    lat0 = terrain.origin_lat_deg if terrain.origin_lat_deg is not None else config.default_origin_lat_deg
-    lon0 = terrain.origin_lon_deg if terrain.origin_lon_deg is not None else config.default_origin_lon_deg
-    frame = LocalFrame(lat0, lon0)
+    # The terrain's own map (its CRS), so the aircraft is over the terrain and path it is given.
+    frame = map_frame(terrain, config.default_origin_lat_deg, config.default_origin_lon_deg)
     ground = TerrainLookup(terrain)
     x0, y0, z0 = (float(v) for v in track.xyz[0])
     lat, lon = frame.to_geodetic(x0, y0)

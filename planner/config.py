@@ -33,7 +33,7 @@ def _vec3(v, field: str) -> None:
     _require(len(v) == 3, field, f"must have 3 components (x, y, z in m), got {len(v)}")
 
 
-TERRAIN_KINDS = ("analytic", "jacksboro", "npz", "npy", "esri_ascii")
+TERRAIN_KINDS = ("analytic", "jacksboro", "npz", "npy", "esri_ascii", "geotiff")
 #: ``radius``: f2 over the nodes within ``risk_radius_m`` (horizontally) of each curve point;
 #: ``paper``: eq. (2) over every node of the map.
 RISK_MODELS = ("radius", "paper")
@@ -46,7 +46,12 @@ class TerrainSpec:
     extent_y_m``, height = ``vertical_offset_m + vertical_scale_m * z``.  DEMs: ``file``
     (relative to the scenario file), ``spacing_m`` for bare ``.npy``, ``crop`` rows/columns
     (Jacksboro raster), ``decimate`` for every n-th node.  ``risk_decimate`` thins the nodes
-    entering f2 only (clearance always uses the full grid)."""
+    entering f2 only (clearance always uses the full grid).  ``geotiff``
+    (:mod:`planner.geotiff`): ``bounds`` ``[left, bottom, right, top]`` in the DEM's CRS or
+    ``bounds_latlon_deg`` ``[lat_min, lon_min, lat_max, lon_max]`` crop it, ``fill_nodata`` fills
+    NODATA cells instead of refusing them, ``spacing_m`` is the node spacing of a resampled
+    (non-metric) DEM (0: the DEM's own); ``crs`` georeferences an ESRI ASCII grid (or a GeoTIFF
+    without one)."""
 
     kind: str
     constants: tuple[float, ...] = (0.0, 1.0, 1.0, 1.0, 1.0, 1.0)
@@ -63,6 +68,10 @@ class TerrainSpec:
     crop: tuple[float, ...] = ()
     decimate: int = 1
     risk_decimate: int = 1
+    crs: str = ""
+    bounds: tuple[float, ...] = ()
+    bounds_latlon_deg: tuple[float, ...] = ()
+    fill_nodata: bool = False
 
     def __post_init__(self):
         _require(self.kind in TERRAIN_KINDS, "terrain.kind",
@@ -78,7 +87,8 @@ class TerrainSpec:
         _require(self.decimate >= 1, "terrain.decimate", "must be >= 1")
         _require(self.risk_decimate >= 1, "terrain.risk_decimate", "must be >= 1")
         _require(len(self.crop) in (0, 4), "terrain.crop", "must be [row0, row1, col0, col1]")
-        if self.kind in ("npz", "npy", "esri_ascii"):
+        _check_bounds(self.bounds, self.bounds_latlon_deg, self.spacing_m)
+        if self.kind in ("npz", "npy", "esri_ascii", "geotiff"):
             _require(bool(self.file), "terrain.file", f"is required for kind {self.kind!r}")
         if self.kind == "npy":
             _require(self.spacing_m > 0, "terrain.spacing_m", "must be > 0 for a bare .npy grid")
@@ -98,9 +108,30 @@ class TerrainSpec:
             path = (base / self.file).resolve()
             if not path.is_file():
                 raise ScenarioError("terrain.file", f"DEM file {path} does not exist")
-            loader = {"npz": dem.load_npz, "esri_ascii": dem.load_esri_ascii}.get(self.kind)
-            t = loader(path) if loader else dem.load_npy(path, self.spacing_m)
+            t = self._load_file(path)
         return t.decimated(self.decimate) if self.decimate > 1 else t
+
+    def _load_file(self, path: Path) -> Terrain:
+        from planner import dem, geotiff
+
+        if self.kind == "geotiff":
+            return geotiff.load_geotiff(path, self.bounds, self.bounds_latlon_deg, self.fill_nodata,
+                                        self.spacing_m, self.crs)
+        if self.kind == "esri_ascii":
+            return dem.load_esri_ascii(path, crs=self.crs)
+        return dem.load_npz(path) if self.kind == "npz" else dem.load_npy(path, self.spacing_m)
+
+
+def _check_bounds(bounds, bounds_latlon_deg, spacing_m) -> None:
+    _require(spacing_m >= 0, "terrain.spacing_m", "must be >= 0")
+    _require(not (bounds and bounds_latlon_deg), "terrain.bounds",
+             "give bounds or bounds_latlon_deg, not both")
+    _require(len(bounds) in (0, 4) and (not bounds or (bounds[0] < bounds[2] and bounds[1] < bounds[3])),
+             "terrain.bounds", "must be [left, bottom, right, top] with left < right, bottom < top")
+    b = bounds_latlon_deg
+    _require(len(b) in (0, 4) and (not b or (-90 <= b[0] < b[2] <= 90 and -180 <= b[1] < b[3] <= 180)),
+             "terrain.bounds_latlon_deg", "must be [lat_min, lon_min, lat_max, lon_max] within "
+             "+-90 / +-180 deg, min < max")
 
 
 @dataclass(frozen=True)
@@ -153,29 +184,57 @@ class PathSpec:
 
 @dataclass(frozen=True)
 class ConstraintSpec:
-    """Feasibility limits.  The flight-envelope limits are off at 0.
+    """Feasibility limits, planned and flown.
+
+    The flight-envelope limits (``min_turn_radius_m``, ``max_climb_angle_deg``,
+    ``max_descent_angle_deg``) left out (None) are derived from the aircraft by the workflow:
+    its envelope measured by trimming at the scenario's cruise speed and bank limit, keeping
+    ``envelope_keep_fraction`` of it for the autopilot (see ``Scenario.with_envelope``); an
+    explicit 0 turns a limit off.  The planner itself treats None as off.
 
     ``tracking_allowance_m``: the planner keeps its paths this much above terrain + margin and
     below the ceiling, so that a flight tracking the plan within it still meets the limits
     themselves (the flight check judges against the limits, with no tolerance).
+    ``corridor_half_width_m``: the flight check's limit on the horizontal distance from the
+    planned path; None = 5 x the tracking allowance, at least 10 m (25 m at the default 5 m).
     """
 
     ceiling_m: float
     clearance_margin_m: float = 30.0
     tracking_allowance_m: float = 5.0
     min_segment_angle_deg: float = 150.0
-    min_turn_radius_m: float = 0.0
-    max_climb_angle_deg: float = 0.0
-    max_descent_angle_deg: float = 0.0
+    min_turn_radius_m: float | None = None
+    max_climb_angle_deg: float | None = None
+    max_descent_angle_deg: float | None = None
+    envelope_keep_fraction: float = 0.8
+    corridor_half_width_m: float | None = None
 
     def __post_init__(self):
         _require(self.clearance_margin_m >= 0, "constraints.clearance_margin_m", "must be >= 0")
         _require(self.tracking_allowance_m >= 0, "constraints.tracking_allowance_m", "must be >= 0")
         _require(0 < self.min_segment_angle_deg < 180, "constraints.min_segment_angle_deg",
                  "must be in (0, 180) degrees")
-        _require(self.min_turn_radius_m >= 0, "constraints.min_turn_radius_m", "must be >= 0 (0 = off)")
+        if self.min_turn_radius_m is not None:
+            _require(self.min_turn_radius_m >= 0, "constraints.min_turn_radius_m", "must be >= 0 (0 = off)")
         for name in ("max_climb_angle_deg", "max_descent_angle_deg"):
-            _require(0 <= getattr(self, name) < 90, f"constraints.{name}", "must be in [0, 90) (0 = off)")
+            if getattr(self, name) is not None:
+                _require(0 <= getattr(self, name) < 90, f"constraints.{name}", "must be in [0, 90) (0 = off)")
+        _require(0 < self.envelope_keep_fraction <= 1, "constraints.envelope_keep_fraction", "must be in (0, 1]")
+        if self.corridor_half_width_m is not None:
+            _require(self.corridor_half_width_m > 0, "constraints.corridor_half_width_m", "must be > 0")
+
+    @property
+    def envelope_derived(self) -> tuple[str, ...]:
+        """The envelope limits left to be derived from the aircraft (None)."""
+        return tuple(n for n in ("min_turn_radius_m", "max_climb_angle_deg", "max_descent_angle_deg")
+                     if getattr(self, n) is None)
+
+    @property
+    def corridor_m(self) -> float:
+        """The flight check's corridor half-width (see the class docstring)."""
+        if self.corridor_half_width_m is not None:
+            return self.corridor_half_width_m
+        return max(5.0 * self.tracking_allowance_m, 10.0)
 
     @property
     def planned_clearance_m(self) -> float:

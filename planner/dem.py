@@ -1,6 +1,8 @@
 """Real-terrain loaders: ``.npz``/``.npy`` grids, ESRI ASCII grids, the matplotlib Jacksboro DEM.
 
-Grid files are in projected metres; local coordinates put the south-west node at (0, 0).
+Grid files are in projected metres; local coordinates put the south-west node at (0, 0).  An
+``.npz`` with ``origin_lat_deg``/``origin_lon_deg`` is georeferenced as the tangent plane at
+that node, an ESRI ASCII grid by its ``crs``; GeoTIFFs are read by :mod:`planner.geotiff`.
 Nothing is downloaded: the Jacksboro DEM is the sample file inside the matplotlib package.
 """
 
@@ -10,13 +12,13 @@ from pathlib import Path
 
 import numpy as np
 
-from planner.geodesy import geodetic_to_local, local_to_geodetic
+from planner.geodesy import MapCRS, geodetic_to_local, local_to_geodetic, tangent_plane_crs
 from planner.terrain import Terrain, TerrainError
 
 JACKSBORO_FILE = "jacksboro_fault_dem.npz"
 
 
-def _grid(z_north_up: np.ndarray, dx_m: float, dy_m: float, name: str, lat=None, lon=None) -> Terrain:
+def _grid(z_north_up: np.ndarray, dx_m: float, dy_m: float, name: str, crs=None) -> Terrain:
     """Rows given north-to-south (raster order) -> a Terrain with y increasing north."""
     if not (np.isfinite(dx_m) and np.isfinite(dy_m) and dx_m > 0 and dy_m > 0):
         raise TerrainError(f"{name}: grid spacing must be positive, got dx={dx_m}, dy={dy_m}")
@@ -24,7 +26,7 @@ def _grid(z_north_up: np.ndarray, dx_m: float, dy_m: float, name: str, lat=None,
     if z.ndim != 2:
         raise TerrainError(f"{name}: heights must be a 2-D array, got {z.ndim}-D")
     ny, nx = z.shape
-    return Terrain(np.arange(nx) * dx_m, np.arange(ny) * dy_m, z, name, lat, lon)
+    return Terrain(np.arange(nx) * dx_m, np.arange(ny) * dy_m, z, name, crs)
 
 
 def load_npz(path: Path, name: str | None = None) -> Terrain:
@@ -44,7 +46,14 @@ def load_npz(path: Path, name: str | None = None) -> Terrain:
         if isinstance(exc, TerrainError):
             raise
         raise TerrainError(f"{path}: cannot read as .npz ({exc})") from None
-    return _grid(z, dx, dy, name, lat, lon)
+    if (lat is None) != (lon is None):
+        raise TerrainError(f"{path}: give both origin_lat_deg and origin_lon_deg, or neither")
+    try:
+        crs = None if lat is None else tangent_plane_crs(lat, lon, f"{path.name}: tangent plane at "
+                                                         "its south-west node")
+    except ValueError as exc:
+        raise TerrainError(f"{path}: {exc}") from None
+    return _grid(z, dx, dy, name, crs)
 
 
 def load_npy(path: Path, spacing_m: float, name: str | None = None) -> Terrain:
@@ -57,8 +66,9 @@ def load_npy(path: Path, spacing_m: float, name: str | None = None) -> Terrain:
     return _grid(z, spacing_m, spacing_m, name or path.stem)
 
 
-def load_esri_ascii(path: Path, name: str | None = None) -> Terrain:
-    """ESRI ASCII grid (``ncols, nrows, xll*, yll*, cellsize[, NODATA_value]``) in metres."""
+def load_esri_ascii(path: Path, name: str | None = None, crs: str = "") -> Terrain:
+    """ESRI ASCII grid (``ncols, nrows, xll*, yll*, cellsize[, NODATA_value]``) in metres;
+    ``crs`` (projected, metres) georeferences it: local (0, 0) is the south-west node."""
     path = Path(path)
     try:
         lines = path.read_text().splitlines()
@@ -84,7 +94,20 @@ def load_esri_ascii(path: Path, name: str | None = None) -> Terrain:
     z = z.reshape(nrows, ncols)
     if "nodata_value" in header and np.any(z == float(header["nodata_value"])):
         raise TerrainError(f"{path}: grid has NODATA cells; fill or crop them first")
-    return _grid(z, cell, cell, name or path.stem)
+    return _grid(z, cell, cell, name or path.stem, _esri_crs(header, cell, crs, path) if crs else None)
+
+
+def _esri_crs(header: dict, cell: float, crs: str, path: Path) -> MapCRS:
+    """The CRS with the south-west node's coordinates (``xllcenter`` or corner + half a cell)."""
+    try:
+        x = float(header["xllcenter"]) if "xllcenter" in header else float(header["xllcorner"]) + cell / 2
+        y = float(header["yllcenter"]) if "yllcenter" in header else float(header["yllcorner"]) + cell / 2
+    except (KeyError, ValueError):
+        raise TerrainError(f"{path}: a georeferenced grid needs xllcorner/yllcorner in its header") from None
+    try:
+        return MapCRS(crs, x, y, f"{path.name}: native grid")
+    except ValueError as exc:
+        raise TerrainError(f"{path}: terrain.{exc}") from None
 
 
 def jacksboro_terrain(crop: tuple[int, int, int, int] | None = None, decimate: int = 1) -> Terrain:
@@ -124,5 +147,7 @@ def jacksboro_terrain(crop: tuple[int, int, int, int] | None = None, decimate: i
     # Bilinear lookup in the regular lon/lat raster.
     raster = Terrain(lon, lat, elev, "jacksboro-raster")
     z = raster.height_m(qlon, qlat)
-    terrain = Terrain(x, y, z, "jacksboro", float(lat0), float(lon0))
+    crs = tangent_plane_crs(float(lat0), float(lon0), "matplotlib's Jacksboro DEM (lon/lat, taken as "
+                            "WGS 84) resampled (bilinear) onto the tangent plane at its centre")
+    terrain = Terrain(x, y, z, "jacksboro", crs)
     return terrain.decimated(decimate) if decimate > 1 else terrain

@@ -17,6 +17,7 @@ from planner.config import (
     AircraftSpec, ConstraintSpec, OptimizerSettings, PathSpec, ScenarioError, SelectionSpec, TerrainSpec,
     WindSpec,
 )
+from planner.lla import resolve_lla
 from planner.terrain import Terrain, TerrainError
 
 __all__ = [
@@ -57,6 +58,15 @@ class Scenario:
         """The mesh whose nodes enter f2 (optionally decimated; clearance always uses all)."""
         step = self.terrain_spec.risk_decimate
         return self.terrain.decimated(step) if step > 1 else self.terrain
+
+    def with_envelope(self, limits: dict) -> "Scenario":
+        """A copy whose envelope limits left out (None) take the values in ``limits``
+        (``{"min_turn_radius_m": ..., "max_climb_angle_deg": ..., "max_descent_angle_deg": ...}``,
+        e.g. from ``FlightEnvelope.planner_limits``); limits given in the file stay."""
+        fill = {n: float(limits[n]) for n in self.constraints.envelope_derived}
+        if not fill:
+            return self
+        return dataclasses.replace(self, constraints=dataclasses.replace(self.constraints, **fill))
 
     def with_optimizer(self, **changes) -> "Scenario":
         """A copy with some optimiser settings replaced (validated again)."""
@@ -135,12 +145,14 @@ def scenario_from_dict(data: dict, source: Path | None = None) -> Scenario:
     for k in ("terrain", "path"):
         if k not in data:
             raise ScenarioError(k, "table is required")
-        parts[k] = _build(_TABLES[k], data[k], k)
+    parts["terrain"] = _build(_TABLES["terrain"], data["terrain"], "terrain")
     base = source.parent if source else Path.cwd()
     try:
         terrain = parts["terrain"].build(base, name)
     except TerrainError as exc:
         raise ScenarioError("terrain", str(exc)) from None
+    # After the terrain: [lat, lon, alt] points need its CRS.
+    parts["path"] = _build(_TABLES["path"], resolve_lla(data["path"], terrain), "path")
     _check_geometry(parts["path"], parts["constraints"], terrain)
     return Scenario(name=name, terrain_spec=parts.pop("terrain"), terrain=terrain,
                     description=_coerce(data.get("description", ""), "str", "description"),

@@ -10,6 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planner.geodesy import MapCRS
+
 
 class TerrainError(ValueError):
     """A terrain source that cannot be read or is malformed (message names the problem)."""
@@ -19,16 +21,15 @@ class TerrainError(ValueError):
 class Terrain:
     """Heights ``z_m (ny, nx)`` on nodes ``x_m (nx,)`` x ``y_m (ny,)``, both strictly increasing.
 
-    ``origin_lat_deg``/``origin_lon_deg`` are the real coordinates of local (0, 0) for DEMs
-    (``None`` for synthetic terrain); see :mod:`planner.geodesy` for the projection.
+    ``crs`` says where local metres are on the Earth (:class:`planner.geodesy.MapCRS`);
+    ``None``: not georeferenced (analytic and synthetic terrain), so no latitude/longitude.
     """
 
     x_m: np.ndarray
     y_m: np.ndarray
     z_m: np.ndarray
     name: str = "terrain"
-    origin_lat_deg: float | None = None
-    origin_lon_deg: float | None = None
+    crs: MapCRS | None = None
 
     def __post_init__(self):
         x, y, z = (np.ascontiguousarray(a, dtype=np.float64) for a in (self.x_m, self.y_m, self.z_m))
@@ -54,6 +55,27 @@ class Terrain:
     z_min_m = property(lambda self: float(self.z_m.min()))
     z_max_m = property(lambda self: float(self.z_m.max()))
     shape = property(lambda self: self.z_m.shape)
+
+    @property
+    def georeferenced(self) -> bool:
+        return self.crs is not None
+
+    @property
+    def crs_description(self) -> str:
+        """One line for reports: the CRS and its source, or why there is none."""
+        if self.crs is None:
+            return "none: local metres only (not georeferenced; no latitude/longitude output)"
+        return f"{self.crs.name} (lat/lon datum {self.crs.geodetic_name}); {self.crs.source}"
+
+    @property
+    def origin_lat_deg(self) -> float | None:
+        """Latitude of local (0, 0), ``None`` without a CRS."""
+        return None if self.crs is None else float(self.crs.to_latlon(0.0, 0.0)[0])
+
+    @property
+    def origin_lon_deg(self) -> float | None:
+        """Longitude of local (0, 0), ``None`` without a CRS."""
+        return None if self.crs is None else float(self.crs.to_latlon(0.0, 0.0)[1])
 
     @property
     def n_nodes(self) -> int:
@@ -105,13 +127,12 @@ class Terrain:
             raise TerrainError(f"{self.name}: decimation step must be >= 1, got {step}")
         ix = np.unique(np.r_[np.arange(0, self.x_m.size, step), self.x_m.size - 1])
         iy = np.unique(np.r_[np.arange(0, self.y_m.size, step), self.y_m.size - 1])
-        return Terrain(self.x_m[ix], self.y_m[iy], self.z_m[np.ix_(iy, ix)], self.name,
-                       self.origin_lat_deg, self.origin_lon_deg)
+        return Terrain(self.x_m[ix], self.y_m[iy], self.z_m[np.ix_(iy, ix)], self.name, self.crs)
 
 
-def terrain_from_grid(x_m, y_m, z_m, name: str = "grid", origin_lat_deg=None, origin_lon_deg=None):
+def terrain_from_grid(x_m, y_m, z_m, name: str = "grid", crs: MapCRS | None = None):
     """Wrap node arrays as a :class:`Terrain` (validated)."""
-    return Terrain(np.asarray(x_m), np.asarray(y_m), np.asarray(z_m), name, origin_lat_deg, origin_lon_deg)
+    return Terrain(np.asarray(x_m), np.asarray(y_m), np.asarray(z_m), name, crs)
 
 
 def flat_terrain(height_m: float = 0.0, half_size_m: float = 5000.0, n: int = 11) -> Terrain:

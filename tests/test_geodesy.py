@@ -68,3 +68,40 @@ def test_heading_conversions_invert_each_other():
 def test_origin_outside_range_is_rejected():
     with pytest.raises(ValueError, match="origin_lat_deg"):
         LocalFrame(90.0, 0.0)
+
+
+def test_utm_frame_agrees_with_pyproj_and_its_velocities_with_the_ellipsoid():
+    # A projected DEM's map is its own CRS (offset to its south-west node), not a tangent plane:
+    # UTM scales distances by up to 0.9996-1.0004, 4 m in 10 km.
+    import pyproj
+
+    from flightcheck.geodesy import MapFrame
+    from planner.geodesy import MapCRS
+
+    frame = MapFrame(MapCRS("EPSG:32616", 740_000.0, 4_050_000.0))
+    lat, lon = 36.6, -84.25
+    e, n = pyproj.Transformer.from_crs("EPSG:4326", "EPSG:32616", always_xy=True).transform(lon, lat)
+    assert frame.to_map(lat, lon) == pytest.approx((e - 740_000.0, n - 4_050_000.0), abs=1e-6)
+    assert frame.to_geodetic(*frame.to_map(lat, lon)) == pytest.approx((lat, lon), abs=1e-10)
+    # 1 s at 20 m/s north and 10 m/s west along the ellipsoid (radii of curvature as above).
+    w2 = 1.0 - 0.00669437999014 * math.sin(math.radians(lat)) ** 2
+    nu = 6378137.0 / math.sqrt(w2)
+    rho = nu * (1 - 0.00669437999014) / w2
+    lat2 = lat + math.degrees(20.0 / rho)
+    lon2 = lon + math.degrees(-10.0 / (nu * math.cos(math.radians(lat))))
+    (x1, y1), (x2, y2) = frame.to_map(lat, lon), frame.to_map(lat2, lon2)
+    assert frame.map_velocity(lat, lon, 20.0, -10.0) == pytest.approx((x2 - x1, y2 - y1), abs=2e-3)
+
+
+@pytest.mark.parametrize("crs", ["tangent", "EPSG:32616", "EPSG:26916", "EPSG:25832", "EPSG:27700"])
+def test_transformations_need_no_grid_files(crs):
+    # Latitude/longitude are in each CRS's own datum: a pure projection, which PROJ computes
+    # without grid files (nothing to download, no network access).
+    from planner.geodesy import MapCRS, _transformers, tangent_plane_crs
+
+    definition = tangent_plane_crs(36.6, -84.2).definition if crs == "tangent" else MapCRS(crs).definition
+    for transformer in _transformers(definition):
+        assert transformer.operations, transformer.description
+        for op in transformer.operations:
+            assert not op.grids, f"{op.name} uses grids {[g.short_name for g in op.grids]}"
+        assert "Ballpark" not in transformer.description

@@ -1,0 +1,166 @@
+"""GeoTIFF (or any raster GDAL reads) DEMs in any CRS, through rasterio.
+
+* A north-up DEM in a projected CRS with metre axes (UTM, a national grid) is used on its own
+  grid: nodes are the pixel centres, local (0, 0) is the south-west one, and the terrain's
+  :class:`planner.geodesy.MapCRS` is the DEM's CRS offset to that node.
+* Any other DEM (geographic lon/lat such as SRTM or Copernicus GLO-30, foot units, rotated grids)
+  is resampled with ``rasterio.warp.reproject`` (bilinear) onto a square grid on the tangent
+  plane at the centre of the DEM (or of the ``bounds`` crop), in the DEM's own datum: local
+  (0, 0) is that centre.  The grid is the largest rectangle inside the DEM's footprint; its
+  distance error against the ellipsoid (geodesic from the centre to the farthest corner) is
+  measured and stated in the terrain's CRS description.
+
+NODATA cells (the file's nodata value or NaN) are refused with their count and location, or
+filled by ``rasterio.fill.fillnodata`` (inverse-distance interpolation) when asked.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pyproj
+import rasterio
+import rasterio.fill
+import rasterio.warp
+import rasterio.windows
+from affine import Affine
+from rasterio.crs import CRS as RasterioCRS
+from rasterio.enums import Resampling
+
+from planner.geodesy import MapCRS, tangent_plane_crs
+from planner.terrain import Terrain, TerrainError
+
+EDGE_SAMPLES = 64  # points per footprint edge when finding the rectangle inside it
+
+
+def load_geotiff(path: Path, bounds=(), bounds_latlon_deg=(), fill_nodata: bool = False,
+                 spacing_m: float = 0.0, crs: str = "", name: str | None = None) -> Terrain:
+    """Read band 1 of ``path`` as a :class:`Terrain` in local metres (module docstring).
+
+    ``bounds``: ``[left, bottom, right, top]`` crop in the DEM's CRS; ``bounds_latlon_deg``:
+    ``[lat_min, lon_min, lat_max, lon_max]`` in the DEM's datum (at most one of the two).
+    ``spacing_m``: node spacing of a resampled grid (0: the DEM's finer pixel size at its centre).
+    ``crs``: the CRS of a file that has none (an error if the file has one that differs).
+    """
+    path, name = Path(path), name or Path(path).stem
+    try:
+        with rasterio.open(path) as src:
+            src_crs = _source_crs(src, crs, path)
+            window = _window(src, src_crs, bounds, bounds_latlon_deg, path)
+            z = src.read(1, window=window, masked=True).astype(np.float64)
+            transform = src.window_transform(window)
+    except rasterio.errors.RasterioIOError as exc:
+        raise TerrainError(f"{path}: cannot read as a raster ({exc})") from None
+    z = _checked_heights(z, transform, path, fill_nodata)
+    projected = pyproj.CRS.from_user_input(src_crs.to_wkt())
+    metric = projected.is_projected and {a.unit_name for a in projected.axis_info[:2]} == {"metre"}
+    if metric and transform.b == 0 and transform.d == 0 and transform.e < 0 < transform.a:
+        return _native(z, transform, projected, path, name)
+    return _resampled(z, transform, src_crs, path, name, spacing_m)
+
+
+def _source_crs(src, crs: str, path: Path) -> RasterioCRS:
+    given = RasterioCRS.from_user_input(crs) if crs else None
+    if src.crs is None and given is None:
+        raise TerrainError(f"{path}: the file has no CRS; give terrain.crs (e.g. \"EPSG:32616\")")
+    if src.crs is not None and given is not None and src.crs != given:
+        raise TerrainError(f"{path}: terrain.crs {crs!r} differs from the file's CRS {src.crs}")
+    return src.crs or given
+
+
+def _window(src, src_crs, bounds, bounds_latlon_deg, path: Path):
+    full = rasterio.windows.Window(0, 0, src.width, src.height)
+    if bounds and bounds_latlon_deg:
+        raise TerrainError(f"{path}: give terrain.bounds or terrain.bounds_latlon_deg, not both")
+    if bounds_latlon_deg:
+        lat0, lon0, lat1, lon1 = bounds_latlon_deg
+        geodetic = RasterioCRS.from_wkt(pyproj.CRS(src_crs.to_wkt()).geodetic_crs.to_wkt())
+        bounds = rasterio.warp.transform_bounds(geodetic, src_crs, lon0, lat0, lon1, lat1)
+    if not bounds:
+        return full
+    win = rasterio.windows.from_bounds(*bounds, transform=src.transform)
+    win = win.round_offsets().round_lengths()
+    try:
+        win = win.intersection(full)
+    except rasterio.errors.WindowError:
+        win = None
+    if win is None or win.width < 2 or win.height < 2:
+        raise TerrainError(f"{path}: bounds {tuple(bounds)} select fewer than 2 x 2 cells of the DEM")
+    return win
+
+
+def _checked_heights(z: np.ma.MaskedArray, transform, path: Path, fill: bool) -> np.ndarray:
+    """Heights with every NODATA cell refused (count, first cell, bounding rows/cols) or filled."""
+    bad = np.ma.getmaskarray(z) | ~np.isfinite(z.filled(np.nan))
+    if not bad.any():
+        return z.filled(np.nan)
+    if bad.all():
+        raise TerrainError(f"{path}: every cell in the selected area is NODATA")
+    if fill:
+        valid = (~bad).astype(np.uint8)
+        out = rasterio.fill.fillnodata(z.filled(0.0), mask=valid, max_search_distance=float(max(z.shape)))
+        return np.asarray(out, dtype=np.float64)
+    rows, cols = np.nonzero(bad)
+    x, y = transform @ (cols[0] + 0.5, rows[0] + 0.5)
+    raise TerrainError(
+        f"{path}: {rows.size} NODATA cells of {z.shape[0]} x {z.shape[1]} (rows {rows.min()}-"
+        f"{rows.max()}, cols {cols.min()}-{cols.max()}; first at row {rows[0]}, col {cols[0]} = "
+        f"({x:.6f}, {y:.6f}) in the DEM's CRS); set terrain.fill_nodata = true or crop with "
+        "terrain.bounds")
+
+
+def _native(z, transform, crs: pyproj.CRS, path: Path, name: str) -> Terrain:
+    ny, nx = z.shape
+    x_sw, y_sw = transform @ (0.5, ny - 0.5)
+    map_crs = MapCRS(crs.to_wkt(), float(x_sw), float(y_sw), f"{path.name}: native grid")
+    return Terrain(np.arange(nx) * transform.a, np.arange(ny) * -transform.e, z[::-1], name, map_crs)
+
+
+def _resampled(z, transform, src_crs, path: Path, name: str, spacing_m: float) -> Terrain:
+    ny, nx = z.shape
+    geodetic = pyproj.CRS(src_crs.to_wkt()).geodetic_crs
+    to_geo = pyproj.Transformer.from_crs(pyproj.CRS(src_crs.to_wkt()), geodetic, always_xy=True)
+    # Footprint of the pixel centres, edge by edge (west, east, south, north).
+    t = np.linspace(0.0, 1.0, EDGE_SAMPLES)
+    c_w, c_e = np.full_like(t, 0.5), np.full_like(t, nx - 0.5)
+    r_s, r_n = np.full_like(t, ny - 0.5), np.full_like(t, 0.5)
+    cols, rows = t * (nx - 1) + 0.5, t * (ny - 1) + 0.5
+    edges = [transform @ (c, r) for c, r in ((c_w, rows), (c_e, rows), (cols, r_s), (cols, r_n))]
+    lon_c, lat_c = to_geo.transform(*(transform @ (nx / 2.0, ny / 2.0)))
+    map_crs = tangent_plane_crs(float(lat_c), float(lon_c), geodetic=geodetic.to_wkt())
+    to_map = pyproj.Transformer.from_crs(pyproj.CRS(src_crs.to_wkt()), pyproj.CRS(map_crs.definition),
+                                         always_xy=True)
+    (xw, _), (xe, _), (_, ys), (_, yn) = (to_map.transform(ex, ey) for ex, ey in edges)
+    x0, x1, y0, y1 = np.max(xw), np.min(xe), np.max(ys), np.min(yn)
+    if spacing_m <= 0:  # the finer of the DEM's pixel sizes at its centre
+        pc = [to_map.transform(*(transform @ (nx / 2.0 + dc, ny / 2.0 + dr))) for dc, dr in
+              ((0, 0), (1, 0), (0, 1))]
+        spacing_m = min(np.hypot(pc[1][0] - pc[0][0], pc[1][1] - pc[0][1]),
+                        np.hypot(pc[2][0] - pc[0][0], pc[2][1] - pc[0][1]))
+    mx, my = int((x1 - x0) // spacing_m) + 1, int((y1 - y0) // spacing_m) + 1
+    if mx < 2 or my < 2:
+        raise TerrainError(f"{path}: terrain.spacing_m {spacing_m:g} m leaves fewer than 2 x 2 nodes")
+    dst = np.full((my, mx), np.nan)
+    dst_transform = Affine(spacing_m, 0.0, x0 - spacing_m / 2, 0.0, -spacing_m, y0 + (my - 0.5) * spacing_m)
+    rasterio.warp.reproject(z, dst, src_transform=transform, src_crs=src_crs, src_nodata=np.nan,
+                            dst_transform=dst_transform, dst_crs=RasterioCRS.from_wkt(map_crs.definition),
+                            dst_nodata=np.nan, resampling=Resampling.bilinear)
+    if not np.all(np.isfinite(dst)):
+        raise TerrainError(f"{path}: resampling left {int(np.sum(~np.isfinite(dst)))} cells empty")
+    xs, ys_ = x0 + np.arange(mx) * spacing_m, y0 + np.arange(my) * spacing_m
+    err = _distance_error_m(map_crs, xs, ys_)
+    map_crs = MapCRS(map_crs.definition, 0.0, 0.0,
+                     f"{path.name} resampled from {src_crs} (bilinear, {spacing_m:.2f} m nodes); "
+                     f"distance error <= {err:.3f} m over the extent")
+    return Terrain(xs, ys_, dst[::-1], name, map_crs)
+
+
+def _distance_error_m(map_crs: MapCRS, xs: np.ndarray, ys: np.ndarray) -> float:
+    """Largest |planar - geodesic| distance from the centre to the four corners of the grid."""
+    geod = pyproj.CRS(map_crs.definition).geodetic_crs.get_geod()
+    lat0, lon0 = map_crs.to_latlon(0.0, 0.0)
+    cx, cy = np.array([xs[0], xs[-1], xs[0], xs[-1]]), np.array([ys[0], ys[0], ys[-1], ys[-1]])
+    lat, lon = map_crs.to_latlon(cx, cy)
+    _, _, s = geod.inv(np.full(4, lon0), np.full(4, lat0), lon, lat)
+    return float(np.max(np.abs(np.hypot(cx, cy) - s)))
