@@ -7,5 +7,7 @@
 from flightcheck.envelope import FlightEnvelope, flight_envelope
 from flightcheck.errors import FlightCheckError
 from flightcheck.flight import SERIES, FlightConfig, FlightResult, fly
+from flightcheck.verdict import REASONS, Extrema, FlightLimits, Verdict, judge
 
-__all__ = ["FlightCheckError", "FlightConfig", "FlightEnvelope", "FlightResult", "SERIES", "flight_envelope", "fly"]
+__all__ = ["REASONS", "SERIES", "Extrema", "FlightCheckError", "FlightConfig", "FlightEnvelope", "FlightLimits",
+           "FlightResult", "Verdict", "flight_envelope", "fly", "judge"]

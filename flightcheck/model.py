@@ -26,7 +26,6 @@ from flightcheck.errors import FlightCheckError
 PROJECT_AIRCRAFT_DIR = Path(files("flightcheck.aircraft"))
 SPIN_UP_S = 2.0          # frozen-airframe rotor spin-up before trimming, s
 SETTLE_S = 2.0           # frozen steps per trim evaluation: servo lag (50 ms) and rotor settle
-SEA_LEVEL_RHO = 1.225    # kg/m^3, ISA
 
 
 def available_aircraft() -> list[str]:
@@ -191,8 +190,8 @@ def trim(fdm, airspeed_mps: float, gamma_rad: float = 0.0, bank_rad: float = 0.0
     freeze(fdm, False, saved)
     ok = bool(res < tol and np.isfinite(res))
     if not ok and not free_gamma:
-        fallback = _jsbsim_trim(fdm, airspeed_mps, gamma_rad, bank_rad, heading_rad)
-        if fallback is not None:
+        fallback = _jsbsim_trim(fdm, airspeed_mps, gamma_rad, bank_rad, heading_rad, tol)
+        if fallback is not None and fallback.success:
             return fallback
         set_condition(fdm, airspeed_mps, gam, bank_rad, a, b, heading_rad)
         set_controls(fdm, thr, de, da, dr)
@@ -200,7 +199,7 @@ def trim(fdm, airspeed_mps: float, gamma_rad: float = 0.0, bank_rad: float = 0.0
                      float(de), float(da), float(dr), float(res), ok)
 
 
-def _jsbsim_trim(fdm, airspeed_mps, gamma_rad, bank_rad, heading_rad) -> TrimPoint | None:
+def _jsbsim_trim(fdm, airspeed_mps, gamma_rad, bank_rad, heading_rad, tol) -> TrimPoint | None:
     """JSBSim's own trim (FGTrim full / turn), for models whose engines settle too slowly for
     the frozen evaluation above (the c172p's piston engine).  Pitch/roll/yaw trim commands
     are folded into the main commands so that the autopilot owns every control."""
@@ -222,7 +221,7 @@ def _jsbsim_trim(fdm, airspeed_mps, gamma_rad, bank_rad, heading_rad) -> TrimPoi
     set_controls(fdm, thr, de, da, dr)
     psidot = P.G0_MPS2 * math.tan(bank_rad) / (airspeed_mps * math.cos(gamma_rad))
     return TrimPoint(airspeed_mps, fdm[P.GAMMA_RAD], fdm[P.PHI_RAD], psidot, fdm[P.ALPHA_RAD],
-                     fdm[P.BETA_RAD], fdm[P.THETA_RAD], thr, de, da, dr, float(res), True)
+                     fdm[P.BETA_RAD], fdm[P.THETA_RAD], thr, de, da, dr, float(res), bool(res < tol))
 
 
 def prepare(name: str, rate_hz: float, lat_deg: float, lon_deg: float, h_sl_m: float,

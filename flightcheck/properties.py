@@ -14,6 +14,7 @@ SLUG_KG = 14.59390294         # kg per slug
 LBF_N = 4.4482216152605       # N per lbf
 HP_W = 745.69987158227022     # W per mechanical horsepower (JSBSim's constant)
 G0_MPS2 = 9.80665             # standard gravity
+SEA_LEVEL_RHO_KGM3 = 1.225    # ISA sea-level air density
 
 # Position and height (geodetic latitude, geocentric = geodetic longitude).
 LAT_GEOD_DEG = "position/lat-geod-deg"          # deg

@@ -27,6 +27,7 @@ from pathlib import Path
 from flightcheck.errors import FlightCheckError
 from plan_then_fly import outdir
 from plan_then_fly.executor import RetryingPool, watch_parent
+from plan_then_fly import montecarlo
 from plan_then_fly.output import error_row, remove_leftovers, write_scenario, write_summary
 from plan_then_fly.pipeline import (
     QUICK_OPTIMIZER, RunOptions, ScenarioOutcome, envelope, envelope_key, flight_config, fly_stage, plan_stage,
@@ -167,6 +168,7 @@ class _Inline:
         pass
 
     poll = terminate = shutdown  # nothing runs in the background
+    restarts = 0
 
 
 def versions() -> dict:
@@ -190,6 +192,7 @@ class _Run:
         self.envelopes, self.options, self.out_dir = envelopes, options, out_dir
         self.info = versions()
         self.rows, self.plans, self.flights, self.pending = {}, {}, {}, {}
+        self.mc = {}    # scenario -> its finished Monte Carlo runs
 
     def submit(self, kind: str, name: str, label, fn, *args) -> None:
         self.pending[self.pool.submit(fn, *args)] = (kind, name, label)
@@ -216,18 +219,32 @@ class _Run:
         for label, xyz in zip(labels, stage.plan.track):
             self.submit("fly", name, label, fly_stage, label, xyz, stage.scenario.terrain, config,
                         self.envelopes[envelope_key(stage.scenario)])
+        self.mc[name] = []      # Monte Carlo flights in sampled wind: one job each
+        for label, run, cond, xyz in montecarlo.jobs(stage.scenario, dict(zip(labels, stage.plan.track))):
+            self.submit("mc", name, label, montecarlo.mc_stage, label, run, cond, xyz, stage.scenario.terrain,
+                        config, self.envelopes[envelope_key(stage.scenario)])
 
     def _after_fly(self, name, label, flight) -> None:
-        done, labels = self.flights[name], self.plans[name].plan.labels
-        done[label] = flight
-        self.bars.update(name, "flights", len(done), len(labels))
-        if len(done) == len(labels):
+        self.flights[name][label] = flight
+        self._flown(name)
+
+    def _after_mc(self, name, label, run) -> None:
+        self.mc[name].append(run)
+        self._flown(name)
+
+    def _flown(self, name) -> None:
+        """Progress of a scenario's flights (calm and Monte Carlo); report once all are done."""
+        labels, runs = self.plans[name].plan.labels, self.plans[name].scenario.wind.runs
+        done, total = len(self.flights[name]) + len(self.mc[name]), len(labels) * (1 + runs)
+        self.bars.update(name, "flights", done, total)
+        if done == total:
             self._report(name)
 
     def _report(self, name) -> None:
         labels = self.plans[name].plan.labels
         flights = tuple(self.flights[name][k] for k in labels if k in self.flights[name])
-        outcome = ScenarioOutcome(self.plans[name], flights, self.options, self.info)
+        outcome = ScenarioOutcome(self.plans[name], flights, self.options, self.info,
+                                  montecarlo=tuple(self.mc.get(name, ())))
         self.submit("report", name, None, write_scenario, outcome, self.out_dir)
 
     def _after_report(self, name, _, row) -> None:
@@ -253,13 +270,17 @@ def run_all(scenarios: list, envelopes: dict, options: RunOptions, out_dir: Path
     else:
         pool, progress = _Inline(), bars.update
     run = _Run(pool, progress, bars, envelopes, options, out_dir)
-    finished = False
+    finished, restarts = False, 0
     try:
         for s in scenarios:
             run.submit("plan", s.name, None, plan_stage, s, progress)
         while run.pending:
             done, _ = wait(list(run.pending), timeout=0.2, return_when=FIRST_COMPLETED)
             pool.poll()  # rebuilds the pool if a worker died
+            if pool.restarts > restarts:
+                restarts = pool.restarts
+                bars.write("plan-then-fly: a worker process died (killed or out of memory); "
+                           "pool restarted, its job retried once", err=True)
             bars.drain(queue)
             for future in done:
                 run.finished(future)

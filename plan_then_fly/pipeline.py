@@ -76,6 +76,7 @@ class ScenarioOutcome:
     flights: tuple[FlightStage, ...]
     options: RunOptions
     versions: dict = field(default_factory=dict)
+    montecarlo: tuple = ()   # montecarlo.MonteCarloRun of every candidate, any order
 
     scenario = property(lambda self: self.plan_stage.scenario)
     plan = property(lambda self: self.plan_stage.plan)
@@ -136,20 +137,38 @@ def _empty_evaluation(evaluator: Evaluator) -> Evaluation:
 
 
 def flight_config(scenario: Scenario):
-    """The flight check's settings from the scenario's aircraft and constraint tables."""
+    """The flight check's settings (every limit of its verdict) from the scenario's tables."""
     from flightcheck.flight import FlightConfig
 
     a, c = scenario.aircraft, scenario.constraints
     return FlightConfig(aircraft=a.name, cruise_speed_mps=a.cruise_speed_mps,
                         bank_limit_deg=a.bank_limit_deg, clearance_margin_m=c.clearance_margin_m,
-                        ceiling_m=c.ceiling_m)
+                        ceiling_m=c.ceiling_m, corridor_half_width_m=c.corridor_m,
+                        flyable_extent_m=scenario.flyable_extent_m)
 
 
-def envelope(config):
-    """The aircraft's measured flight envelope (once per aircraft, speed and bank limit)."""
+def envelope_key(scenario: Scenario) -> tuple:
+    """What a measured envelope depends on: aircraft, cruise speed, bank limit."""
+    a = scenario.aircraft
+    return (a.name, a.cruise_speed_mps, a.bank_limit_deg)
+
+
+def envelope(scenario: Scenario):
+    """The aircraft's measured flight envelope (once per :func:`envelope_key`)."""
     from flightcheck.envelope import flight_envelope
 
-    return flight_envelope(config.aircraft, config.cruise_speed_mps, config.bank_limit_deg)
+    return flight_envelope(*envelope_key(scenario))
+
+
+def with_derived_limits(scenario: Scenario, env) -> Scenario:
+    """The scenario with the envelope limits it leaves out taken from the aircraft's measured
+    envelope ``env``, keeping ``constraints.envelope_keep_fraction`` for the autopilot, and made
+    to hold in the declared ``[wind]`` (strongest mean wind, any direction: ``limits_in_wind``)."""
+    from flightcheck.wind import limits_in_wind
+
+    limits = env.planner_limits(scenario.constraints.envelope_keep_fraction)
+    limits = limits_in_wind(limits, scenario.aircraft.cruise_speed_mps, scenario.wind.speed_range_mps[1])
+    return scenario.with_envelope(limits)
 
 
 def fly_stage(label: str, path_xyz_m: np.ndarray, terrain, config, env=None) -> FlightStage:

@@ -2,6 +2,7 @@
 the envelope matches steady-flight physics; bad names raise a clear error."""
 import math
 
+import numpy as np
 import pytest
 
 from flightcheck import FlightCheckError
@@ -113,3 +114,53 @@ def test_c172p_loads_and_trims_by_name():
 def test_unknown_aircraft_is_a_clear_error():
     with pytest.raises(FlightCheckError, match="unknown aircraft 'nosuchplane'.*aerosonde"):
         load_fdm("nosuchplane", 120.0)
+
+
+def test_aerosonde_inertia_matrix_holds_the_published_product_of_inertia(aerosonde):
+    # Beard & McLain table E.2: Jx, Jy, Jz = 0.8244, 1.135, 1.759, Jxz = +0.1204 kg m^2 (Jxz the
+    # product integral(x z dm)); the inertia tensor holds -Jxz off the diagonal.  The model used
+    # to give +0.1204 there (ixz written with the wrong sign for negated_crossproduct_inertia).
+    J = np.asarray(aerosonde.get_mass_balance().get_J()) * P.SLUG_KG * P.FT_M ** 2
+    expected = np.array([[0.8244, 0.0, -0.1204], [0.0, 1.135, 0.0], [-0.1204, 0.0, 1.759]])
+    assert J == pytest.approx(expected, abs=2e-4)
+
+
+def test_product_of_inertia_gives_the_gyroscopic_pitch_acceleration(aerosonde):
+    # Euler's equation about y: Jy q_dot = (Jz - Jx) p r + Jxz (r^2 - p^2) + M.  With r = q = 0
+    # a roll rate p adds -Jxz p^2 / Jy to q_dot whatever its sign, while aerodynamic moments
+    # linear in p cancel between +p and -p: measured on the frozen airframe, that is -0.106 rad/s^2
+    # at p = 1 rad/s (with the old sign it was +0.106).
+    from flightcheck.model import _residual, freeze, set_condition, set_controls
+
+    tp = trim(aerosonde, 25.0)
+    saved = freeze(aerosonde, True)
+
+    def q_dot(p):
+        set_condition(aerosonde, 25.0, 0.0, 0.0, tp.alpha_rad, 0.0)
+        aerosonde[P.IC_P_RAD_S], aerosonde[P.IC_Q_RAD_S], aerosonde[P.IC_R_RAD_S] = p, 0.0, 0.0
+        aerosonde.run_ic()
+        set_controls(aerosonde, tp.throttle, tp.elevator, tp.aileron, tp.rudder)
+        return _residual(aerosonde, 1)[4]
+
+    try:
+        quadratic = 0.5 * (q_dot(1.0) + q_dot(-1.0)) - q_dot(0.0)
+    finally:
+        freeze(aerosonde, False, saved)
+        trim(aerosonde, 25.0)
+    assert quadratic == pytest.approx(-0.1204 / 1.135, rel=0.01)
+
+
+def test_c172p_envelope_is_finite_and_physical():
+    # The piston engine settles too slowly for the fixed-throttle trim; the envelope then bisects
+    # on the steepest path angle that still trims (residual checked).  Published C172P figures at
+    # about 97 kt (50 m/s): full-throttle climb some 500-700 ft/min = 3-4 m/s, i.e. 3.5-9 deg
+    # (with a margin for the model), glide ratio about 9 (6.3 deg) at best glide.
+    env = flight_envelope("c172p", 50.0, 40.0)
+    assert env.climb.success and env.descent.success
+    assert 3.0 < env.max_climb_angle_deg < 11.0
+    assert -11.0 < env.max_descent_angle_deg < -4.0
+    assert 0.001 < env.descent.throttle < env.level.throttle < env.climb.throttle <= 1.0
+    limits = env.planner_limits(0.8)
+    assert all(np.isfinite(v) and v > 0 for v in limits.values())
+    assert limits["min_turn_radius_m"] == pytest.approx(50.0 ** 2 / (P.G0_MPS2 * math.tan(math.radians(40.0))) / 0.8,
+                                                        rel=1e-3)

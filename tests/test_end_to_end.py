@@ -4,6 +4,7 @@ The clearance figures in candidates.csv are recomputed from the flight and path 
 terrain itself, so a report whose summary disagrees with its data (the bug this guards) fails.
 """
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -64,15 +65,18 @@ def test_tracking_metrics_recompute_from_flight_csv(run):
     for _, row in c.iterrows():
         f = pd.read_csv(folder / "flights" / f"{row['label']}.csv")
         assert tuple(f.columns) == FLIGHT_COLUMNS
+        sampled = f[f["sampled"] == 1]       # RMS over the 10 Hz samples; extrema over every row
         expect = {
-            "xtrack_rms_m": np.sqrt(np.mean(f["xtrack_m"] ** 2)),
+            "xtrack_rms_m": np.sqrt(np.mean(sampled["xtrack_m"] ** 2)),
             "xtrack_max_m": f["xtrack_m"].abs().max(),
-            "vertical_rms_m": np.sqrt(np.mean(f["vertical_err_m"] ** 2)),
+            "vertical_rms_m": np.sqrt(np.mean(sampled["vertical_err_m"] ** 2)),
             "vertical_max_m": f["vertical_err_m"].abs().max(),
             "flown_max_altitude_m": f["z_m"].max(),
             "max_bank_deg": f["roll_deg"].abs().max(),
             "max_load_factor": f["load_factor"].max(),
             "min_airspeed_mps": f["airspeed_mps"].min(),
+            "min_stall_ratio": (f["airspeed_mps"] / (f["stall_speed_mps"]
+                                                    * np.sqrt(np.maximum(f["load_factor"], 1.0)))).min(),
             "flight_time_s": f["t_s"].iloc[-1],
         }
         for name, value in expect.items():
@@ -119,13 +123,15 @@ def test_pngs_are_valid_images_of_sensible_size(run):
         assert img[..., :3].std() > 0.05, f"{name} looks blank"
 
 
-def test_report_html_is_self_contained_and_summary_lists_the_scenario(run):
+def test_report_html_links_its_own_files_and_summary_lists_the_scenario(run):
     out, folder, c = run
     page = (folder / "report.html").read_text()
-    assert page.count("data:image/png;base64,") == 5
+    images = re.findall(r"<img src='([^']+)'", page)  # beside the page, each linked to enlarge
+    assert sorted(images) == sorted(["pareto.png", "map.png", "paths3d.png", "profiles.png",
+                                     "tracking.png"]) and all((folder / i).is_file() for i in images)
     assert "http://" not in page and "https://" not in page
     assert "quick run" not in page
-    assert (folder / "tiny.toml").read_text() == TINY.read_text()
+    assert (folder / "scenario.toml").read_text() == TINY.read_text()
     summary = pd.read_csv(out / "summary.csv", keep_default_na=False)
     row = summary.iloc[0]
     assert row["scenario"] == "tiny" and row["status"] == "ok"

@@ -10,6 +10,7 @@ import pytest
 from flightcheck import FlightCheckError
 from flightcheck.envelope import flight_envelope
 from flightcheck.flight import SERIES, FlightConfig, TerrainLookup, fly
+from flightcheck.simulate import EXTREMA
 from planner.terrain import flat_terrain, terrain_from_grid
 
 CONFIG = FlightConfig(clearance_margin_m=20.0, ceiling_m=2000.0)
@@ -61,29 +62,29 @@ def test_climbing_straight_path_tracked(flat, envelope):
     assert r.flown_max_altitude_m == pytest.approx(200.0 + 1000.0 * math.tan(math.radians(6.0)), abs=5.0)
 
 
-def test_errors_past_the_goal_are_against_the_goal(flat, envelope):
-    # A 1 mm capture radius is never met at 1.25 m per control step: the flight runs past the
-    # goal until its timeout, 2 * 400 / 25 + 30 = 62 s, i.e. about 1 km beyond the goal.  The
-    # recorded errors must be those to the path itself (distance to the goal point and height
-    # above the goal), computed here from the recorded positions; before the fix the 6 deg
-    # slope was extrapolated and both errors stayed near zero 100 m above the goal.
+def test_a_missed_goal_ends_at_the_closest_approach(flat, envelope):
+    # A 1 mm capture radius is never met at 1.25 m per control step.  The flight used to fly on
+    # past the goal until its timeout, collecting errors over terrain beyond the plan; now it ends
+    # once the aircraft is beyond the goal (past the plane through it, normal to the last
+    # tangent), and the miss is that of the closest horizontal approach.
     length, z0, climb = 400.0, 200.0, math.tan(math.radians(6.0))
     config = FlightConfig(clearance_margin_m=20.0, ceiling_m=2000.0, capture_radius_m=1e-3)
     r = fly(straight(length, 0.0, z0, climb_deg=6.0), flat, config, envelope)
-    assert r.termination == "timeout" and not r.reached_goal
-    assert r.y_m[-1] > length + 800.0
+    assert r.termination == "missed_goal" and not r.reached_goal
+    assert r.flown_reasons == ["goal_not_reached"]
+    assert length < r.y_m[-1] < length + 2.0              # one control step beyond the goal
+    assert r.goal_miss_horizontal_m < 1.0 and abs(r.goal_miss_vertical_m) < 2.0
+    # The recorded errors are against the path itself, computed here from the positions.
     along = np.clip(r.y_m, 0.0, length)
     assert r.along_track_m == pytest.approx(along, abs=1e-6)
     assert np.abs(r.xtrack_m) == pytest.approx(np.hypot(r.x_m, r.y_m - along), abs=1e-6)
     assert r.vertical_err_m == pytest.approx(r.z_m - (z0 + climb * along), abs=1e-6)
-    # Past the goal the reference is level at the goal: the aircraft holds it.
-    late = r.y_m > length + 500.0
-    assert np.max(np.abs(r.z_m[late] - (z0 + climb * length))) < 3.0
-    # Metrics are those of the recorded samples; the last sample is the final state.
+    # Maxima are over every step (the extremal rows are recorded); RMS over the 10 Hz samples.
+    sampled = r.sampled == 1.0
     assert r.vertical_max_m == np.max(np.abs(r.vertical_err_m))
     assert r.xtrack_max_m == np.max(np.abs(r.xtrack_m))
-    assert r.vertical_rms_m == pytest.approx(np.sqrt(np.mean(r.vertical_err_m**2)))
-    assert r.flight_time_s == r.t_s[-1] == pytest.approx(2.0 * length / 25.0 + 30.0, abs=0.1)
+    assert r.vertical_rms_m == pytest.approx(np.sqrt(np.mean(r.vertical_err_m[sampled] ** 2)))
+    assert r.flight_time_s == r.t_s[-1]
 
 
 def test_passing_high_over_the_goal_is_not_reaching_it(flat, envelope):
@@ -93,17 +94,19 @@ def test_passing_high_over_the_goal_is_not_reaching_it(flat, envelope):
     s = np.linspace(0.0, 400.0, 81)
     z = 400.0 - np.maximum(s - 100.0, 0.0) * math.tan(math.radians(20.0))
     r = fly(np.c_[0 * s, s, z], flat, CONFIG, envelope)
-    assert not r.reached_goal and r.termination == "timeout"
+    assert not r.reached_goal and r.termination == "missed_goal"
     assert "goal_not_reached" in r.flown_reasons
-    over = np.argmin(np.hypot(r.x_m, r.y_m - 400.0))          # closest horizontal approach
-    assert np.hypot(r.x_m[over], r.y_m[over] - 400.0) < CONFIG.capture_radius_m
-    assert r.z_m[over] - z[-1] > 40.0 > CONFIG.capture_height_m
+    assert r.goal_miss_horizontal_m < CONFIG.capture_radius_m
+    assert r.goal_miss_vertical_m > 40.0 > CONFIG.capture_height_m
+    over = np.argmin(np.hypot(r.x_m, r.y_m - 400.0))          # closest recorded approach
+    assert r.z_m[over] - z[-1] == pytest.approx(r.goal_miss_vertical_m, abs=2.0)
     # The same path with a 6 deg descent is flown down to the goal and captured.
     z6 = 400.0 - np.maximum(s - 100.0, 0.0) * math.tan(math.radians(6.0))
     r6 = fly(np.c_[0 * s, s, z6], flat, CONFIG, envelope)
     assert r6.reached_goal and r6.termination == "goal"
-    assert math.hypot(r6.x_m[-1], r6.y_m[-1] - 400.0) <= CONFIG.capture_radius_m
-    assert abs(r6.z_m[-1] - z6[-1]) <= CONFIG.capture_height_m
+    assert math.hypot(r6.x_m[-1], r6.y_m[-1] - 400.0) == pytest.approx(r6.goal_miss_horizontal_m, abs=1e-9)
+    assert r6.goal_miss_horizontal_m <= CONFIG.capture_radius_m
+    assert abs(r6.goal_miss_vertical_m) <= CONFIG.capture_height_m
 
 
 def test_start_steeper_than_trimmable_starts_at_the_steepest_trim(flat, envelope):
@@ -141,10 +144,19 @@ def test_result_contract_and_pickle(flat, envelope):
     frame = r.timeseries_frame()
     assert list(frame.columns) == list(SERIES)
     assert len({len(getattr(r, name)) for name in SERIES}) == 1
-    # Metrics are those of the recorded samples.
+    # Every metric is recomputable from the rows.
     assert r.flown_min_clearance_m == frame.agl_m.min()
-    assert r.xtrack_rms_m == pytest.approx(np.sqrt(np.mean(frame.xtrack_m**2)))
+    assert r.flown_max_altitude_m == frame.z_m.max()
+    assert r.max_bank_deg == pytest.approx(frame.roll_deg.abs().max(), abs=1e-9)
+    assert r.max_load_factor == frame.load_factor.max()
+    assert r.min_airspeed_mps == frame.airspeed_mps.min()
+    ratio = frame.airspeed_mps / (frame.stall_speed_mps * np.sqrt(np.maximum(frame.load_factor, 1.0)))
+    assert r.min_stall_ratio == pytest.approx(ratio.min(), rel=1e-12)
+    assert r.xtrack_rms_m == pytest.approx(np.sqrt(np.mean(frame.xtrack_m[frame.sampled == 1] ** 2)))
+    assert set(frame.event[frame.event != ""].str.split(";").sum()) <= set(EXTREMA)
     assert r.flown_reasons == ["clearance_below_margin"]
+    check = {c.reason: c for c in r.checks}["clearance_below_margin"]
+    assert (check.value, check.limit, check.passed) == (r.flown_min_clearance_m, 400.0, False)
     assert r.energy_used_j == pytest.approx(16 * 25.0 * 10.3 / 0.75, rel=0.35)   # ~D V t / eta
     again = pickle.loads(pickle.dumps(r))
     assert again.metrics() == r.metrics()

@@ -32,8 +32,11 @@
     <ixx unit="KG*M2"> 0.8244 </ixx>
     <iyy unit="KG*M2"> 1.135 </iyy>
     <izz unit="KG*M2"> 1.759 </izz>
-    <!-- JSBSim takes Ixz = integral(x z dm) in body axes, the book's sign convention -->
-    <ixz unit="KG*M2"> 0.1204 </ixz>
+    <!-- [BM]'s Jxz = +integral(x z dm) = +0.1204, whose inertia tensor holds -Jxz off the
+         diagonal.  With JSBSim's default negated_crossproduct_inertia that element is the ixz
+         written here, so ixz = -Jxz: checked by reading JSBSim's inertia matrix (tests/test_aircraft.py)
+         and by the gyroscopic pitch acceleration -Jxz p^2 / Jy of a pure roll rate. -->
+    <ixz unit="KG*M2"> -0.1204 </ixz>
     <emptywt unit="KG"> 11.0 </emptywt>
     <location name="CG" unit="M"><x>0.30</x><y>0.0</y><z>0.0</z></location>
   </mass_balance>

@@ -9,11 +9,13 @@ from __future__ import annotations
 import json
 import math
 import shutil
+from datetime import datetime, timezone
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from plan_then_fly import montecarlo
 from plan_then_fly.pipeline import ScenarioOutcome
 from planner import kernels
 
@@ -22,8 +24,10 @@ FLOAT_FORMAT = "%.6f"
 CANDIDATE_COLUMNS = (
     "label", "f1_length_m", "f2_risk", "planned_min_clearance_m", "planned_min_turn_angle_deg",
     "planned_max_altitude_m", "planner_feasible", "flown_feasible", "flown_reasons", "reached_goal",
+    "goal_miss_horizontal_m", "goal_miss_vertical_m",
     "xtrack_rms_m", "xtrack_max_m", "vertical_rms_m", "vertical_max_m", "flown_min_clearance_m",
-    "flown_max_altitude_m", "max_bank_deg", "max_load_factor", "min_airspeed_mps", "flight_time_s",
+    "flown_max_altitude_m", "max_bank_deg", "max_load_factor", "min_airspeed_mps", "min_stall_ratio",
+    "max_outside_map_m", "flight_time_s",
 )
 #: flight metrics copied from the FlightResult into candidates.csv
 FLOWN_METRICS = CANDIDATE_COLUMNS[CANDIDATE_COLUMNS.index("reached_goal"):]
@@ -36,8 +40,10 @@ EXTRA_CANDIDATE_COLUMNS = ("planned_min_turn_radius_m", "planned_max_climb_angle
 #: distance of the start or the goal (the flight check's default goal capture radius)
 ENROUTE_EXCLUSION_M = 30.0
 FLIGHT_COLUMNS = ("t_s", "x_m", "y_m", "z_m", "agl_m", "airspeed_mps", "roll_deg", "pitch_deg",
-                  "heading_deg", "throttle", "load_factor", "xtrack_m", "vertical_err_m",
-                  "along_track_m")
+                  "heading_deg", "throttle", "load_factor", "stall_speed_mps", "xtrack_m", "vertical_err_m",
+                  "along_track_m", "sampled", "event")
+#: verdict.csv: every limit of every flight next to the value it judged
+VERDICT_COLUMNS = ("label", "reason", "value", "limit", "kind", "passed")
 FRONT_COLUMNS = ("stage", "label", "f1_length_m", "f2_risk", "feasible")
 
 
@@ -54,6 +60,14 @@ def flight_table(flight) -> pd.DataFrame:
 
 def flight_reasons(flight) -> str:
     return ";".join(str(r) for r in flight.flown_reasons)
+
+
+def verdict_table(outcome: ScenarioOutcome) -> pd.DataFrame:
+    """verdict.csv: for every flight, every limit the verdict compared and the value it judged
+    (``kind`` max: passed when value <= limit; min: value >= limit; flag: 1 is a failure)."""
+    rows = [{"label": f.label, "reason": c.reason, "value": c.value, "limit": c.limit, "kind": c.kind,
+             "passed": c.passed} for f in outcome.flights for c in f.flight.checks]
+    return pd.DataFrame(rows, columns=list(VERDICT_COLUMNS))
 
 
 # -- tables -------------------------------------------------------------------------------------
@@ -85,6 +99,8 @@ def candidates_table(outcome: ScenarioOutcome) -> pd.DataFrame:
         rows.append(row)
     df = pd.DataFrame(rows, columns=list(CANDIDATE_COLUMNS + EXTRA_CANDIDATE_COLUMNS))
     df["recommended"] = recommended_mask(outcome)
+    for col, values in montecarlo.candidate_columns(outcome).items():   # [wind].runs flights
+        df[col] = values
     return df
 
 
@@ -144,6 +160,17 @@ def front_table(outcome: ScenarioOutcome) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=list(FRONT_COLUMNS))
 
 
+def with_latlon(df: pd.DataFrame, terrain) -> pd.DataFrame:
+    """``df`` (with ``x_m, y_m, z_m``) plus ``lat_deg, lon_deg, alt_amsl_m`` when the terrain is
+    georeferenced (else unchanged).  Degrees are written with 9 decimals (0.1 mm), not the
+    6 of the other columns (0.1 m)."""
+    if terrain.crs is None:
+        return df
+    lat, lon = terrain.crs.to_latlon(df["x_m"].to_numpy(), df["y_m"].to_numpy())
+    return df.assign(lat_deg=[f"{v:.9f}" for v in np.atleast_1d(lat)],
+                     lon_deg=[f"{v:.9f}" for v in np.atleast_1d(lon)], alt_amsl_m=df["z_m"])
+
+
 def write_csv(df: pd.DataFrame, path: Path) -> None:
     df.to_csv(path, index=False, float_format=FLOAT_FORMAT, lineterminator="\n")
 
@@ -174,18 +201,29 @@ def scenario_settings(scenario) -> dict:
             "optimizer": asdict(scenario.optimizer)}
 
 
+def _limits(outcome: ScenarioOutcome) -> dict | None:
+    """The flight verdict's limits (the same for every candidate of a scenario)."""
+    from dataclasses import asdict
+
+    return asdict(outcome.flights[0].flight.limits) if outcome.flights else None
+
+
 def run_metadata(outcome: ScenarioOutcome) -> dict:
     """The contents of run.json: settings, seed, budget, counts, versions and wall times."""
     p, o = outcome.plan, outcome.options
     return _jsonable({
+        "tool": "uav-plan-then-fly",  # the signature plan_then_fly.outdir looks for
         "scenario": outcome.scenario.name, "seed": p.seed, "quick": o.quick,
+        "run_date_utc": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M:%S"),
         "budget": "quick run (reduced budget)" if o.quick else "full budget",
         "plan_only": o.plan_only, "seed_override": o.seed, "success": p.success, "message": p.message,
         "labels": list(p.labels), "constraint_names": list(p.constraint_names),
         "flyable_extent_m": list(outcome.scenario.flyable_extent_m),
+        "terrain_crs": outcome.scenario.terrain.crs_description,
         "terrain_cell_m": [float(np.diff(outcome.scenario.terrain.x_m).mean()),
                            float(np.diff(outcome.scenario.terrain.y_m).mean())],
         "n_evaluations": {"nsga2": p.n_evaluations_nsga2, "local_search": p.n_evaluations_local_search},
+        "flight_limits": _limits(outcome),
         "wall_time_s": {"plan": outcome.plan_stage.wall_time_s, "nsga2": p.wall_time_nsga2_s,
                         "clustering": p.wall_time_clustering_s,
                         "local_search": p.wall_time_local_search_s,
@@ -206,19 +244,25 @@ def write_report(outcome: ScenarioOutcome, folder: Path) -> dict:
     write_csv(candidates, folder / "candidates.csv")
     write_csv(front_table(outcome), folder / "front.csv")
     (folder / "paths").mkdir()
+    terrain = outcome.scenario.terrain
     for label, samples in zip(outcome.plan.labels, outcome.plan.samples):
-        write_csv(pd.DataFrame(samples, columns=["x_m", "y_m", "z_m"]), folder / "paths" / f"{label}.csv")
+        write_csv(with_latlon(pd.DataFrame(samples, columns=["x_m", "y_m", "z_m"]), terrain),
+                  folder / "paths" / f"{label}.csv")
     tables = {f.label: flight_table(f.flight) for f in outcome.flights}
     if outcome.flights:
         (folder / "flights").mkdir()
         for label, table in tables.items():
-            write_csv(table, folder / "flights" / f"{label}.csv")
-    images = plots.write_plots(outcome, tables, folder)
+            write_csv(with_latlon(table, terrain), folder / "flights" / f"{label}.csv")
+        write_csv(verdict_table(outcome), folder / "verdict.csv")
+    if outcome.montecarlo:
+        write_csv(montecarlo.runs_table(outcome.montecarlo, outcome.plan.labels), folder / "montecarlo.csv")
+    images = plots.write_plots(outcome, tables, folder, candidates)
     meta = run_metadata(outcome)
     meta["images"] = images
     (folder / "run.json").write_text(json.dumps(meta, indent=2, sort_keys=True) + "\n")
     source = outcome.scenario.source
     if source is not None and Path(source).is_file():
-        shutil.copyfile(source, folder / Path(source).name)
+        # a fixed name: a scenario file called run.json must not shadow the report's own
+        shutil.copyfile(source, folder / "scenario.toml")
     html.write_scenario_page(outcome, candidates, meta, folder)
     return meta

@@ -1,0 +1,139 @@
+"""judge(extrema, limits) -> Verdict: whether a flight met every limit, and by how much.
+
+Pure: no JSBSim.  `simulate` keeps the running extremum of every judged quantity over *every*
+JSBSim step (not only the recorded samples); this module compares each with its limit.  Every
+number a verdict compares against is a field of :class:`FlightLimits`, and every comparison is
+returned as a :class:`Check` (value, limit, passed) so that the report can print them side by
+side.  There is no tolerance anywhere: a limit is met or it is not.
+
+Reasons, in the order they are listed:
+
+- ``crash``: ground contact (AGL <= 0 or a contact force).
+- ``diverged``: the flight was abandoned as physically out of control (airspeed outside
+  ``[0.3, 3] x cruise``, cross-track beyond the abort distance, a non-finite JSBSim state).
+- ``left_map``: any part of the flight outside the flyable extent (the terrain is unknown there).
+- ``goal_not_reached``: not captured within ``capture_radius_m`` horizontally and
+  ``capture_height_m`` vertically of the goal (``goal_miss_*`` say by how much).
+- ``clearance_below_margin``, ``ceiling_exceeded``, ``corridor_exceeded``,
+  ``bank_limit_exceeded``, ``load_factor_exceeded``, ``airspeed_below_stall_margin``.
+- ``trim_failed``: the start condition did not trim (the flight began out of balance).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+REASONS = ("crash", "diverged", "left_map", "goal_not_reached", "clearance_below_margin",
+           "ceiling_exceeded", "corridor_exceeded", "bank_limit_exceeded", "load_factor_exceeded",
+           "airspeed_below_stall_margin", "trim_failed")
+
+TERMINATIONS = ("goal", "missed_goal", "crash", "timeout", "diverged")
+
+
+@dataclass(frozen=True)
+class FlightLimits:
+    """Every number the verdict compares against (SI; the bank limit in degrees, at the edge).
+
+    ``flyable_extent_m`` is (x_min, x_max, y_min, y_max) in map metres.  ``max_load_factor`` and
+    ``stall_margin`` are derived in :class:`flightcheck.flight.FlightConfig`; here they are plain
+    numbers.  The stall check is airspeed >= stall_margin * Vs * sqrt(max(n, 1)) with Vs the 1 g
+    stall speed at the local air density.
+    """
+
+    clearance_margin_m: float
+    ceiling_m: float
+    corridor_half_width_m: float
+    bank_limit_deg: float
+    max_load_factor: float
+    stall_margin: float
+    flyable_extent_m: tuple[float, float, float, float]
+    capture_radius_m: float
+    capture_height_m: float
+
+    def __post_init__(self):
+        for name in ("corridor_half_width_m", "bank_limit_deg", "max_load_factor", "stall_margin",
+                     "capture_radius_m", "capture_height_m"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"FlightLimits.{name} must be a positive number, got {v!r}")
+        x0, x1, y0, y1 = self.flyable_extent_m
+        if not (x0 < x1 and y0 < y1):
+            raise ValueError(f"FlightLimits.flyable_extent_m must be (x_min, x_max, y_min, y_max), "
+                             f"got {self.flyable_extent_m}")
+
+
+@dataclass(frozen=True)
+class Extrema:
+    """What one flight reached, each over every JSBSim step (``simulate`` fills it).
+
+    ``min_stall_ratio``: least airspeed / (Vs_local * sqrt(max(n, 1))).  ``max_outside_m``:
+    greatest horizontal distance outside the flyable extent (0 when always inside).
+    ``goal_miss_*``: at the capture, or at the closest horizontal approach when missed.
+    """
+
+    termination: str
+    trim_ok: bool
+    min_clearance_m: float
+    max_altitude_m: float
+    max_xtrack_m: float
+    max_bank_deg: float
+    max_load_factor: float
+    min_stall_ratio: float
+    max_outside_m: float
+    goal_miss_horizontal_m: float
+    goal_miss_vertical_m: float
+
+    def __post_init__(self):
+        if self.termination not in TERMINATIONS:
+            raise ValueError(f"Extrema.termination must be one of {TERMINATIONS}, got {self.termination!r}")
+
+
+@dataclass(frozen=True)
+class Check:
+    """One comparison: ``value`` against ``limit`` (``kind`` "max": value <= limit; "min":
+    value >= limit; "flag": value is 1 for a failure)."""
+
+    reason: str
+    value: float
+    limit: float
+    kind: str
+    passed: bool
+
+
+@dataclass(frozen=True)
+class Verdict:
+    feasible: bool
+    reasons: tuple[str, ...]
+    checks: tuple[Check, ...]
+
+
+def _at_most(reason, value, limit) -> Check:
+    return Check(reason, value, limit, "max", bool(value <= limit))     # NaN fails
+
+
+def _at_least(reason, value, limit) -> Check:
+    return Check(reason, value, limit, "min", bool(value >= limit))
+
+
+def _flag(reason, failed: bool) -> Check:
+    return Check(reason, float(failed), 0.0, "flag", not failed)
+
+
+def judge(e: Extrema, lim: FlightLimits) -> Verdict:
+    """Compare every extremum of `e` with its limit in `lim`; reasons in :data:`REASONS` order."""
+    goal = e.termination == "goal"
+    checks = (
+        _flag("crash", e.termination == "crash"),
+        _flag("diverged", e.termination == "diverged"),
+        _at_most("left_map", e.max_outside_m, 0.0),
+        _flag("goal_not_reached", not goal),
+        _at_least("clearance_below_margin", e.min_clearance_m, lim.clearance_margin_m),
+        _at_most("ceiling_exceeded", e.max_altitude_m, lim.ceiling_m),
+        _at_most("corridor_exceeded", e.max_xtrack_m, lim.corridor_half_width_m),
+        _at_most("bank_limit_exceeded", e.max_bank_deg, lim.bank_limit_deg),
+        _at_most("load_factor_exceeded", e.max_load_factor, lim.max_load_factor),
+        _at_least("airspeed_below_stall_margin", e.min_stall_ratio, lim.stall_margin),
+        _flag("trim_failed", not e.trim_ok),
+    )
+    reasons = tuple(c.reason for c in checks if not c.passed)
+    return Verdict(not reasons, reasons, checks)
