@@ -101,13 +101,16 @@ def error_row(name: str, message: str) -> dict:
 
 
 def write_summary(rows: list[dict], out_dir: Path, note: str = "") -> pd.DataFrame:
-    """summary.csv and index.html across scenarios (each by temp file + rename)."""
-    from plan_then_fly.report import html
+    """summary.csv and index.html over every report in ``out_dir`` (earlier runs' too, newest
+    first), each by temp file + rename.  Returns this run's rows (``rows``' scenarios, in their
+    order), missing values as empty strings, for the terminal."""
+    from plan_then_fly.report import index
 
-    summary = pd.DataFrame(rows, columns=list(SUMMARY_COLUMNS))
-    for name in ("candidates", "planner_feasible", "flown_feasible"):  # counts stay integers
-        summary[name] = summary[name].astype("Int64")
+    summary = index.collect(rows, Path(out_dir))
     atomic_write_text(Path(out_dir) / "summary.csv",
                       summary.to_csv(index=False, float_format=FLOAT_FORMAT, lineterminator="\n"))
-    atomic_write_text(Path(out_dir) / "index.html", html.index_page(summary, note))
-    return summary
+    atomic_write_text(Path(out_dir) / "index.html",
+                      index.index_page(summary, Path(out_dir), f"This run: {note}" if note else ""))
+    names = [r["scenario"] for r in rows]
+    mine = summary.set_index("scenario").reindex(names).reset_index()
+    return mine.astype(object).where(mine.notna(), "")

@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 
 from plan_then_fly import output
-from plan_then_fly.report import html, tables as report
+from plan_then_fly.report import index, tables as report
 from plan_then_fly.cli import main
 from plan_then_fly.pipeline import RunOptions, ScenarioOutcome, plan_stage, prepare
 from planner.objectives import Evaluator
@@ -67,7 +67,7 @@ def test_plan_only_report_folder(tmp_path, tiny):
     meta = report.write_report(tiny, tmp_path)
     names = sorted(p.name for p in tmp_path.iterdir())
     assert names == sorted(["candidates.csv", "front.csv", "map.png", "paths", "paths3d.png",
-                            "pareto.png", "profiles.png", "report.html", "run.json", "tiny.toml"])
+                            "pareto.png", "profiles.png", "report.html", "run.json", "scenario.toml"])
     assert sorted(p.name for p in (tmp_path / "paths").iterdir()) == [f"{l}.csv" for l in tiny.plan.labels]
     run = json.loads((tmp_path / "run.json").read_text())
     assert run == json.loads(json.dumps(meta))
@@ -100,10 +100,12 @@ def test_atomic_write_text_replaces_and_leaves_no_temp_files(tmp_path):
     assert target.read_text() == "new\n" and [p.name for p in tmp_path.iterdir()] == ["summary.csv"]
 
 
-def test_index_links_only_scenarios_with_a_report():
+def test_index_links_only_scenarios_with_a_report(tmp_path):
+    (tmp_path / "fine").mkdir()
+    (tmp_path / "fine" / "report.html").write_text("<html></html>")
     rows = [output.error_row("broken", "RuntimeError: x"),
             dict(output.error_row("fine", ""), status="ok")]
-    page = html.index_page(pd.DataFrame(rows, columns=list(output.SUMMARY_COLUMNS)))
+    page = index.index_page(pd.DataFrame(rows, columns=list(index.INDEX_COLUMNS)), tmp_path)
     assert "href='fine/report.html'" in page and "broken/report.html" not in page
 
 

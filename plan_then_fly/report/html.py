@@ -1,121 +1,194 @@
-"""report.html (one self-contained page per scenario: images inlined) and index.html."""
+"""report.html: one page per scenario, decision first; the images are the PNG files beside it.
+
+The page links its own folder's files only (relative links), so a report folder can be moved or
+served as it is.  The index across scenarios is :mod:`plan_then_fly.report.index`.
+"""
 
 from __future__ import annotations
 
-import base64
-import html
 import json
 from pathlib import Path
 
 import pandas as pd
 
+from plan_then_fly.report import decision as dec
+from plan_then_fly.report.fmt import cell, esc, header, number
+
+PAPER = ("Pal, Deb et al., <i>Three-Dimensional Offline Path Planning for UAVs Using "
+         "Multiobjective Evolutionary Algorithms</i>")
+
 STYLE = """
-body{font-family:system-ui,sans-serif;margin:1.5em auto;max-width:1200px;color:#222}
-table{border-collapse:collapse;font-size:0.85em;margin:0.5em 0 1.5em}
-th,td{border:1px solid #bbb;padding:3px 6px;text-align:right}
-th{background:#eee}td.l{text-align:left}
-tr.ok{background:#dff5dd}tr.bad{background:#fbe3e3}tr.warn{background:#fff4d6}
-img{max-width:100%;border:1px solid #ddd;margin:0.3em 0}
-.note{background:#fff4d6;border:1px solid #e0c060;padding:0.5em 1em;display:inline-block}
-pre{background:#f6f6f6;padding:0.7em;overflow-x:auto;font-size:0.8em}
+*{box-sizing:border-box}
+body{font-family:system-ui,sans-serif;margin:0 auto;padding:8px 16px 32px;max-width:1200px;
+color:#222;line-height:1.4;overflow-wrap:anywhere}
+.scroll{overflow-x:auto;max-width:100%;margin:0.5em 0 1.2em}
+table{border-collapse:separate;border-spacing:0;font-size:0.85em}
+th,td{border-right:1px solid #ccc;border-bottom:1px solid #ccc;padding:3px 6px;text-align:right;
+overflow-wrap:normal}
+tr>:first-child{position:sticky;left:0;z-index:1;text-align:left;border-left:1px solid #ccc;
+background:inherit}
+tr{background:#fff}
+th,tr>th:first-child{background:#eee;vertical-align:bottom;border-top:1px solid #ccc}td.l{text-align:left}tr.ok{background:#e3f5e1}tr.bad{background:#fbe3e3}tr.warn{background:#fff4d6}
+tr.rec{font-weight:bold}tr.rec>:first-child{box-shadow:inset 4px 0 #1f5fbf}
+figure{margin:1em 0}figcaption{font-size:0.9em;color:#444}
+img{max-width:100%;height:auto;border:1px solid #ddd}
+.note{background:#fff4d6;border:1px solid #e0c060;padding:0.5em 1em}
+.decision{background:#eef4ff;border:1px solid #9bb6e6;padding:0.6em 1em}
+pre{background:#f6f6f6;padding:0.7em;font-size:0.8em;white-space:pre-wrap}
+summary{cursor:pointer;font-weight:bold}
 """
 
 CAPTIONS = {
-    "pareto.png": "Pareto front: NSGA-II (circles), clustered (boxes), local search (arrows to "
-                  "triangles), final candidates (dashed).",
-    "map.png": "Terrain from above with every candidate: planned (solid), flown in JSBSim (dotted).",
-    "paths3d.png": "Paths over the terrain in 3-D.",
-    "profiles.png": "Altitude against along-track distance: planned, flown, terrain under the planned "
-                    "path and terrain + clearance margin.",
-    "tracking.png": "Cross-track and vertical tracking error of each flight.",
+    "pareto.png": "Pareto front: NSGA-II (grey circles), clustered (boxes), local-search moves "
+                  "(arrows) to the final candidates (triangles, each in its candidate's colour).",
+    "map.png": "Terrain from above with every candidate: planned (solid) and flown in JSBSim "
+               "(dashed white-edged); the marked point on each is its closest terrain approach en route.",
+    "paths3d.png": "Paths in 3-D over the terrain (vertical exaggeration stated in the plot).",
+    "profiles.png": "Altitude against along-track distance: planned, flown, terrain under the "
+                    "planned path, terrain + clearance margin, ceiling, via points and the closest "
+                    "approach en route.",
+    "tracking.png": "Tracking error of each flight against the +-tracking allowance the planner "
+                    "kept: one panel per candidate.",
 }
 
 
-def _esc(value) -> str:
-    return html.escape("" if value is None else str(value))
+def page(title: str, body: list[str]) -> str:
+    """A complete HTML document with the shared style and a viewport for phones."""
+    return ("<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
+            "<meta name='viewport' content='width=device-width, initial-scale=1'>"
+            f"<title>{esc(title)}</title><style>{STYLE}</style></head><body>\n"
+            + "\n".join(body) + "\n</body></html>\n")
 
 
-def _cell(value) -> str:
-    if isinstance(value, float):
-        text = "" if value != value else f"{value:.6g}"
-        return f"<td>{text}</td>"
-    cls = ' class="l"' if isinstance(value, str) else ""
-    return f"<td{cls}>{_esc(value)}</td>"
+def table(columns: list[str], rows: list[list[str]], classes: list[str] | None = None) -> str:
+    """An HTML table (cells already HTML) inside its own horizontal scroller."""
+    head = "".join(f"<th>{c}</th>" for c in columns)
+    body = "".join(f"<tr class='{classes[i] if classes else ''}'>" + "".join(
+        f"<td class='l'>{v}</td>" if j == 0 else f"<td>{v}</td>" for j, v in enumerate(r)) + "</tr>"
+        for i, r in enumerate(rows))
+    return f"<div class='scroll'><table><tr>{head}</tr>{body}</table></div>"
 
 
-def table_html(df: pd.DataFrame, row_class=None) -> str:
-    """A DataFrame as an HTML table; ``row_class(row) -> css class`` highlights rows."""
-    head = "".join(f"<th>{_esc(c)}</th>" for c in df.columns)
-    body = []
-    for _, row in df.iterrows():
-        cls = f' class="{row_class(row)}"' if row_class else ""
-        body.append(f"<tr{cls}>" + "".join(_cell(v) for v in row.tolist()) + "</tr>")
-    return f"<table><tr>{head}</tr>{''.join(body)}</table>"
+def _row_class(row, recommended) -> str:
+    flown, planned = row.get("flown_feasible"), bool(row.get("planner_feasible"))
+    cls = ("ok" if flown is True or (flown not in (True, False) and planned) else
+           "warn" if planned else "bad")
+    return cls + (" rec" if row["label"] == recommended else "")
 
 
-def _candidate_class(row) -> str:
-    if row["flown_feasible"] is True and row["planner_feasible"]:
-        return "ok"
-    if row["flown_feasible"] is None:
-        return "ok" if row["planner_feasible"] else "bad"
-    return "warn" if row["planner_feasible"] else "bad"
+def decision_html(candidates: pd.DataFrame, limits: dec.Limits) -> str:
+    """The decision summary: the recommendation and why, then every candidate's headroom."""
+    if not len(candidates):
+        return "<div class='decision'><b>No candidate to fly</b>: the planner found no feasible path.</div>"
+    d = dec.decision_table(candidates, limits)
+    rec = dec.recommended_label(candidates)
+    if rec is None:
+        say = "<b>No recommendation</b>: the planner's run named none (no <code>recommended</code> column)."
+    else:
+        say = f"<b>Recommended: candidate {esc(rec)}</b>. Why: {esc(dec.why(d, rec))}"
+    wind = bool(d["wind"].astype(bool).any())
+    cols = ["candidate", "length<br><small>(km)</small>", "flight time<br><small>(min)</small>",
+            "risk f2", "verdict<br><small>(calm air)</small>"] + (["wind"] if wind else []) + [
+        "closest terrain en route<br><small>(m)</small>", "where<br><small>(km along)</small>",
+        f"below ceiling<br><small>({limits.ceiling_m:.0f} m ASL; m)</small>",
+        f"above margin<br><small>({limits.clearance_margin_m:g} m; m)</small>",
+        f"inside bank limit<br><small>({limits.bank_limit_deg:g} deg; deg)</small>", "values<br><small>from</small>"]
+    rows = []
+    for r in d.to_dict("records"):
+        star = " &#9733;" if r["label"] == rec else ""
+        rows.append([esc(r["label"]) + star, number(r["length_km"], 3), number(r["flight_time_min"], 3),
+                     number(r["risk"], 3), esc(r["verdict"])] + ([esc(r["wind"])] if wind else []) + [
+            number(r["clearance_enroute_m"], 3), number(r["clearance_along_km"], 3),
+            number(r["ceiling_headroom_m"], 3), number(r["margin_headroom_m"], 3),
+            number(r["bank_headroom_deg"], 3), r["source"]])
+    classes = [_row_class(r, rec) for r in candidates.to_dict("records")]
+    return (f"<div class='decision'><p>{say}</p><p>Limits: {esc(limits.text())}. Headroom = distance "
+            "to each limit (negative: beyond it); 'planned' rows were not flown (flight time "
+            "estimated at cruise speed, bank needed for the tightest planned turn).</p>"
+            + table(cols, rows, classes) + "</div>")
 
 
-def _image(folder: Path, name: str) -> str:
-    data = base64.b64encode((folder / name).read_bytes()).decode("ascii")
-    return (f'<h3>{_esc(name)}</h3><p>{_esc(CAPTIONS.get(name, ""))}</p>'
-            f'<img alt="{_esc(name)}" src="data:image/png;base64,{data}">')
+def metrics_html(candidates: pd.DataFrame) -> str:
+    """Every column of candidates.csv, readable, in a collapsible section."""
+    rec = dec.recommended_label(candidates)
+    rows = [[cell(c, r[c]) for c in candidates.columns] for r in candidates.to_dict("records")]
+    classes = [_row_class(r, rec) for r in candidates.to_dict("records")]
+    return ("<details><summary>All metrics of every candidate (candidates.csv)</summary>"
+            "<p>Green: feasible as planned and as flown; yellow: feasible as planned, not as flown; "
+            "red: infeasible.</p>"
+            + table([header(c) for c in candidates.columns], rows, classes) + "</details>")
 
 
-def scenario_page(outcome, candidates: pd.DataFrame, meta: dict, folder: Path) -> str:
-    """The HTML text of one scenario's report (images read from ``folder`` and inlined)."""
-    s, p, o = outcome.scenario, outcome.plan, outcome.options
-    parts = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{_esc(s.name)}</title>"
-             f"<style>{STYLE}</style></head><body>",
-             f"<h1>plan-then-fly: {_esc(s.name)}</h1><p>{_esc(s.description)}</p>"]
+def _figure(name: str) -> str:
+    # click to enlarge: the image links to itself at full size
+    return (f"<figure><a href='{esc(name)}'><img src='{esc(name)}' alt='{esc(name)}' loading='lazy'>"
+            f"</a><figcaption><b>{esc(name)}</b>: {esc(CAPTIONS.get(name, ''))}</figcaption></figure>")
+
+
+ANALYTIC_ONLY = ("constants", "u_range", "v_range", "extent_x_m", "extent_y_m", "nx", "ny",
+                 "vertical_scale_m", "vertical_offset_m")
+DEM_ONLY = {"file": "", "spacing_m": 0.0, "crop": [], "decimate": 1}
+
+
+def settings_for_page(settings: dict) -> dict:
+    """The settings dump without the fields that do not apply to the terrain kind, and with the
+    scenario file named relative to the report (its copy sits beside the page)."""
+    out = dict(settings)
+    terrain = dict(out.get("terrain", {}))
+    if terrain.get("kind") == "analytic":
+        drop = set(DEM_ONLY)
+    else:  # a DEM: the analytic mesh fields are unused, DEM fields at their defaults are noise
+        drop = set(ANALYTIC_ONLY) | {k for k, v in DEM_ONLY.items() if terrain.get(k) in (v, (), None)}
+        drop.discard("decimate")
+    out["terrain"] = {k: v for k, v in terrain.items() if k not in drop}
+    if out.get("source"):
+        out["source"] = Path(out["source"]).name
+    return out
+
+
+def _facts(outcome, meta: dict, folder: Path | None) -> str:
+    s, p = outcome.scenario, outcome.plan
+    v = meta.get("versions", {})
+    versions = ", ".join(f"{k} {val}" for k, val in v.items() if val)
+    wall = meta["wall_time_s"]
+    n_fly = len(outcome.flights)
+    flights = (f"; {n_fly} flight simulations took {wall['fly_total']:.1f} s of computing in total"
+               if n_fly else "")
+    copies = sorted(Path(folder).glob("*.toml")) if folder is not None else []
+    source = copies[0].name if copies else None  # the scenario file's copy beside the page
+    scenario_link = f" (<a href='{esc(source)}'>{esc(source)}</a>)" if source else ""
+    return (f"<p>Run {esc(meta.get('run_date_utc', 'date unknown'))} UTC; scenario "
+            f"{esc(s.name)}{scenario_link}; seed {p.seed}; {esc(meta['budget'])}. Planning followed "
+            f"{PAPER}, with every candidate then flown in JSBSim.</p>"
+            f"<p><b>Planner:</b> {esc(p.message)}; {p.n_evaluations} evaluations in "
+            f"{wall['plan']:.1f} s{flights}.</p><p><small>Versions: {esc(versions)}</small></p>")
+
+
+def scenario_page(outcome, candidates: pd.DataFrame, meta: dict, folder: Path | None = None) -> str:
+    """The HTML text of one scenario's report written into ``folder`` (None: not linked)."""
+    s, o = outcome.scenario, outcome.options
+    body = ["<p><a href='../index.html'>&larr; all scenarios (index)</a></p>",
+            f"<h1>plan-then-fly: {esc(s.name)}</h1><p>{esc(s.description)}</p>"]
     if o.quick:
-        parts.append("<p class='note'><b>quick run (reduced budget)</b>: "
-                     f"pop_size {s.optimizer.pop_size}, generations {s.optimizer.generations}, "
-                     f"local_search_h {s.optimizer.local_search_h}. Not the paper's budget.</p>")
+        body.append("<p class='note'><b>quick run (reduced budget)</b>: "
+                    f"pop_size {s.optimizer.pop_size}, generations {s.optimizer.generations}, "
+                    f"local_search_h {s.optimizer.local_search_h}. Not the paper's budget.</p>")
     if o.plan_only:
-        parts.append("<p class='note'><b>plan only</b>: no flights were flown.</p>")
-    parts.append(f"<p><b>Planner:</b> {_esc(p.message)}. Seed {p.seed}; "
-                 f"{p.n_evaluations} evaluations; plan {meta['wall_time_s']['plan']:.1f} s, "
-                 f"flights {meta['wall_time_s']['fly_total']:.1f} s (summed).</p>")
-    parts.append("<h2>Candidates</h2><p>Green: feasible as planned and as flown; yellow: feasible as "
-                 "planned, not as flown; red: infeasible. Files: "
-                 "<a href='candidates.csv'>candidates.csv</a>, <a href='front.csv'>front.csv</a>, "
-                 "<a href='paths/'>paths/</a>, "
-                 + ("<a href='flights/'>flights/</a>, " if outcome.flights else "")
-                 + "<a href='run.json'>run.json</a>.</p>")
-    parts.append(table_html(candidates, _candidate_class) if len(candidates) else "<p>No candidates.</p>")
-    parts.append("<h2>Plots</h2>" + "".join(_image(folder, n) for n in meta["images"]))
-    parts.append("<h2>Scenario settings (as run)</h2><pre>"
-                 f"{_esc(json.dumps(meta['settings'], indent=2))}</pre>")
-    parts.append("<h2>Versions and timings</h2><pre>"
-                 f"{_esc(json.dumps({'versions': meta['versions'], 'wall_time_s': meta['wall_time_s'], 'n_evaluations': meta['n_evaluations']}, indent=2))}"
-                 "</pre></body></html>")
-    return "\n".join(parts) + "\n"
+        body.append("<p class='note'><b>plan only</b>: no flights were flown.</p>")
+    body += ["<h2>Decision</h2>", decision_html(candidates, dec.Limits.of(s)), _facts(outcome, meta, folder)]
+    files = ["candidates.csv", "front.csv", "paths/"] + (["flights/"] if outcome.flights else []) + [
+        "run.json"]
+    body.append("<h2>Candidates</h2><p>Files: "
+                + ", ".join(f"<a href='{f}'>{f}</a>" for f in files) + ".</p>")
+    body.append(metrics_html(candidates) if len(candidates) else "<p>No candidates.</p>")
+    body.append("<h2>Plots</h2><p>Click a plot to open it at full size.</p>"
+                + "".join(_figure(n) for n in meta["images"]))
+    settings = json.dumps(settings_for_page(meta["settings"]), indent=2)
+    body.append("<details><summary>Scenario settings (as run)</summary>"
+                f"<pre>{esc(settings)}</pre></details>")
+    return page(f"plan-then-fly: {s.name}", body)
 
 
 def write_scenario_page(outcome, candidates: pd.DataFrame, meta: dict, folder: Path) -> None:
     (Path(folder) / "report.html").write_text(scenario_page(outcome, candidates, meta, folder),
                                               encoding="utf-8")
-
-
-def index_page(summary: pd.DataFrame, note: str = "") -> str:
-    """index.html text: the summary table with each scenario linking to its report."""
-    def link(row):
-        name = _esc(row["scenario"])
-        return f"<a href='{name}/report.html'>{name}</a>" if row["status"] != "error" else name
-
-    rows = []
-    for _, row in summary.iterrows():
-        cls = "ok" if row["status"] == "ok" else "bad"
-        cells = [f"<td class='l'>{link(row)}</td>"] + [_cell(v) for v in row.tolist()[1:]]
-        rows.append(f"<tr class='{cls}'>{''.join(cells)}</tr>")
-    head = "".join(f"<th>{_esc(c)}</th>" for c in summary.columns)
-    return (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>plan-then-fly reports</title>"
-            f"<style>{STYLE}</style></head><body><h1>plan-then-fly reports</h1>"
-            f"<p>{_esc(note)}</p><table><tr>{head}</tr>{''.join(rows)}</table>"
-            "<p>Data: <a href='summary.csv'>summary.csv</a></p></body></html>\n")

@@ -1,7 +1,10 @@
-"""The report's figures for one scenario (matplotlib, Agg canvas, every figure closed).
+"""The report's figures for one scenario: pareto.png (in the manner of the paper's Fig. 5),
+map.png, paths3d.png here; profiles.png and tracking.png in :mod:`.profiles`.
 
-pareto.png (in the manner of the paper's Fig. 5), map.png, paths3d.png, profiles.png and
-tracking.png.  Each function takes the data it draws and the output path; none keeps state.
+Every function takes the data it draws and the output path and keeps no state.  A candidate has
+the same colour in every figure (:func:`figures.colours`); the recommended one is drawn thicker.
+A scenario without a feasible path gets the same figures of what the planner attempted: the
+least-violating paths of NSGA-II's final population, titled as such.
 """
 
 from __future__ import annotations
@@ -9,221 +12,261 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import matplotlib.patheffects as pe
 import numpy as np
-from matplotlib.colors import LightSource
-from matplotlib.figure import Figure
+from matplotlib import colormaps
+from matplotlib.colors import LightSource, Normalize
+from matplotlib.lines import Line2D
 
-DPI = 110
+from plan_then_fly.report import profiles
+from plan_then_fly.report.figures import (
+    KM, annotate_labels, colours, figure, place_labels, point_at, save_png,
+)
 
-
-def _figure(w_in: float, h_in: float) -> Figure:
-    # A bare Figure draws on its own Agg canvas: no pyplot state, nothing to close globally.
-    return Figure(figsize=(w_in, h_in), dpi=DPI, layout="constrained")
-
-
-def _colour(i: int):
-    from matplotlib import colormaps
-
-    return colormaps["tab10"](i % 10)
+TERRAIN_CMAP = "gist_earth"
 
 
-def horizontal_distance_m(xyz: np.ndarray) -> np.ndarray:
-    """Cumulative horizontal arc length of a polyline ``(n, 3)`` -> ``(n,)``, from 0."""
-    d = np.hypot(np.diff(xyz[:, 0]), np.diff(xyz[:, 1]))
-    return np.concatenate([[0.0], np.cumsum(d)])
-
-
-def densify(xyz: np.ndarray, n: int = 1500) -> tuple[np.ndarray, np.ndarray]:
-    """``n`` points evenly spaced in horizontal distance along the polyline, and that distance."""
-    s = horizontal_distance_m(xyz)
-    q = np.linspace(0.0, s[-1], n)
-    return np.column_stack([np.interp(q, s, xyz[:, k]) for k in range(3)]), q
-
-
-def pareto_plot(plan, path: Path) -> None:
-    """NSGA-II front (circles), clustered (boxes), local-search moves (arrows to triangles),
-    final front (dashed) with the candidate labels."""
-    fig = _figure(7.0, 5.0)
+def pareto_plot(plan, path: Path, colour_of: dict, recommended=None) -> None:
+    """NSGA-II front (circles), clustered (boxes), local-search moves (arrows) to the final
+    candidates (triangles in their colours), final front dashed; without a feasible path, the
+    final population coloured by its constraint violation."""
+    fig = figure(7.5, 5.0)
     ax = fig.add_subplot()
     ga, ls = plan.nsga2, plan.local
-    Ff, Fc = ga.F[ga.front], ga.F[plan.clustered]
-    ax.plot(Ff[:, 0], Ff[:, 1], "o", mfc="none", mec="0.45", ms=6, label="NSGA-II front")
-    ax.plot(Fc[:, 0], Fc[:, 1], "s", mfc="none", mec="tab:blue", ms=10, mew=1.5, label="clustered")
-    for a, b in zip(ls.F_start, ls.F_end):
-        if np.any(a != b):
-            ax.annotate("", xy=b, xytext=a, arrowprops=dict(arrowstyle="->", color="tab:red", lw=1))
-    ax.plot(ls.F_end[:, 0], ls.F_end[:, 1], "^", color="tab:red", ms=7, label="local search")
-    order = np.argsort(plan.F[:, 0])
-    ax.plot(plan.F[order, 0], plan.F[order, 1], "k--", lw=1.2, label="final front")
-    for i, (label, f) in enumerate(zip(plan.labels, plan.F)):
-        # alternate sides so that neighbouring candidates' labels do not overlap
-        offset = (7, 5) if i % 2 == 0 else (-16, -14)
-        ax.annotate(label, f, xytext=offset, textcoords="offset points", fontsize=11, weight="bold")
     if not plan.success:
-        ax.text(0.5, 0.5, "no feasible path\n" + plan.message, transform=ax.transAxes, ha="center",
-                va="center", wrap=True)
+        sc = ax.scatter(ga.F[:, 0], ga.F[:, 1], c=ga.cv, cmap="viridis", s=18)
+        fig.colorbar(sc, ax=ax, label="constraint violation (sum of positive G)")
+        ax.set_title(f"{plan.scenario_name}: no feasible path - NSGA-II's final population\n"
+                     + "\n".join(_wrap(plan.message, 90)), fontsize=9)
+    else:
+        Ff, Fc = ga.F[ga.front], ga.F[plan.clustered]
+        ax.plot(Ff[:, 0], Ff[:, 1], "o", mfc="none", mec="0.6", ms=5, label="NSGA-II front")
+        ax.plot(Fc[:, 0], Fc[:, 1], "s", mfc="none", mec="0.2", ms=10, mew=1.2, label="clustered")
+        for a, b in zip(ls.F_start, ls.F_end):
+            if np.any(a != b):
+                ax.annotate("", xy=b, xytext=a, arrowprops=dict(arrowstyle="->", color="0.35", lw=0.9))
+        order = np.argsort(plan.F[:, 0])
+        ax.plot(plan.F[order, 0], plan.F[order, 1], "k--", lw=1.0, label="final front")
+        for label, f in zip(plan.labels, plan.F):
+            big = label == recommended
+            ax.plot(f[0], f[1], "^", color=colour_of[label], mec="k", ms=12 if big else 9,
+                    mew=1.8 if big else 0.6, zorder=5)
+        ax.plot([], [], "^", color="0.5", mec="k", ms=9, label="final candidates")
+        ax.set_title(f"{plan.scenario_name}: Pareto front and local search")
+        fig.canvas.draw()
+        placed = place_labels(ax, {lab: [f] for lab, f in zip(plan.labels, plan.F)}, 11,
+                              avoid=np.concatenate([plan.F, Ff, Fc]))
+        annotate_labels(ax, placed, colour_of, 11)
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     ax.set_xlabel("f1: path length (m)")
     ax.set_ylabel("f2: terrain risk (dimensionless)")
-    ax.set_title(f"{plan.scenario_name}: Pareto front and local search")
     ax.grid(alpha=0.3)
-    if plan.success:
-        ax.legend(loc="upper right")
-    fig.savefig(path)
+    save_png(fig, path)
 
 
-def _hillshade(ax, terrain, km: float = 1000.0):
+def _wrap(text: str, width: int) -> list[str]:
+    import textwrap
+
+    return textwrap.wrap(text, width) or [""]
+
+
+def washed(cmap):
+    """``cmap`` mixed 45 % towards white: terrain as a quiet background for saturated paths."""
+    from matplotlib.colors import ListedColormap
+
+    rgb = cmap(np.linspace(0.0, 1.0, 256))[:, :3]
+    return ListedColormap(0.55 * rgb + 0.45, name=f"{cmap.name}_washed")
+
+
+def _terrain_image(ax, terrain):
+    """Elevation colours washed towards white over a grey hillshade, so that saturated path
+    colours stand out; returns the colour mapping for the colourbar."""
     z = terrain.z_m
+    norm = Normalize(float(z.min()), float(z.max()))
+    cmap = colormaps[TERRAIN_CMAP]
     dx = float(np.mean(np.diff(terrain.x_m)))
     dy = float(np.mean(np.diff(terrain.y_m)))
-    from matplotlib import colormaps
-
-    rgb = LightSource(azdeg=315, altdeg=45).shade(z, cmap=colormaps["gist_earth"], blend_mode="soft",
-                                                   vert_exag=1.0, dx=dx, dy=dy)
-    extent = [terrain.x_min_m / km, terrain.x_max_m / km, terrain.y_min_m / km, terrain.y_max_m / km]
+    shade = LightSource(azdeg=315, altdeg=45).hillshade(z, vert_exag=2.0, dx=dx, dy=dy)
+    cmap = washed(cmap)
+    rgb = cmap(norm(z))[..., :3] * (0.65 + 0.35 * shade)[..., None]
+    extent = [terrain.x_min_m / KM, terrain.x_max_m / KM, terrain.y_min_m / KM, terrain.y_max_m / KM]
     ax.imshow(rgb, origin="lower", extent=extent, aspect="equal", interpolation="bilinear")
-    cs = ax.contour(terrain.x_m / km, terrain.y_m / km, z, levels=10, colors="k", linewidths=0.4,
-                    alpha=0.5)
-    ax.clabel(cs, fontsize=6, fmt="%.0f m")
+    ax.contour(terrain.x_m / KM, terrain.y_m / KM, z, levels=8, colors="k", linewidths=0.3, alpha=0.35)
+    from matplotlib.cm import ScalarMappable
+
+    return ScalarMappable(norm=norm, cmap=cmap)
 
 
-def map_plot(scenario, plan, tables: dict, path: Path) -> None:
-    """Shaded terrain from above, every candidate (planned solid, flown dotted), start/goal/via."""
-    km = 1000.0
-    fig = _figure(7.5, 6.5)
-    ax = fig.add_subplot()
-    _hillshade(ax, scenario.terrain, km)
-    for i, (label, xyz) in enumerate(zip(plan.labels, plan.samples)):
-        c = _colour(i)
-        ax.plot(xyz[:, 0] / km, xyz[:, 1] / km, "-", color=c, lw=1.8, label=f"{label} planned")
-        if label in tables:
-            t = tables[label]
-            ax.plot(t["x_m"] / km, t["y_m"] / km, ":", color=c, lw=1.2)
-        # labels spread along the paths so that overlapping candidates stay readable
-        at = xyz[int((0.25 + 0.5 * (i + 0.5) / len(plan.labels)) * (len(xyz) - 1))]
-        ax.annotate(label, (at[0] / km, at[1] / km), color=c, weight="bold", fontsize=11,
-                    xytext=(4, 4), textcoords="offset points")
+def _no_fly(ax, scenario) -> list:
+    """Shade terrain above ceiling - margin (no path fits there) and outside the flyable area;
+    returns legend handles for what was shaded."""
+    from matplotlib.patches import Patch, Rectangle
+
+    t, c = scenario.terrain, scenario.constraints
+    handles = []
+    high = t.z_m > c.ceiling_m - c.clearance_margin_m
+    if high.any():
+        ax.contourf(t.x_m / KM, t.y_m / KM, high.astype(float), levels=[0.5, 1.5], colors="none",
+                    hatches=["xxx"])
+        ax.contour(t.x_m / KM, t.y_m / KM, high.astype(float), levels=[0.5], colors="darkred",
+                   linewidths=0.8)
+        handles.append(Patch(facecolor="none", edgecolor="darkred", hatch="xxx",
+                             label="terrain above ceiling - margin"))
+    area = tuple(scenario.flyable_extent_m)
+    if area != (t.x_min_m, t.x_max_m, t.y_min_m, t.y_max_m):
+        x0, x1, y0, y1 = (v / KM for v in area)
+        ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, ec="k", lw=1.2, ls="-."))
+        handles.append(Line2D([], [], color="k", ls="-.", label="flyable area"))
+    return handles
+
+
+def attempted(outcome, n: int = 3) -> tuple[list[str], np.ndarray]:
+    """What to draw: the candidates, or without a feasible path the ``n`` least-violating
+    members of NSGA-II's final population (labelled ``try1`` ...) as curve samples."""
+    p = outcome.plan
+    if p.success:
+        return list(p.labels), p.samples
+    from planner.objectives import Evaluator
+
+    ga = p.nsga2
+    order = np.argsort(ga.cv)[:n]
+    return [f"try{i + 1}" for i in range(len(order))], Evaluator(outcome.scenario).encoding.sample(ga.X[order])
+
+
+def _ends(ax, scenario) -> None:
     p = scenario.path
-    ax.plot(p.start_m[0] / km, p.start_m[1] / km, "^", color="lime", mec="k", ms=11, label="start")
-    ax.plot(p.goal_m[0] / km, p.goal_m[1] / km, "*", color="red", mec="k", ms=15, label="goal")
+    ax.plot(p.start_m[0] / KM, p.start_m[1] / KM, "^", color="lime", mec="k", ms=11, label="start",
+            zorder=6)
+    ax.plot(p.goal_m[0] / KM, p.goal_m[1] / KM, "*", color="red", mec="k", ms=15, label="goal",
+            zorder=6)
     if p.via_points_m:
         v = np.array(p.via_points_m)
-        ax.plot(v[:, 0] / km, v[:, 1] / km, "D", color="yellow", mec="k", ms=9, label="via point")
+        ax.plot(v[:, 0] / KM, v[:, 1] / KM, "D", color="yellow", mec="k", ms=9, label="via point",
+                zorder=6)
+
+
+def map_plot(scenario, labels, samples, tables: dict, path: Path, colour_of: dict,
+             recommended=None, closest: dict | None = None, title: str = "") -> None:
+    """Terrain from above (elevation colourbar) with every path: planned solid, flown dashed,
+    the closest terrain approach en route (``closest``: label -> along-track m) as a dot."""
+    fig = figure(9.0, 6.6)
+    ax = fig.add_subplot()
+    mappable = _terrain_image(ax, scenario.terrain)
+    fig.colorbar(mappable, ax=ax, label="terrain elevation (m ASL)", shrink=0.8, pad=0.01)
+    handles = _no_fly(ax, scenario)
+    white = [pe.Stroke(linewidth=3.6, foreground="white"), pe.Normal()]
+    for label, xyz in zip(labels, samples):
+        c, big = colour_of[label], label == recommended
+        ax.plot(xyz[:, 0] / KM, xyz[:, 1] / KM, "-", color=c, lw=3.2 if big else 2.0,
+                path_effects=[pe.Stroke(linewidth=5.5 if big else 3.6, foreground="k" if big else "white"),
+                              pe.Normal()], zorder=3)
+        if label in tables:
+            t = tables[label]
+            ax.plot(t["x_m"] / KM, t["y_m"] / KM, "--", color="k", lw=0.9, dashes=(3, 2), zorder=4)
+        if closest and np.isfinite(closest.get(label, np.nan)):
+            q = point_at(xyz, closest[label])
+            ax.plot(q[0] / KM, q[1] / KM, "o", color=c, mec="k", ms=6, zorder=5, path_effects=white)
+    _ends(ax, scenario)
+    fig.canvas.draw()
+    fractions = (0.5, 0.35, 0.65, 0.2, 0.8)
+    anchors = {lab: [xyz[int(f * (len(xyz) - 1))] / KM for f in np.roll(fractions, -i)]
+               for i, (lab, xyz) in enumerate(zip(labels, samples))}
+    ends = [scenario.path.start_m[:2], scenario.path.goal_m[:2]] + [v[:2] for v in scenario.path.via_points_m]
+    annotate_labels(ax, place_labels(ax, anchors, 11, avoid=np.array(ends, float) / KM), colour_of, 11)
+    handles += [Line2D([], [], color=colour_of[lab], lw=3.2 if lab == recommended else 2,
+                       label=f"{lab} (recommended)" if lab == recommended else lab) for lab in labels]
+    handles += [Line2D([], [], color="0.3", lw=2, label="planned (solid)")]
+    if tables:
+        handles.append(Line2D([], [], color="k", lw=0.9, ls="--", label="flown in JSBSim (dashed)"))
+    if closest:
+        handles.append(Line2D([], [], ls="", marker="o", color="0.6", mec="k",
+                              label="closest terrain approach\nen route"))
+    handles += ax.get_legend_handles_labels()[0]
+    fig.legend(handles=handles, loc="outside right upper", fontsize=8)
     ax.set_xlabel("x east (km)")
     ax.set_ylabel("y north (km)")
-    ax.set_title(f"{scenario.name}: candidates (solid planned, dotted flown)")
-    ax.legend(loc="best", fontsize=7, ncol=2, framealpha=0.8)
-    fig.savefig(path)
+    ax.set_title(title or f"{scenario.name}: candidates planned and flown")
+    save_png(fig, path)
 
 
-def paths3d_plot(scenario, plan, tables: dict, path: Path) -> None:
-    """Terrain surface with the planned paths (and flown tracks) in 3-D."""
-    km = 1000.0
+def _exaggeration(terrain, zs: np.ndarray) -> float:
+    """A round vertical exaggeration that makes the relief about a third of the map's width."""
+    width = max(terrain.x_max_m - terrain.x_min_m, terrain.y_max_m - terrain.y_min_m)
+    relief = max(float(np.nanmax(zs) - np.nanmin(zs)), 1.0)
+    raw = width / 3.0 / relief
+    steps = [1, 2, 3, 5, 10, 15, 20, 30, 50, 100]
+    return float(min(steps, key=lambda s: abs(math.log(s / raw))))
+
+
+def paths3d_plot(scenario, labels, samples, tables: dict, path: Path, colour_of: dict,
+                 recommended=None, title: str = "") -> None:
+    """Opaque terrain and the paths drawn over it (never hidden under it), the vertical
+    exaggeration stated, start/goal/via marked."""
     t = scenario.terrain
-    step = max(1, math.ceil(max(t.z_m.shape) / 80))
-    X, Y = np.meshgrid(t.x_m[::step] / km, t.y_m[::step] / km)
-    fig = _figure(8.0, 6.0)
-    ax = fig.add_subplot(projection="3d")
-    ax.plot_surface(X, Y, t.z_m[::step, ::step], cmap="gist_earth", alpha=0.6, linewidth=0,
-                    antialiased=False, rstride=1, cstride=1)
-    for i, (label, xyz) in enumerate(zip(plan.labels, plan.samples)):
-        ax.plot(xyz[:, 0] / km, xyz[:, 1] / km, xyz[:, 2], color=_colour(i), lw=2, label=label)
-        if label in tables:
-            f = tables[label]
-            ax.plot(f["x_m"] / km, f["y_m"] / km, f["z_m"], ":", color=_colour(i), lw=1)
+    step = max(1, math.ceil(max(t.z_m.shape) / 70))
+    X, Y = np.meshgrid(t.x_m[::step] / KM, t.y_m[::step] / KM)
+    Z = t.z_m[::step, ::step]
+    fig = figure(8.5, 6.5)
+    ax = fig.add_subplot(projection="3d", computed_zorder=False)
+    ax.plot_surface(X, Y, Z, cmap=TERRAIN_CMAP, linewidth=0, antialiased=False, rstride=1,
+                    cstride=1, zorder=1, alpha=1.0)
+    for label, xyz in zip(labels, samples):
+        ax.plot(xyz[:, 0] / KM, xyz[:, 1] / KM, xyz[:, 2], color=colour_of[label],
+                lw=3.5 if label == recommended else 2, zorder=3, label=label,
+                path_effects=[pe.Stroke(linewidth=5 if label == recommended else 3.5,
+                                        foreground="k" if label == recommended else "white"),
+                              pe.Normal()])
+    p = scenario.path
+    pts = [("start", p.start_m, "^", "lime"), ("goal", p.goal_m, "*", "red")] + [
+        ("via point" if i == 0 else None, v, "D", "yellow") for i, v in enumerate(p.via_points_m)]
+    for name, q, marker, colour in pts:
+        ax.scatter([q[0] / KM], [q[1] / KM], [q[2]], marker=marker, s=120, color=colour,
+                   edgecolors="k", zorder=4, depthshade=False, label=name)
+    zs = np.concatenate([Z.ravel()] + [s[:, 2] for s in samples])
+    exag = _exaggeration(t, zs)
+    xr, yr = (t.x_max_m - t.x_min_m), (t.y_max_m - t.y_min_m)
+    ax.set_box_aspect((xr, yr, exag * (zs.max() - zs.min())))
     ax.set_xlabel("x east (km)")
     ax.set_ylabel("y north (km)")
     ax.set_zlabel("altitude (m ASL)")
-    ax.set_title(f"{scenario.name}: paths over terrain")
-    if len(plan.labels):
-        ax.legend(loc="upper left", fontsize=8)
-    fig.savefig(path)
+    ax.view_init(elev=35, azim=-60)
+    ax.set_title((title or f"{scenario.name}: paths over the terrain")
+                 + f"\nvertical exaggeration {exag:g}x (paths drawn on top of the terrain)")
+    fig.legend(*ax.get_legend_handles_labels(), loc="outside right upper", fontsize=8)
+    save_png(fig, path)
 
 
-def _grid(n: int) -> tuple[int, int]:
-    cols = 1 if n <= 1 else 2 if n <= 4 else 3
-    return max(1, math.ceil(n / cols)), cols
+def _closest(candidates) -> dict:
+    """label -> along-track distance (m) of the closest approach en route, flown where known."""
+    out = {}
+    if candidates is None:
+        return out
+    for r in candidates.to_dict("records"):
+        v = r.get("flown_min_clearance_along_m")
+        v = r.get("planned_min_clearance_along_m") if v is None or v != v else v
+        out[r["label"]] = float("nan") if v is None else float(v)
+    return out
 
 
-def profiles_plot(scenario, plan, tables: dict, path: Path) -> None:
-    """Per candidate: planned and flown altitude, the terrain under the path and terrain + margin
-    against horizontal along-track distance."""
-    n = max(len(plan.labels), 1)
-    rows, cols = _grid(n)
-    fig = _figure(4.2 * cols, 2.8 * rows)
-    axes = fig.subplots(rows, cols, squeeze=False)
-    margin, ceiling = scenario.constraints.clearance_margin_m, scenario.constraints.ceiling_m
-    for ax in axes.flat[len(plan.labels):]:
-        ax.set_axis_off()
-    for i, (label, xyz) in enumerate(zip(plan.labels, plan.samples)):
-        ax = axes.flat[i]
-        dense, s = densify(xyz)
-        ground = scenario.terrain.height_m(dense[:, 0], dense[:, 1])
-        ax.fill_between(s, ground.min() - 20, ground, color="tan", alpha=0.7, label="terrain")
-        ax.plot(s, ground + margin, "--", color="saddlebrown", lw=1, label=f"terrain + {margin:g} m")
-        ax.axhline(ceiling, color="0.4", ls=":", lw=1, label="ceiling")
-        ax.plot(horizontal_distance_m(xyz), xyz[:, 2], "-", color=_colour(i), lw=2, label="planned")
-        if label in tables:
-            f = tables[label]
-            ax.plot(f["along_track_m"], f["z_m"], "k-", lw=0.9, label="flown")
-        ax.set_title(f"candidate {label}")
-        ax.set_xlabel("along-track distance (m)")
-        ax.set_ylabel("altitude (m ASL)")
-        ax.grid(alpha=0.3)
-    if len(plan.labels):
-        axes.flat[0].legend(fontsize=7, loc="lower left")
-    fig.suptitle(f"{scenario.name}: altitude profiles")
-    fig.savefig(path)
+def write_plots(outcome, tables: dict, folder: Path, candidates=None) -> list[str]:
+    """All figures of one report into ``folder``; returns the file names written.  ``candidates``
+    (candidates.csv as a DataFrame) gives the recommended candidate and the closest approaches."""
+    from plan_then_fly.report.decision import recommended_label
 
-
-def _robust_ylim(ax, maxima: np.ndarray) -> None:
-    """Keep a wild flight (a crash, a guidance blow-up) from flattening every other curve: when a
-    flight's largest |error| (``maxima``, one per flight) exceeds 20x the median flight's, clip the
-    axis to 1.2x the largest of the others, and say so on the plot."""
-    m = maxima[np.isfinite(maxima)]
-    if m.size < 2 or np.median(m) <= 0:
-        return
-    normal = m[m <= 20.0 * np.median(m)]
-    if normal.size < m.size:
-        lim = 1.2 * float(normal.max())
-        ax.set_ylim(-lim, lim)
-        ax.text(0.01, 0.03, f"axis clipped at +/-{lim:.0f} m (largest |error| {m.max():.0f} m)",
-                transform=ax.transAxes, va="bottom", fontsize=8, color="tab:red")
-
-
-def tracking_plot(scenario, plan, tables: dict, path: Path) -> None:
-    """Cross-track and vertical tracking error of every flight against along-track distance."""
-    fig = _figure(8.0, 6.0)
-    ax1, ax2 = fig.subplots(2, 1, sharex=True)
-    for i, label in enumerate(plan.labels):
-        if label not in tables:
-            continue
-        f = tables[label]
-        ax1.plot(f["along_track_m"], f["xtrack_m"], color=_colour(i), lw=1, label=label)
-        ax2.plot(f["along_track_m"], f["vertical_err_m"], color=_colour(i), lw=1, label=label)
-    for ax, col in ((ax1, "xtrack_m"), (ax2, "vertical_err_m")):
-        _robust_ylim(ax, np.array([t[col].abs().max() for t in tables.values()]))
-    ax1.set_ylabel("cross-track error (m, + right)")
-    ax2.set_ylabel("vertical error (m, flown - planned)")
-    ax2.set_xlabel("along-track distance (m)")
-    for ax in (ax1, ax2):
-        ax.axhline(0.0, color="k", lw=0.6)
-        ax.grid(alpha=0.3)
-    if tables:
-        ax1.legend(fontsize=8, ncol=min(len(tables), 6), loc="upper right")
-    fig.suptitle(f"{scenario.name}: tracking errors in JSBSim")
-    fig.savefig(path)
-
-
-def write_plots(outcome, tables: dict, folder: Path) -> list[str]:
-    """All figures of one report into ``folder``; returns the file names written."""
     folder = Path(folder)
     s, p = outcome.scenario, outcome.plan
-    pareto_plot(p, folder / "pareto.png")
-    map_plot(s, p, tables, folder / "map.png")
-    paths3d_plot(s, p, tables, folder / "paths3d.png")
-    profiles_plot(s, p, tables, folder / "profiles.png")
+    labels, samples = attempted(outcome)
+    colour_of = colours(labels)
+    rec = recommended_label(candidates) if candidates is not None else None
+    tried = "" if p.success else f"{s.name}: no feasible path - the {len(labels)} least-violating attempts"
+    pareto_plot(p, folder / "pareto.png", colour_of, rec)
+    map_plot(s, labels, samples, tables, folder / "map.png", colour_of, rec, _closest(candidates),
+             title=tried)
+    paths3d_plot(s, labels, samples, tables, folder / "paths3d.png", colour_of, rec, title=tried)
+    profiles.profiles_plot(s, labels, samples, tables, folder / "profiles.png", colour_of, rec,
+                           _closest(candidates), title=tried)
     names = ["pareto.png", "map.png", "paths3d.png", "profiles.png"]
     if tables:
-        tracking_plot(s, p, tables, folder / "tracking.png")
+        profiles.tracking_plot(s, labels, tables, folder / "tracking.png", colour_of)
         names.append("tracking.png")
     return names

@@ -1,0 +1,132 @@
+"""What every report figure shares: candidate colours, label placement, compact PNG files,
+distances along a path.  No state: every function takes what it uses."""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+DPI = 110
+KM = 1000.0
+
+
+def figure(w_in: float, h_in: float) -> Figure:
+    """A bare Figure on its own Agg canvas: no pyplot state, nothing to close globally."""
+    fig = Figure(figsize=(w_in, h_in), dpi=DPI, layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def colours(labels) -> dict:
+    """One colour per candidate label, the same in every figure (tab10, tab20 beyond ten)."""
+    from matplotlib import colormaps
+
+    labels = list(labels)
+    cmap = colormaps["tab10" if len(labels) <= 10 else "tab20"]
+    return {label: cmap(i % cmap.N) for i, label in enumerate(labels)}
+
+
+def save_png(fig: Figure, path: Path) -> None:
+    """Write ``fig`` as an 8-bit palette PNG (a third of RGBA's size).  The palette keeps the 64
+    most frequent colours exactly (background, text, lines, markers: drawn flat, never dithered)
+    and spends the rest on the shaded terrain, which Floyd-Steinberg dithering keeps free of
+    visible colour bands."""
+    from PIL import Image
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", facecolor="white")
+    image = Image.open(buf).convert("RGB")
+    counts = image.getcolors(maxcolors=image.width * image.height)
+    exact = [rgb for _, rgb in sorted(counts, reverse=True)[:64]]
+    rest = image.quantize(colors=256 - len(exact), method=Image.Quantize.MEDIANCUT).getpalette()
+    values = [v for rgb in exact for v in rgb] + rest[:3 * (256 - len(exact))]
+    palette = Image.new("P", (1, 1))
+    palette.putpalette(values + [0] * (768 - len(values)))
+    # Pillow dithers only when mapping onto a given palette
+    image.quantize(palette=palette, dither=Image.Dither.FLOYDSTEINBERG).save(path, optimize=True)
+
+
+def horizontal_distance_m(xyz: np.ndarray) -> np.ndarray:
+    """Cumulative horizontal arc length of a polyline ``(n, 3)`` -> ``(n,)``, from 0."""
+    d = np.hypot(np.diff(xyz[:, 0]), np.diff(xyz[:, 1]))
+    return np.concatenate([[0.0], np.cumsum(d)])
+
+
+def densify(xyz: np.ndarray, n: int = 1500) -> tuple[np.ndarray, np.ndarray]:
+    """``n`` points evenly spaced in horizontal distance along the polyline, and that distance."""
+    s = horizontal_distance_m(xyz)
+    q = np.linspace(0.0, s[-1], n)
+    return np.column_stack([np.interp(q, s, xyz[:, k]) for k in range(3)]), q
+
+
+def point_at(xyz: np.ndarray, along_m: float) -> np.ndarray:
+    """The point of a polyline ``(n, 3)`` at horizontal distance ``along_m`` from its start."""
+    s = horizontal_distance_m(xyz)
+    return np.array([np.interp(along_m, s, xyz[:, k]) for k in range(3)])
+
+
+def along_of(xyz: np.ndarray, point) -> float:
+    """Horizontal along-track distance of the polyline vertex nearest to ``point`` (x, y)."""
+    k = int(np.argmin(np.hypot(xyz[:, 0] - point[0], xyz[:, 1] - point[1])))
+    return float(horizontal_distance_m(xyz)[k])
+
+
+OFFSETS_PT = [(dx * r, dy * r) for r in (9, 18, 30) for dx, dy in
+              ((1, 1), (-1, 1), (1, -1), (-1, -1), (1.4, 0), (-1.4, 0), (0, 1.3), (0, -1.3))]
+
+
+def place_labels(ax, anchors: dict, fontsize: float = 10.0, avoid=None) -> dict:
+    """Offsets (points) that keep labels from overlapping each other and the ``avoid`` points.
+
+    ``anchors``: label -> list of candidate anchor points (data coordinates), tried in order;
+    each label is a box of about 0.65 x fontsize per character by 1.2 x fontsize.  Greedy, in the
+    order given; a label that fits nowhere takes its first choice.  The figure's layout must be
+    final (call ``fig.canvas.draw()`` first).  Returns label -> (anchor, offset_pt)."""
+    to_px = ax.transData.transform
+    pt = ax.figure.dpi / 72.0
+    box = ax.get_window_extent()
+    taken = [(*p - 6 * pt, *p + 6 * pt) for p in to_px(np.asarray(avoid, float).reshape(-1, 2))]
+    out = {}
+    for label, points in anchors.items():
+        w, h = (0.65 * len(label) * fontsize + 4) * pt, 1.2 * fontsize * pt
+        first = None
+        for anchor in points:
+            ax_, ay_ = to_px(np.asarray(anchor, float)[:2])
+            for dx, dy in OFFSETS_PT:
+                x0 = ax_ + dx * pt - (w if dx < 0 else 0 if dx > 0 else w / 2)
+                y0 = ay_ + dy * pt - (h if dy < 0 else 0 if dy > 0 else h / 2)
+                rect = (x0, y0, x0 + w, y0 + h)
+                first = first or (anchor, (dx, dy), rect)
+                inside = box.x0 <= x0 and x0 + w <= box.x1 and box.y0 <= y0 and y0 + h <= box.y1
+                if inside and not any(_overlap(rect, t) for t in taken):
+                    break
+            else:
+                continue
+            break
+        else:
+            anchor, (dx, dy), rect = first
+        taken.append(rect)
+        out[label] = (anchor, (dx, dy))
+    return out
+
+
+def _overlap(a, b) -> bool:
+    return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
+
+
+def annotate_labels(ax, placed: dict, colour_of: dict, fontsize: float = 10.0) -> None:
+    """Draw the labels :func:`place_labels` placed, each in its candidate's colour, with a leader."""
+    import matplotlib.patheffects as pe
+
+    for label, (anchor, (dx, dy)) in placed.items():
+        ha = "left" if dx > 0 else "right" if dx < 0 else "center"
+        va = "bottom" if dy > 0 else "top" if dy < 0 else "center"
+        ax.annotate(label, tuple(anchor[:2]), xytext=(dx, dy), textcoords="offset points",
+                    ha=ha, va=va, fontsize=fontsize, weight="bold", color=colour_of[label],
+                    path_effects=[pe.withStroke(linewidth=2.5, foreground="white")],
+                    arrowprops=dict(arrowstyle="-", color=colour_of[label], lw=0.8,
+                                    shrinkA=0, shrinkB=2))

@@ -1,0 +1,75 @@
+"""Numbers and column names as a person reads them: units in the header, 3-4 significant figures."""
+
+from __future__ import annotations
+
+import html
+import math
+import numbers
+
+#: candidates.csv column -> (header, unit, scale applied to the value)
+HEADERS = {
+    "label": ("candidate", "", 1.0),
+    "recommended": ("recommended", "", 1.0),
+    "f1_length_m": ("length f1", "km", 1e-3),
+    "f2_risk": ("risk f2", "", 1.0),
+    "planned_min_clearance_m": ("planned min clearance", "m", 1.0),
+    "planned_min_clearance_enroute_m": ("planned min clearance en route", "m", 1.0),
+    "planned_min_clearance_along_m": ("planned: where", "km along", 1e-3),
+    "planned_min_turn_angle_deg": ("planned min segment angle", "deg", 1.0),
+    "planned_max_altitude_m": ("planned max altitude", "m ASL", 1.0),
+    "planned_min_turn_radius_m": ("planned min turn radius", "km", 1e-3),
+    "planned_max_climb_angle_deg": ("planned max climb", "deg", 1.0),
+    "planned_max_descent_angle_deg": ("planned max descent", "deg", 1.0),
+    "planner_feasible": ("planner feasible", "", 1.0),
+    "flown_feasible": ("flown feasible", "", 1.0),
+    "flown_reasons": ("flight check reasons", "", 1.0),
+    "reached_goal": ("reached goal", "", 1.0),
+    "xtrack_rms_m": ("cross-track RMS", "m", 1.0),
+    "xtrack_max_m": ("cross-track max", "m", 1.0),
+    "vertical_rms_m": ("vertical RMS", "m", 1.0),
+    "vertical_max_m": ("vertical max", "m", 1.0),
+    "flown_min_clearance_m": ("flown min clearance", "m", 1.0),
+    "flown_min_clearance_enroute_m": ("flown min clearance en route", "m", 1.0),
+    "flown_min_clearance_along_m": ("flown: where", "km along", 1e-3),
+    "flown_max_altitude_m": ("flown max altitude", "m ASL", 1.0),
+    "max_bank_deg": ("max bank", "deg", 1.0),
+    "max_load_factor": ("max load factor", "g", 1.0),
+    "min_airspeed_mps": ("min airspeed", "m/s", 1.0),
+    "flight_time_s": ("flight time", "min", 1.0 / 60.0),
+    "robust_feasible": ("robust in wind", "", 1.0),
+    "mc_success_fraction": ("Monte Carlo pass", "%", 100.0),
+}
+
+
+def esc(value) -> str:
+    return html.escape("" if value is None else str(value))
+
+
+def header(column: str) -> str:
+    """HTML header text of a candidates.csv column: words, then the unit on its own line."""
+    name, unit, _ = HEADERS.get(column, (column.replace("_", " "), "", 1.0))
+    return esc(name) + (f"<br><small>({esc(unit)})</small>" if unit else "")
+
+
+def number(value: float, digits: int = 4) -> str:
+    """``digits`` significant figures without exponent; thousands separated; '' for NaN/None."""
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return ""
+    v = float(value)
+    if math.isinf(v):
+        return "inf" if v > 0 else "-inf"
+    if v == 0.0:
+        return "0"
+    decimals = max(0, digits - 1 - math.floor(math.log10(abs(v))))
+    return f"{v:,.{decimals}f}"
+
+
+def cell(column: str, value) -> str:
+    """A candidates.csv value as table-cell text (scaled to the header's unit)."""
+    if value is None or value == "" or (isinstance(value, float) and math.isnan(value)):
+        return ""
+    if str(value) in ("True", "False"):  # bool, numpy bool or a CSV's text
+        return "yes" if str(value) == "True" else "no"
+    if isinstance(value, numbers.Real):
+        return number(float(value) * HEADERS.get(column, ("", "", 1.0))[2])
+    return esc(str(value).replace(";", ", "))

@@ -1,0 +1,116 @@
+"""profiles.png (altitude along each path) and tracking.png (flown minus planned, per candidate).
+
+One panel per candidate on shared axes (km along track, one terrain baseline), so that panels
+compare at a glance; each panel is titled in its candidate's colour.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+from matplotlib.ticker import MaxNLocator
+
+from plan_then_fly.report.figures import (
+    KM, along_of, densify, figure, horizontal_distance_m, save_png,
+)
+
+
+def grid(n: int) -> tuple[int, int]:
+    """(rows, columns) of a panel grid for ``n`` panels."""
+    cols = 1 if n <= 1 else 2 if n <= 4 else 3
+    return max(1, math.ceil(n / cols)), cols
+
+
+def _panels(n: int, w_in: float, h_in: float, sharey: bool = True):
+    rows, cols = grid(max(n, 1))
+    fig = figure(w_in * cols, h_in * rows + 0.6)
+    axes = fig.subplots(rows, cols, squeeze=False, sharex=True, sharey=sharey)
+    for ax in axes.flat[n:]:
+        ax.set_axis_off()
+    return fig, list(axes.flat)
+
+
+def _panel_title(ax, label, colour, recommended, extra: str = "") -> None:
+    star = " (recommended)" if label == recommended else ""
+    ax.set_title(f"candidate {label}{star}{extra}", color=colour, fontsize=10, weight="bold")
+
+
+def profiles_plot(scenario, labels, samples, tables: dict, path: Path, colour_of: dict,
+                  recommended=None, closest: dict | None = None, title: str = "") -> None:
+    """Per path: planned and flown altitude, terrain under the planned path (one baseline for all
+    panels), terrain + margin, the ceiling drawn above the paths, via points and the closest
+    terrain approach en route, against along-track distance in km."""
+    c = scenario.constraints
+    grounds = [(s, scenario.terrain.height_m(d[:, 0], d[:, 1])) for d, s in map(densify, samples)]
+    base = min((g.min() for _, g in grounds), default=0.0) - 20.0
+    fig, axes = _panels(len(labels), 4.4, 2.7)
+    for ax, label, xyz, (s, ground) in zip(axes, labels, samples, grounds):
+        colour = colour_of[label]
+        ax.fill_between(s / KM, base, ground, color="tan", alpha=0.8, lw=0, label="terrain")
+        ax.plot(s / KM, ground + c.clearance_margin_m, "--", color="saddlebrown", lw=1,
+                label=f"terrain + margin ({c.clearance_margin_m:g} m)")
+        ax.plot(horizontal_distance_m(xyz) / KM, xyz[:, 2], "-", color=colour,
+                lw=3 if label == recommended else 2, label="planned", zorder=3)
+        if label in tables:
+            f = tables[label]
+            ax.plot(f["along_track_m"] / KM, f["z_m"], "--", color="k", lw=0.9, dashes=(3, 2),
+                    label="flown (JSBSim)", zorder=4)
+        # the ceiling on top of everything: paths that fly at it must not hide it
+        ax.axhline(c.ceiling_m, color="crimson", lw=1.6, zorder=5, label=f"ceiling {c.ceiling_m:.0f} m")
+        for v in scenario.path.via_points_m:
+            ax.plot(along_of(xyz, v) / KM, v[2], "D", color="yellow", mec="k", ms=7, zorder=6,
+                    label="via point")
+        at = (closest or {}).get(label, math.nan)
+        if np.isfinite(at):
+            z = np.interp(at, horizontal_distance_m(xyz), xyz[:, 2])
+            ax.plot(at / KM, z, "o", color=colour, mec="k", ms=7, zorder=6,
+                    label="closest approach en route")
+        _panel_title(ax, label, colour, recommended)
+        ax.xaxis.set_major_locator(MaxNLocator(6))
+        ax.grid(alpha=0.3)
+        ax.set_ylim(base, c.ceiling_m + 0.08 * (c.ceiling_m - base))
+    for ax in list(axes)[:len(labels)]:
+        ax.set_xlabel("along track (km)")
+        ax.set_ylabel("altitude (m ASL)")
+        ax.label_outer()
+        ax.tick_params(labelbottom=True)  # km ticks on every panel, not only the bottom row
+    if labels:
+        handles, names = list(axes)[0].get_legend_handles_labels()
+        seen = dict(zip(names, handles))
+        fig.legend(seen.values(), seen.keys(), loc="outside lower center",
+                   ncol=min(len(seen), 4), fontsize=8)
+    fig.suptitle(title or f"{scenario.name}: altitude profiles")
+    save_png(fig, path)
+
+
+def tracking_plot(scenario, labels, tables: dict, path: Path, colour_of: dict) -> None:
+    """Per flown candidate: cross-track and vertical error against along-track distance, with the
+    +-tracking allowance the planner kept inside the margin and the ceiling shaded."""
+    allowance = scenario.constraints.tracking_allowance_m
+    flown = [lab for lab in labels if lab in tables]
+    worst = max(float(max(tables[l]["xtrack_m"].abs().max(), tables[l]["vertical_err_m"].abs().max()))
+                for l in flown)
+    lim = max(2.0 * allowance, 1.1 * min(worst, 10.0 * allowance))
+    fig, axes = _panels(len(flown), 4.4, 2.4)
+    for ax, label in zip(axes, flown):
+        f = tables[label]
+        s = f["along_track_m"] / KM
+        ax.axhspan(-allowance, allowance, color="0.88", lw=0, label=f"+-{allowance:g} m allowance")
+        ax.plot(s, f["xtrack_m"], "-", color=colour_of[label], lw=1.2, label="cross-track (+ right)")
+        ax.plot(s, f["vertical_err_m"], "--", color="k", lw=1.0, label="vertical (flown - planned)")
+        big = max(f["xtrack_m"].abs().max(), f["vertical_err_m"].abs().max())
+        note = f", |error| up to {big:.0f} m (clipped)" if big > lim else ""
+        _panel_title(ax, label, colour_of[label], None, note)
+        ax.set_ylim(-lim, lim)
+        ax.xaxis.set_major_locator(MaxNLocator(6))
+        ax.grid(alpha=0.3)
+        ax.set_xlabel("along track (km)")
+        ax.set_ylabel("error (m)")
+        ax.label_outer()
+        ax.tick_params(labelbottom=True)  # km ticks on every panel, not only the bottom row
+    handles, names = list(axes)[0].get_legend_handles_labels()
+    fig.legend(handles, names, loc="outside lower center", ncol=3, fontsize=8)
+    fig.suptitle(f"{scenario.name}: tracking error in JSBSim (the curve's colour is the candidate)")
+    save_png(fig, path)
