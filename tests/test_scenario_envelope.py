@@ -1,25 +1,48 @@
-"""The built-in scenarios' envelope constraints are the ones the aircraft model really has."""
+"""Envelope limits a scenario leaves out are derived from the aircraft by the workflow (the
+model's trimmed envelope, keeping envelope_keep_fraction); an explicit 0 keeps a limit off."""
 
 from pathlib import Path
 
 import pytest
 
 from flightcheck import flight_envelope
+from flightcheck.wind import limits_in_wind
+from plan_then_fly.cli import load_all
+from plan_then_fly.pipeline import RunOptions
 from planner.scenario import load_scenario
 
 SCENARIOS = sorted((Path(__file__).parent.parent / "scenarios").glob("*.toml"))
+LIMITS = ("min_turn_radius_m", "max_climb_angle_deg", "max_descent_angle_deg")
 
 
-def test_builtin_envelope_limits_match_the_trimmed_model():
-    envelopes = {}
-    for f in SCENARIOS:
-        sc = load_scenario(f)
-        a = sc.aircraft
-        key = (a.name, a.cruise_speed_mps, a.bank_limit_deg)
-        if key not in envelopes:
-            envelopes[key] = flight_envelope(*key).planner_limits(0.8)
-        limits, c = envelopes[key], sc.constraints
-        # the files round to 0.1 deg / 1 m; the model must not have drifted further than that
-        assert c.min_turn_radius_m == pytest.approx(limits["min_turn_radius_m"], abs=1.0), f.name
-        assert c.max_climb_angle_deg == pytest.approx(limits["max_climb_angle_deg"], abs=0.1), f.name
-        assert c.max_descent_angle_deg == pytest.approx(limits["max_descent_angle_deg"], abs=0.1), f.name
+@pytest.fixture(scope="module")
+def aerosonde_limits():
+    return flight_envelope("aerosonde", 25.0, 40.0).planner_limits(0.8)
+
+
+def test_builtins_leave_the_envelope_to_the_aircraft_and_get_it(aerosonde_limits):
+    scenarios, envelopes = load_all(SCENARIOS, RunOptions(quick=True, plan_only=True))
+    assert len(envelopes) == 1                   # one aircraft setting: measured once
+    for f, s in zip(SCENARIOS, scenarios):
+        assert load_scenario(f).constraints.envelope_derived == LIMITS, f.name
+        expected = limits_in_wind(aerosonde_limits, 25.0, s.wind.speed_range_mps[1])   # calm: unchanged
+        for name in LIMITS:
+            assert getattr(s.constraints, name) == pytest.approx(expected[name], rel=1e-12), f.name
+    # The measured Aerosonde at 25 m/s and 40 deg: 76 m, 11.7 deg, 7.0 deg, of which 80 % is kept.
+    assert aerosonde_limits["min_turn_radius_m"] == pytest.approx(75.95 / 0.8, abs=0.5)
+    assert aerosonde_limits["max_climb_angle_deg"] == pytest.approx(0.8 * 11.66, abs=0.1)
+    assert aerosonde_limits["max_descent_angle_deg"] == pytest.approx(0.8 * 7.05, abs=0.1)
+
+
+def test_explicit_limits_and_zero_stay(tmp_path, aerosonde_limits):
+    text = SCENARIOS[0].read_text().replace(
+        "[constraints]", "[constraints]\nmin_turn_radius_m = 0.0\nmax_climb_angle_deg = 5.0\nenvelope_keep_fraction = 0.5", 1)
+    f = tmp_path / "own.toml"
+    f.write_text(text)
+    (s,), _ = load_all([f], RunOptions(quick=True, plan_only=True))
+    c = s.constraints
+    assert c.min_turn_radius_m == 0.0 and c.max_climb_angle_deg == 5.0
+    half = {k: v / 0.8 * 0.5 for k, v in aerosonde_limits.items() if k != "min_turn_radius_m"}
+    half["min_turn_radius_m"] = aerosonde_limits["min_turn_radius_m"] * 0.8 / 0.5
+    expected = limits_in_wind(half, 25.0, s.wind.speed_range_mps[1])
+    assert c.max_descent_angle_deg == pytest.approx(expected["max_descent_angle_deg"])
