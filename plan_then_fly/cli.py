@@ -216,9 +216,9 @@ class _Run:
             return self._report(name)
         config = flight_config(stage.scenario)
         self.bars.update(name, "flights", 0, len(labels))
-        for label, xyz in zip(labels, stage.plan.track):
-            self.submit("fly", name, label, fly_stage, label, xyz, stage.scenario.terrain, config,
-                        self.envelopes[envelope_key(stage.scenario)])
+        for label, xyz, wp in zip(labels, stage.plan.track, stage.waypoints):  # the mission's legs
+            self.submit("fly", name, label, fly_stage, label, wp.xyz_m, stage.scenario.terrain, config,
+                        self.envelopes[envelope_key(stage.scenario)], xyz)
         self.mc[name] = []      # Monte Carlo flights in sampled wind: one job each
         for label, run, cond, xyz in montecarlo.jobs(stage.scenario, dict(zip(labels, stage.plan.track))):
             self.submit("mc", name, label, montecarlo.mc_stage, label, run, cond, xyz, stage.scenario.terrain,

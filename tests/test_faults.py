@@ -1,0 +1,189 @@
+"""Faults: a worker killed mid-job costs only that job's attempt; a job that keeps killing its
+worker fails alone; SIGTERM/SIGHUP/SIGKILL of the parent leave no process behind."""
+
+import multiprocessing
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from plan_then_fly.executor import RetryingPool, WorkerDied
+
+TINY = Path(__file__).parent / "scenarios" / "tiny.toml"
+SPAWN = multiprocessing.get_context("spawn")
+
+
+def square_later(x, delay_s):
+    time.sleep(delay_s)
+    return x * x
+
+
+def die(_):
+    os.kill(os.getpid(), signal.SIGKILL)  # what the OOM killer does
+
+
+def drive(pool, futures, timeout_s=60.0):
+    deadline = time.monotonic() + timeout_s
+    while not all(f.done() for f in futures):
+        assert time.monotonic() < deadline, "jobs did not finish"
+        pool.poll()
+        time.sleep(0.05)
+
+
+def test_a_worker_killed_by_pid_mid_job_costs_only_a_retry():
+    pool = RetryingPool(2, SPAWN)
+    try:
+        futures = [pool.submit(square_later, x, 1.5) for x in range(4)]
+        deadline = time.monotonic() + 60
+        while not pool.started:  # wait for a job to report its worker
+            assert time.monotonic() < deadline
+            pool.poll()
+            time.sleep(0.05)
+        victim_job, victim_pid = next(iter(pool.started.items()))
+        os.kill(victim_pid, signal.SIGKILL)
+        drive(pool, futures)
+        assert [f.result() for f in futures] == [0, 1, 4, 9]
+        assert pool.restarts == 1
+        assert pool.jobs == {}
+    finally:
+        pool.shutdown()
+
+
+def test_a_job_that_always_kills_its_worker_fails_alone_after_one_retry():
+    pool = RetryingPool(2, SPAWN, retries=1)
+    try:
+        futures = [pool.submit(square_later, x, 0.3) for x in range(3)]
+        futures.insert(1, pool.submit(die, None))
+        drive(pool, futures)
+        with pytest.raises(WorkerDied, match="died 2 time"):
+            futures[1].result()
+        assert [futures[i].result() for i in (0, 2, 3)] == [0, 1, 4]
+        assert pool.restarts == 2
+    finally:
+        pool.shutdown()
+
+
+# -- the command ---------------------------------------------------------------------------
+def descendants(pid: int) -> set[int]:
+    """Every live process below ``pid`` (Linux /proc)."""
+    children: dict[int, list[int]] = {}
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                stat = Path(f"/proc/{entry}/stat").read_text()
+            except OSError:
+                continue
+            ppid = int(stat.rsplit(")", 1)[1].split()[1])
+            children.setdefault(ppid, []).append(int(entry))
+    found, todo = set(), [pid]
+    while todo:
+        for child in children.get(todo.pop(), []):
+            found.add(child)
+            todo.append(child)
+    return found
+
+
+def alive(pids) -> set[int]:
+    out = set()
+    for pid in pids:
+        try:
+            state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+        except OSError:
+            continue
+        if state != "Z":
+            out.add(pid)
+    return out
+
+
+def pool_workers(pid: int) -> list[int]:
+    """The pool workers of a running plan-then-fly: spawned children other than the manager
+    (the first one started) and the resource tracker."""
+    spawned = []
+    for child in descendants(pid):
+        try:
+            cmd = Path(f"/proc/{child}/cmdline").read_bytes()
+            start = int(Path(f"/proc/{child}/stat").read_text().rsplit(")", 1)[1].split()[19])
+        except OSError:
+            continue
+        if b"spawn_main" in cmd:
+            spawned.append((start, child))
+    return [c for _, c in sorted(spawned)[1:]]
+
+
+def start_run(tmp_path, names, generations=400, *extra):
+    files = []
+    for name in names:
+        f = tmp_path / f"{name}.toml"
+        text = TINY.read_text().replace('name = "tiny"', f'name = "{name}"')
+        f.write_text(text.replace("generations = 10", f"generations = {generations}"))
+        files.append(str(f))
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "plan_then_fly.cli", *files, "--out", str(out),
+                             "--workers", "2", "--plan-only", *extra],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return proc, out
+
+
+def cpu_s(pid: int) -> float:
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def busy_worker(proc, cpu_s_min=2.5, timeout_s=120.0) -> int:
+    """A pool worker that has used ``cpu_s_min`` of CPU, i.e. is past its imports and planning."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        assert proc.poll() is None and time.monotonic() < deadline, "no busy worker"
+        for pid in pool_workers(proc.pid):
+            try:
+                if cpu_s(pid) >= cpu_s_min:
+                    return pid
+            except OSError:
+                pass
+        time.sleep(0.1)
+
+
+def test_killing_one_worker_of_the_command_by_pid_the_batch_completes(tmp_path):
+    proc, out = start_run(tmp_path, ["one", "two"], 250)
+    os.kill(busy_worker(proc), signal.SIGKILL)
+    stdout, stderr = proc.communicate(timeout=300)
+    assert proc.returncode == 0, stderr
+    assert "worker process died" in stderr
+    summary = pd.read_csv(out / "summary.csv", keep_default_na=False)
+    assert list(summary["status"]) == ["ok", "ok"]
+    assert sorted(p.name for p in out.iterdir()) == ["index.html", "one", "summary.csv", "two"]
+
+
+@pytest.mark.parametrize("sig, code", [(signal.SIGTERM, 143), (signal.SIGHUP, 129),
+                                       (signal.SIGINT, 130)])
+def test_a_signal_to_the_parent_stops_every_child_promptly(tmp_path, sig, code):
+    proc, out = start_run(tmp_path, ["one", "two"])
+    busy_worker(proc, 1.0)
+    children = descendants(proc.pid)
+    t0 = time.monotonic()
+    proc.send_signal(sig)
+    _, stderr = proc.communicate(timeout=30)
+    assert time.monotonic() - t0 < 10
+    assert proc.returncode == code, stderr
+    assert "Traceback" not in stderr and stderr.count("\n") == 1
+    time.sleep(0.5)
+    assert alive(children) == set()
+    assert not (out / "summary.csv").exists()
+    assert not [p for p in out.iterdir() if p.name.startswith(".")]  # no half report left
+
+
+def test_sigkill_of_the_parent_leaves_no_orphan(tmp_path):
+    proc, _ = start_run(tmp_path, ["one", "two"])
+    busy_worker(proc, 1.0)
+    children = descendants(proc.pid)
+    proc.kill()
+    proc.communicate(timeout=30)
+    deadline = time.monotonic() + 10
+    while alive(children) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert alive(children) == set()
