@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from planner import dem_checks as check
 from planner.geodesy import MapCRS, geodetic_to_local, local_to_geodetic, tangent_plane_crs
 from planner.terrain import Terrain, TerrainError
 
@@ -22,9 +23,7 @@ def _grid(z_north_up: np.ndarray, dx_m: float, dy_m: float, name: str, crs=None)
     """Rows given north-to-south (raster order) -> a Terrain with y increasing north."""
     if not (np.isfinite(dx_m) and np.isfinite(dy_m) and dx_m > 0 and dy_m > 0):
         raise TerrainError(f"{name}: grid spacing must be positive, got dx={dx_m}, dy={dy_m}")
-    z = np.asarray(z_north_up, dtype=np.float64)[::-1]
-    if z.ndim != 2:
-        raise TerrainError(f"{name}: heights must be a 2-D array, got {z.ndim}-D")
+    z = check.heights(z_north_up, name)[::-1]
     ny, nx = z.shape
     return Terrain(np.arange(nx) * dx_m, np.arange(ny) * dy_m, z, name, crs)
 
@@ -34,18 +33,15 @@ def load_npz(path: Path, name: str | None = None) -> Terrain:
     ``origin_lat_deg``/``origin_lon_deg`` (geodetic position of the south-west node)."""
     path = Path(path)
     name = name or path.stem
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            missing = [k for k in ("z_m", "dx_m", "dy_m") if k not in data.files]
-            if missing:
-                raise TerrainError(f"{path}: missing array(s) {', '.join(missing)}")
-            z, dx, dy = data["z_m"], float(data["dx_m"]), float(data["dy_m"])
-            lat = float(data["origin_lat_deg"]) if "origin_lat_deg" in data.files else None
-            lon = float(data["origin_lon_deg"]) if "origin_lon_deg" in data.files else None
-    except (OSError, ValueError) as exc:
-        if isinstance(exc, TerrainError):
-            raise
-        raise TerrainError(f"{path}: cannot read as .npz ({exc})") from None
+    check.check_file(path, "an .npz archive", check.ZIP_MAGIC)
+    check.npz_member_bytes(path)
+    with check.reading(path, "an .npz archive"), np.load(path, allow_pickle=False) as data:
+        missing = [k for k in ("z_m", "dx_m", "dy_m") if k not in data.files]
+        if missing:
+            raise TerrainError(f"{path}: missing array(s) {', '.join(missing)}")
+        z = check.heights(data["z_m"], path, "z_m")
+        dx, dy = (check.spacing(data[k], path, k) for k in ("dx_m", "dy_m"))
+        lat, lon = (_angle(data, k, path) for k in ("origin_lat_deg", "origin_lon_deg"))
     if (lat is None) != (lon is None):
         raise TerrainError(f"{path}: give both origin_lat_deg and origin_lon_deg, or neither")
     try:
@@ -59,42 +55,82 @@ def load_npz(path: Path, name: str | None = None) -> Terrain:
 def load_npy(path: Path, spacing_m: float, name: str | None = None) -> Terrain:
     """Bare ``.npy`` height array (rows north to south) with a square spacing in metres."""
     path = Path(path)
-    try:
+    check.check_file(path, "a .npy array", check.NPY_MAGIC)
+    shape, dtype = check.npy_shape(path)
+    if dtype.kind not in "iuf":
+        raise TerrainError(f"{path}: heights must be real numbers, got dtype {dtype}")
+    check.check_nodes(shape, path)
+    with check.reading(path, "a .npy array"):
         z = np.load(path, allow_pickle=False)
-    except (OSError, ValueError) as exc:
-        raise TerrainError(f"{path}: cannot read as .npy ({exc})") from None
-    return _grid(z, spacing_m, spacing_m, name or path.stem)
+    return _grid(check.heights(z, path), spacing_m, spacing_m, name or path.stem)
+
+
+def _angle(data, key: str, path: Path) -> float | None:
+    """An optional finite scalar in degrees from an .npz (None when absent)."""
+    if key not in data.files:
+        return None
+    a = np.asarray(data[key])
+    if a.dtype.kind not in "iuf" or a.size != 1 or not np.isfinite(float(a.reshape(()))):
+        raise TerrainError(f"{path}: {key} must be one finite number (deg)")
+    return float(a.reshape(()))
 
 
 def load_esri_ascii(path: Path, name: str | None = None, crs: str = "") -> Terrain:
     """ESRI ASCII grid (``ncols, nrows, xll*, yll*, cellsize[, NODATA_value]``) in metres;
     ``crs`` (projected, metres) georeferences it: local (0, 0) is the south-west node."""
     path = Path(path)
-    try:
-        lines = path.read_text().splitlines()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise TerrainError(f"{path}: cannot read ({exc})") from None
-    header, body_start = {}, 0
-    for body_start, line in enumerate(lines):
-        parts = line.split()
-        if len(parts) == 2 and parts[0][0].isalpha():
-            header[parts[0].lower()] = parts[1]
-        else:
-            break
-    for key in ("ncols", "nrows", "cellsize"):
-        if key not in header:
-            raise TerrainError(f"{path}: header lacks '{key}'")
-    try:
-        ncols, nrows, cell = int(header["ncols"]), int(header["nrows"]), float(header["cellsize"])
-        z = np.array(" ".join(lines[body_start:]).split(), dtype=np.float64)
-    except ValueError as exc:
-        raise TerrainError(f"{path}: malformed number ({exc})") from None
+    check.check_file(path, "an ESRI ASCII grid")
+    with check.reading(path, "an ESRI ASCII grid"), open(path, "rb") as fh:
+        header = _esri_header(fh, path)
+        ncols, nrows, cell = _esri_int(header, "ncols", path), _esri_int(header, "nrows", path), \
+            check.spacing(_esri_number(header, "cellsize", path), path, "cellsize")
+        check.check_nodes((nrows, ncols), path)  # before the body is parsed
+        try:
+            z = np.fromfile(fh, dtype=np.float64, sep=" ")  # C parser, no Python list of tokens
+        except ValueError:
+            raise TerrainError(f"{path}: the grid holds text that is not a number (after the "
+                               f"{len(header)} header lines)") from None
     if z.size != ncols * nrows:
         raise TerrainError(f"{path}: {z.size} heights, header says {nrows} x {ncols}")
     z = z.reshape(nrows, ncols)
-    if "nodata_value" in header and np.any(z == float(header["nodata_value"])):
+    if "nodata_value" in header and np.any(z == _esri_number(header, "nodata_value", path)):
         raise TerrainError(f"{path}: grid has NODATA cells; fill or crop them first")
     return _grid(z, cell, cell, name or path.stem, _esri_crs(header, cell, crs, path) if crs else None)
+
+
+def _esri_header(fh, path: Path) -> dict:
+    """``key value`` lines up to the first line of numbers (the file is left there)."""
+    header = {}
+    while True:
+        at = fh.tell()
+        line = fh.readline(256)  # a header line is short; a long first line is data or garbage
+        parts = line.decode("ascii").split() if line.isascii() else []
+        if len(parts) == 2 and parts[0][:1].isalpha() and line.endswith(b"\n"):
+            header[parts[0].lower()] = parts[1]
+            continue
+        fh.seek(at)
+        break
+    for key in ("ncols", "nrows", "cellsize"):
+        if key not in header:
+            raise TerrainError(f"{path}: header lacks '{key}'")
+    return header
+
+
+def _esri_number(header: dict, key: str, path: Path) -> float:
+    try:
+        value = float(header[key])
+    except ValueError:
+        raise TerrainError(f"{path}: header {key} {header[key]!r} is not a number") from None
+    if not np.isfinite(value):
+        raise TerrainError(f"{path}: header {key} must be finite, got {header[key]!r}")
+    return value
+
+
+def _esri_int(header: dict, key: str, path: Path) -> int:
+    text = header[key]
+    if not text.isdigit() or int(text) < 1:
+        raise TerrainError(f"{path}: header {key} must be a positive integer, got {text!r}")
+    return int(text)
 
 
 def _esri_crs(header: dict, cell: float, crs: str, path: Path) -> MapCRS:

@@ -109,5 +109,5 @@ def test_file_loader_errors(tmp_path):
     with pytest.raises(TerrainError, match="missing array"):
         dem.load_npz(tmp_path / "m.npz")
     (tmp_path / "junk.npy").write_text("not numpy")
-    with pytest.raises(TerrainError, match="cannot read"):
+    with pytest.raises(TerrainError, match="is not a .npy array"):
         dem.load_npy(tmp_path / "junk.npy", 1.0)
