@@ -16,6 +16,8 @@ import numpy as np
 from planner.objectives import Evaluation, Evaluator
 from planner.plan import PlanResult, plan
 from planner.scenario import Scenario
+from planner.waypoints import scenario_limits as waypoint_limits
+from planner.waypoints import waypoints_for
 
 #: ``progress(scenario_name, stage, done, total)``; stage is "plan", "local search" or "flights".
 Progress = Callable[[str, str, int, int], None]
@@ -56,6 +58,8 @@ class PlanStage:
     plan: PlanResult
     planned: Evaluation
     wall_time_s: float
+    #: :class:`planner.waypoints.Waypoints` of each candidate, in label order: what is flown
+    waypoints: tuple = ()
 
 
 @dataclass(frozen=True, eq=False)
@@ -128,7 +132,9 @@ def plan_stage(scenario: Scenario, progress: Progress | None = None) -> PlanStag
     planned = evaluator.evaluate(result.X) if len(result.X) else _empty_evaluation(evaluator)
     if progress is not None:
         local(budget)
-    return PlanStage(scenario, result, planned, time.perf_counter() - t0)
+    limits = waypoint_limits(scenario)
+    waypoints = tuple(waypoints_for(track, scenario.terrain, limits) for track in result.track)
+    return PlanStage(scenario, result, planned, time.perf_counter() - t0, waypoints)
 
 
 def _empty_evaluation(evaluator: Evaluator) -> Evaluation:
@@ -171,11 +177,14 @@ def with_derived_limits(scenario: Scenario, env) -> Scenario:
     return scenario.with_envelope(limits)
 
 
-def fly_stage(label: str, path_xyz_m: np.ndarray, terrain, config, env=None) -> FlightStage:
-    """Fly one planned path (its dense ``track`` samples, ``(n, 3)``) over ``terrain``; ``env`` from
-    :func:`envelope` (measured here when None)."""
+def fly_stage(label: str, path_xyz_m: np.ndarray, terrain, config, env=None,
+              reference_xyz_m: np.ndarray | None = None) -> FlightStage:
+    """Fly one candidate over ``terrain``: ``path_xyz_m (n, 3)`` is what the autopilot follows (its
+    waypoints), ``reference_xyz_m`` the planned curve the tracking errors are measured against
+    (its dense ``track``; default the path); ``env`` from :func:`envelope` (measured when None)."""
     from flightcheck.flight import fly
 
     t0 = time.perf_counter()
-    result = fly(np.asarray(path_xyz_m, float), terrain, config, env)
+    reference = None if reference_xyz_m is None else np.asarray(reference_xyz_m, float)
+    result = fly(np.asarray(path_xyz_m, float), terrain, config, env, reference_xyz_m=reference)
     return FlightStage(label, result, time.perf_counter() - t0)

@@ -309,7 +309,9 @@ class WindSpec:
 @dataclass(frozen=True)
 class OptimizerSettings:
     """NSGA-II (paper 5.1, 6.1), clustering (5.2) and local search (5.3) settings.
-    ``p_mutation`` None means 1 / n_var (the paper's choice)."""
+    ``p_mutation`` None means 1 / n_var (the paper's choice).  ``feasible_seeds``: lifted straight
+    lines in the initial population; ``lattice_seeds``: routes of a lattice search
+    (:mod:`planner.lattice`) too."""
 
     pop_size: int = 100
     generations: int = 150
@@ -319,6 +321,7 @@ class OptimizerSettings:
     p_mutation: float | None = None
     seed: int = 1
     feasible_seeds: bool = True
+    lattice_seeds: bool = True
     n_clusters: int = 10
     local_search_h: int = 200
 
@@ -349,3 +352,22 @@ class SelectionSpec:
             w = self.weights
             _require(len(w) == 2 and min(w) >= 0 and sum(w) > 0, "selection.weights",
                      "must be [w_length, w_risk], both >= 0, not both 0")
+
+
+@dataclass(frozen=True)
+class ExportSpec:
+    """Mission files (:mod:`plan_then_fly.export`): each candidate becomes the fewest waypoints
+    whose straight legs stay within ``waypoint_tolerance_m`` of its curve (None: the tracking
+    allowance, or 1 m when that is 0; :mod:`planner.waypoints`)."""
+
+    waypoint_tolerance_m: float | None = None
+
+    def __post_init__(self):
+        t = self.waypoint_tolerance_m
+        _require(t is None or (math.isfinite(t) and 0 < t <= 1000), "export.waypoint_tolerance_m",
+                 "must be in (0, 1000] m")
+
+    def tolerance_m(self, tracking_allowance_m: float) -> float:
+        if self.waypoint_tolerance_m is not None:
+            return self.waypoint_tolerance_m
+        return tracking_allowance_m if tracking_allowance_m > 0 else 1.0

@@ -15,7 +15,7 @@ from pathlib import Path
 
 from planner.config import (
     AircraftSpec, ConstraintSpec, OptimizerSettings, PathSpec, ScenarioError, SelectionSpec, TerrainSpec,
-    WindSpec,
+    WindSpec, ExportSpec,
 )
 from planner.lla import resolve_lla
 from planner.terrain import Terrain, TerrainError
@@ -23,7 +23,7 @@ from planner.terrain import Terrain, TerrainError
 __all__ = [
     "Scenario", "ScenarioError", "load_scenario", "scenario_from_dict",
     "AircraftSpec", "ConstraintSpec", "OptimizerSettings", "PathSpec", "TerrainSpec", "WindSpec",
-    "SelectionSpec",
+    "SelectionSpec", "ExportSpec",
 ]
 
 
@@ -42,6 +42,7 @@ class Scenario:
     source: Path | None = None
     wind: WindSpec = WindSpec()
     selection: SelectionSpec = SelectionSpec()
+    export: ExportSpec = ExportSpec()
 
     # Short names used across the pipeline.
     n_clusters = property(lambda self: self.optimizer.n_clusters)
@@ -76,7 +77,7 @@ class Scenario:
 _TABLES = {
     "terrain": TerrainSpec, "path": PathSpec, "constraints": ConstraintSpec,
     "aircraft": AircraftSpec, "optimizer": OptimizerSettings, "wind": WindSpec,
-    "selection": SelectionSpec,
+    "selection": SelectionSpec, "export": ExportSpec,
 }
 
 

@@ -35,7 +35,8 @@ FLOWN_METRICS = CANDIDATE_COLUMNS[CANDIDATE_COLUMNS.index("reached_goal"):]
 EXTRA_CANDIDATE_COLUMNS = ("planned_min_turn_radius_m", "planned_max_climb_angle_deg",
                            "planned_max_descent_angle_deg", "planned_min_clearance_enroute_m",
                            "planned_min_clearance_along_m", "flown_min_clearance_enroute_m",
-                           "flown_min_clearance_along_m", "recommended")
+                           "flown_min_clearance_along_m", "recommended", "n_waypoints",
+                           "waypoint_tolerance_m", "waypoint_problems")
 #: en-route clearance leaves out the departure and arrival: track points within this horizontal
 #: distance of the start or the goal (the flight check's default goal capture radius)
 ENROUTE_EXCLUSION_M = 30.0
@@ -96,6 +97,10 @@ def candidates_table(outcome: ScenarioOutcome) -> pd.DataFrame:
             enroute_clearance(p.track[i], outcome.scenario.terrain)
         for name in ("flown_min_clearance_enroute_m", "flown_min_clearance_along_m"):
             row[name] = getattr(flight, name, None)  # FlightResult fields of the flight check
+        if outcome.plan_stage.waypoints:  # the mission's legs (planner.waypoints), what is flown
+            wp = outcome.plan_stage.waypoints[i]
+            row.update(n_waypoints=wp.n_waypoints, waypoint_tolerance_m=wp.tolerance_m,
+                       waypoint_problems="; ".join(wp.problems))
         rows.append(row)
     df = pd.DataFrame(rows, columns=list(CANDIDATE_COLUMNS + EXTRA_CANDIDATE_COLUMNS))
     df["recommended"] = recommended_mask(outcome)

@@ -1,0 +1,171 @@
+"""Waypoints: the straight legs an autopilot flies instead of the B-spline.
+
+A candidate's dense track (``PlanResult.track``, ~10 m apart) is reduced to the fewest of its
+own points whose polyline stays within ``tolerance_m`` (3-D distance of every track point to
+its leg) of the curve: for each point the farthest point a valid leg can reach is found
+(doubling, then bisection), and the fewest legs over those reaches are chosen (a minimum-jump
+search; a shorter leg it picks is checked again); legs of equal length along the track replace
+them when those are within tolerance too.  The polyline is then re-checked exactly:
+clearance above the bilinear terrain along every leg (the planner's kernel), the highest
+waypoint against the ceiling, each leg's climb or descent angle, and the largest turn radius
+whose arcs, tangent to both legs at every waypoint, fit on the legs (an autopilot turning with a
+smaller radius than that cuts no corner short of the next leg).  Chords of a circle of radius R
+within tolerance t leave arcs of about R - t, so the turn check asks for
+``min_turn_radius_m - tolerance`` (the curve itself met ``min_turn_radius_m``).  When the polyline
+breaks a limit the tolerance is halved, at most ``MAX_HALVINGS`` times; what remains is reported.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from planner import kernels
+from planner.terrain import Terrain
+
+MAX_HALVINGS = 3
+
+
+@dataclass(frozen=True)
+class WaypointLimits:
+    """What the polyline is re-checked against (0 turns a limit off); all in m or deg."""
+
+    tolerance_m: float
+    clearance_margin_m: float
+    ceiling_m: float
+    min_turn_radius_m: float = 0.0
+    max_climb_angle_deg: float = 0.0
+    max_descent_angle_deg: float = 0.0
+
+    def __post_init__(self):
+        if not (math.isfinite(self.tolerance_m) and self.tolerance_m > 0):
+            raise ValueError(f"waypoint tolerance must be > 0 m, got {self.tolerance_m}")
+
+
+@dataclass(frozen=True, eq=False)
+class Waypoints:
+    """One candidate's waypoints ``xyz_m (k, 3)``, their ``indices`` into the dense track, the
+    tolerance used and the exact re-check of the polyline; ``problems`` names each broken limit."""
+
+    xyz_m: np.ndarray
+    indices: np.ndarray
+    tolerance_m: float
+    max_deviation_m: float
+    min_clearance_m: float
+    max_altitude_m: float
+    fillet_radius_m: float
+    max_climb_deg: float
+    max_descent_deg: float
+    problems: tuple[str, ...]
+
+    n_waypoints = property(lambda self: int(len(self.xyz_m)))
+    ok = property(lambda self: not self.problems)
+
+
+def deviations_m(track: np.ndarray, i: int, j: int) -> np.ndarray:
+    """3-D distances of ``track[i+1:j]`` to the segment ``track[i] -> track[j]``."""
+    a, b, p = track[i], track[j], track[i + 1:j]
+    ab = b - a
+    t = np.clip((p - a) @ ab / max(float(ab @ ab), 1e-300), 0.0, 1.0)
+    return np.linalg.norm(p - (a + t[:, None] * ab), axis=1)
+
+
+def _leg_ok(track, i, j, tol) -> bool:
+    return j - i < 2 or float(deviations_m(track, i, j).max()) <= tol
+
+
+def _reach(track: np.ndarray, i: int, tol: float) -> int:
+    """The farthest j with a valid leg i -> j (doubling, then bisection between valid and not)."""
+    n, good, step = len(track), i + 1, 1
+    while good + step < n and _leg_ok(track, i, good + step, tol):
+        good += step
+        step *= 2
+    bad = min(good + step, n)
+    while bad - good > 1:
+        mid = (good + bad) // 2
+        good, bad = (mid, bad) if _leg_ok(track, i, mid, tol) else (good, mid)
+    return good
+
+
+def simplify(track_xyz_m, tolerance_m: float) -> np.ndarray:
+    """Indices of the fewest track points (ends included) whose legs stay within tolerance."""
+    track = np.asarray(track_xyz_m, float)
+    n = len(track)
+    reach = np.array([_reach(track, i, tolerance_m) for i in range(n - 1)] + [n - 1])
+    path, i = [0], 0
+    while i < n - 1:
+        if reach[i] == n - 1:
+            i = n - 1
+        else:  # the next waypoint from which the farthest can be reached
+            k = i + 1 + int(np.argmax(reach[i + 1:reach[i] + 1]))
+            i = k if _leg_ok(track, i, k, tolerance_m) else reach[i]
+        path.append(i)
+    balanced = _balanced(track, len(path) - 1, tolerance_m)
+    return np.array(path) if balanced is None else balanced
+
+
+def _balanced(track: np.ndarray, n_legs: int, tol: float):
+    """The same number of legs, equally long along the track, if they all stay within tolerance
+    (the greedy legs leave a short last one, whose turns then need a tighter radius)."""
+    s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(track, axis=0), axis=1))]
+    idx = np.unique(np.searchsorted(s, np.linspace(0.0, s[-1], n_legs + 1)).clip(0, len(track) - 1))
+    if len(idx) != n_legs + 1 or not all(_leg_ok(track, i, j, tol) for i, j in zip(idx[:-1], idx[1:])):
+        return None
+    return idx
+
+
+def fillet_radius_m(xyz: np.ndarray) -> float:
+    """Largest turn radius R whose arcs fit: every leg >= R (tan(a_in / 2) + tan(a_out / 2))."""
+    legs = np.diff(xyz[:, :2], axis=0)
+    length = np.hypot(legs[:, 0], legs[:, 1])
+    heading = np.arctan2(legs[:, 0], legs[:, 1])
+    turn = np.abs((np.diff(heading) + np.pi) % (2 * np.pi) - np.pi)
+    half = np.tan(np.minimum(turn, np.pi - 1e-9) / 2.0)
+    need = np.r_[0.0, half] + np.r_[half, 0.0]
+    with np.errstate(divide="ignore"):
+        return float(np.min(np.where(need > 0, length / need, np.inf)))
+
+
+def _recheck(track, idx, terrain: Terrain, lim: WaypointLimits, tol: float) -> Waypoints:
+    xyz = track[idx]
+    dev = max([0.0] + [float(deviations_m(track, i, j).max()) for i, j in zip(idx[:-1], idx[1:]) if j - i > 1])
+    clearance = float(kernels.min_clearance(np.ascontiguousarray(xyz[None]), terrain.x_m, terrain.y_m,
+                                            terrain.z_m)[0])
+    d = np.diff(xyz, axis=0)
+    gamma = np.degrees(np.arctan2(d[:, 2], np.hypot(d[:, 0], d[:, 1])))
+    radius = fillet_radius_m(xyz)
+    checks = [
+        (clearance < lim.clearance_margin_m, f"clearance {clearance:.2f} m < margin {lim.clearance_margin_m:g} m"),
+        (xyz[:, 2].max() > lim.ceiling_m, f"altitude {xyz[:, 2].max():.2f} m > ceiling {lim.ceiling_m:g} m"),
+        (lim.min_turn_radius_m > 0 and radius < lim.min_turn_radius_m - tol,
+         f"turn radius {radius:.1f} m < {lim.min_turn_radius_m:g} m - tolerance {tol:g} m"),
+        (lim.max_climb_angle_deg > 0 and gamma.max() > lim.max_climb_angle_deg,
+         f"climb {gamma.max():.2f} deg > {lim.max_climb_angle_deg:g} deg"),
+        (lim.max_descent_angle_deg > 0 and -gamma.min() > lim.max_descent_angle_deg,
+         f"descent {-gamma.min():.2f} deg > {lim.max_descent_angle_deg:g} deg"),
+    ]
+    return Waypoints(xyz, idx, tol, dev, clearance, float(xyz[:, 2].max()), radius, float(max(0.0, gamma.max())),
+                     float(max(0.0, -gamma.min())), tuple(msg for bad, msg in checks if bad))
+
+
+def waypoints_for(track_xyz_m, terrain: Terrain, limits: WaypointLimits) -> Waypoints:
+    """The waypoints of one dense track, re-checked; the tolerance halved while a limit breaks."""
+    track = np.asarray(track_xyz_m, float)
+    tol = limits.tolerance_m
+    for _ in range(MAX_HALVINGS + 1):
+        result = _recheck(track, simplify(track, tol), terrain, limits, tol)
+        if result.ok:
+            break
+        tol /= 2.0
+    return result
+
+
+def scenario_limits(scenario) -> WaypointLimits:
+    """The scenario's limits and ``[export] waypoint_tolerance_m`` (envelope limits left to the
+    workflow, None, are not checked)."""
+    c = scenario.constraints
+    return WaypointLimits(scenario.export.tolerance_m(c.tracking_allowance_m), c.clearance_margin_m,
+                          c.ceiling_m, c.min_turn_radius_m or 0.0, c.max_climb_angle_deg or 0.0,
+                          c.max_descent_angle_deg or 0.0)

@@ -1,0 +1,75 @@
+"""Waypoints (planner.waypoints): fewest points within tolerance, and the exact re-check."""
+
+import math
+
+import numpy as np
+import pytest
+
+from planner.terrain import flat_terrain, terrain_from_grid
+from planner.waypoints import WaypointLimits, deviations_m, fillet_radius_m, simplify, waypoints_for
+
+
+def _arc(radius_m, angle_rad, n, z_m=100.0):
+    th = np.linspace(0.0, angle_rad, n)
+    return np.c_[radius_m * np.sin(th), radius_m * (1 - np.cos(th)), np.full(n, z_m)]
+
+
+def test_straight_line_is_two_waypoints():
+    track = np.c_[np.linspace(0, 3000, 301), np.linspace(0, 1000, 301), np.linspace(200, 260, 301)]
+    assert simplify(track, 0.01).tolist() == [0, 300]
+
+
+def test_arc_needs_about_the_chord_count_of_its_sagitta():
+    # A chord of a circle of radius R with sagitta t spans 2 acos(1 - t / R) of arc: a half circle
+    # of R = 200 m within t = 2 m needs at least ceil(pi / 0.2834) = 12 legs (13 waypoints).
+    track = _arc(200.0, math.pi, 629)  # ~1 m apart
+    idx = simplify(track, 2.0)
+    assert len(idx) - 1 in (12, 13)
+    assert idx[0] == 0 and idx[-1] == len(track) - 1
+    worst = max(deviations_m(track, i, j).max() for i, j in zip(idx[:-1], idx[1:]))
+    assert worst <= 2.0
+
+
+def test_fillet_radius_of_a_square_corner_and_of_straight_legs():
+    # One 90 deg turn between legs of 300 m and 100 m: the arc needs R tan(45 deg) = R of the
+    # shorter leg, so R = 100 m; no turn at all: unlimited.
+    corner = np.array([[0.0, 0.0, 0.0], [0.0, 300.0, 0.0], [100.0, 300.0, 0.0]])
+    assert fillet_radius_m(corner) == pytest.approx(100.0)
+    assert fillet_radius_m(np.array([[0.0, 0, 0], [0, 100, 0], [0, 300, 0]])) == math.inf
+
+
+def test_recheck_reports_clearance_ceiling_climb_and_turn():
+    # A ridge 50 m high between two waypoints 30 m above the ground: the legs cut it.
+    x = np.linspace(0.0, 1000.0, 101)
+    ridge = terrain_from_grid(x, x, np.tile(np.where(np.abs(x - 500) < 20, 50.0, 0.0), (101, 1)))
+    track = np.c_[np.linspace(100, 900, 81), np.full(81, 500.0), np.full(81, 30.0)]
+    wp = waypoints_for(track, ridge, WaypointLimits(1.0, 10.0, 500.0))
+    assert wp.n_waypoints == 2 and wp.min_clearance_m == pytest.approx(-20.0)
+    assert wp.problems == ("clearance -20.00 m < margin 10 m",)
+    steep = np.c_[np.zeros(11), np.linspace(0, 100, 11), np.linspace(0, 20, 11)]  # 11.3 deg
+    wp = waypoints_for(steep + [0, 0, 100], flat_terrain(0.0), WaypointLimits(1.0, 10.0, 110.0, 0, 10, 0))
+    assert set(wp.problems) == {"altitude 120.00 m > ceiling 110 m", "climb 11.31 deg > 10 deg"}
+
+
+def test_tolerance_is_halved_until_the_clearance_holds():
+    # A track 12 m above a sine-shaped hill (margin 10 m): chords of the crest sag below the
+    # curve by up to the tolerance, so 5 m and 2.5 m break the margin; 1.25 m keeps it.
+    x = np.linspace(0.0, 1000.0, 101)
+    hill = 100.0 * np.sin(np.pi * x / 1000.0)
+    terrain = terrain_from_grid(x, np.linspace(-500, 500, 11), np.tile(hill, (11, 1)))
+    xs = np.linspace(0.0, 1000.0, 1001)
+    track = np.c_[xs, np.zeros_like(xs), 12.0 + 100.0 * np.sin(np.pi * xs / 1000.0)]
+    first = waypoints_for(track, terrain, WaypointLimits(5.0, 10.0, 500.0, 0, 0, 0))
+    assert first.ok and first.tolerance_m == 1.25
+    assert first.min_clearance_m >= 10.0 and first.max_deviation_m <= 1.25
+    assert first.n_waypoints > len(simplify(track, 5.0))
+
+
+def test_turn_check_allows_the_chords_of_a_circle_at_the_limit():
+    # Chords of an arc of R = 150 m within t leave fillets of about R - t: an arc that meets a
+    # 150 m limit keeps its waypoints (the check asks for 150 m - t).
+    track = _arc(150.0, math.pi / 2, 300)
+    wp = waypoints_for(track, flat_terrain(0.0), WaypointLimits(5.0, 10.0, 500.0, min_turn_radius_m=150.0))
+    assert wp.ok and wp.tolerance_m == 5.0
+    assert 150.0 - 5.0 <= wp.fillet_radius_m < 150.0
+    assert wp.max_deviation_m <= 5.0
