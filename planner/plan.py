@@ -35,6 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planner.lattice import lattice_seeds, no_route_reason
 from planner.objectives import Evaluator
 from planner.optimize import ArrayProblem, NSGA2Settings, OptimizationResult, ProgressCallback, run_nsga2
 from planner.scenario import Scenario
@@ -61,7 +62,12 @@ class PlanResult:
     be flown), ``F (m, 2)``, ``G (m, n_con)``.
     Wall times: per step, and the total including building the evaluator.
     ``success`` is False when no feasible path was found; ``message`` then names the constraints
-    that no evaluated path ever satisfied.
+    that no evaluated path ever satisfied (``never_satisfied``), else the pairs of constraints that
+    no path satisfied together (``never_together``), and says whether the lattice search found a
+    route.  ``least_violating_X (n_var,)``/``_G (n_con,)``: the evaluated path with the smallest
+    sum of positive constraint values (feasible when ``success``).
+    Initial seeds: ``seeds_X (k, n_var)`` with ``seed_kinds`` ("lattice" or "lifted") per row;
+    ``lattice_found``: the lattice search found a route (None: not run).
     """
 
     scenario_name: str
@@ -80,6 +86,12 @@ class PlanResult:
     F: np.ndarray
     G: np.ndarray
     never_satisfied: tuple[str, ...]
+    never_together: tuple[tuple[str, str], ...]
+    least_violating_X: np.ndarray
+    least_violating_G: np.ndarray
+    seeds_X: np.ndarray
+    seed_kinds: tuple[str, ...]
+    lattice_found: bool | None
     n_evaluations_nsga2: int
     n_evaluations_local_search: int
     wall_time_nsga2_s: float
@@ -93,15 +105,28 @@ class PlanResult:
 
 
 class _Recorder:
-    """Wraps the evaluator: counts rows and remembers which constraints were ever satisfied."""
+    """Wraps the evaluator: remembers which constraints, and which pairs of them, some evaluated
+    path satisfied, and the least-violating path (smallest sum of positive ``G``)."""
 
     def __init__(self, evaluator: Evaluator) -> None:
         self.evaluator = evaluator
-        self.ever_satisfied = np.zeros(evaluator.n_con, dtype=bool)
+        n = evaluator.n_con
+        self.together = np.zeros((n, n), dtype=bool)  # diagonal: ever satisfied
+        self.best_violation = np.inf
+        self.best_X, self.best_G = np.zeros(evaluator.n_var), np.full(n, np.inf)
+
+    @property
+    def ever_satisfied(self) -> np.ndarray:
+        return np.diag(self.together).copy()
 
     def __call__(self, X: np.ndarray):
         F, G = self.evaluator(X)
-        self.ever_satisfied |= np.any(G <= 0.0, axis=0)
+        ok = (G <= 0.0).astype(np.int64)
+        self.together |= (ok.T @ ok) > 0
+        violation = np.maximum(G, 0.0).sum(axis=1)
+        k = int(np.argmin(violation))
+        if violation[k] < self.best_violation:
+            self.best_violation, self.best_X, self.best_G = violation[k], np.array(X[k]), np.array(G[k])
         return F, G
 
 
@@ -138,6 +163,43 @@ def feasible_seed_vectors(scenario: Scenario, evaluator: Evaluator) -> np.ndarra
     return np.array([enc.straight_line_seed(lift) for lift in np.linspace(0.0, top, N_SEED_LIFTS)])
 
 
+def initial_seeds(scenario: Scenario, evaluator: Evaluator):
+    """``(X (k, n_var), kinds, lattice_found)``: the lattice seeds first (the scarcer kind, kept
+    when the population is small), then the lifted straight lines."""
+    o, parts, kinds, found = scenario.optimizer, [], [], None
+    if o.lattice_seeds:
+        lat = lattice_seeds(scenario, evaluator.encoding)
+        parts.append(lat.X), kinds.extend(["lattice"] * len(lat.X))
+        found = lat.found
+    if o.feasible_seeds:
+        lifted = feasible_seed_vectors(scenario, evaluator)
+        parts.append(lifted), kinds.extend(["lifted"] * len(lifted))
+    X = np.vstack(parts) if parts else np.zeros((0, evaluator.n_var))
+    return X, tuple(kinds), found
+
+
+def _never_together(names, together: np.ndarray) -> tuple[tuple[str, str], ...]:
+    n = len(names)
+    return tuple((names[i], names[j]) for i in range(n) for j in range(i + 1, n)
+                 if together[i, i] and together[j, j] and not together[i, j])
+
+
+def _diagnosis(scenario: Scenario, n_evaluations: int, never, pairs, lattice_found) -> str:
+    """The message of a plan without a feasible path: what conflicts, and the lattice's word."""
+    if never:
+        detail = f"never satisfied: {', '.join(never)}"
+    elif pairs:
+        detail = "never satisfied together: " + ", ".join(f"{a} + {b}" for a, b in pairs)
+    else:
+        detail = "every pair of constraints was met by some path, but never all together"
+    if lattice_found is False:
+        detail += ("; the lattice search found no route either, strong evidence that the scenario "
+                   f"has no feasible path (lattice: {no_route_reason(scenario)})")
+    elif lattice_found:
+        detail += "; the lattice search found a route, so a feasible path may exist"
+    return f"no feasible path in {n_evaluations} evaluations ({detail})"
+
+
 def plan(scenario: Scenario, *, callback: ProgressCallback | None = None,
          evaluator: Evaluator | None = None) -> PlanResult:
     """Run the hybrid planner on ``scenario``; never raises for an infeasible scenario.
@@ -151,8 +213,9 @@ def plan(scenario: Scenario, *, callback: ProgressCallback | None = None,
     enc, rec = ev.encoding, _Recorder(ev)
     rng_ga, rng_ls = (np.random.default_rng(s) for s in np.random.SeedSequence(scenario.seed).spawn(2))
     problem = ArrayProblem(rec, enc.xl, enc.xu, 2, ev.n_con)
-    seeds = feasible_seed_vectors(scenario, ev) if scenario.optimizer.feasible_seeds else None
-    ga = run_nsga2(problem, nsga2_settings(scenario), rng_ga, seeds=seeds, callback=callback)
+    seeds, kinds, found = initial_seeds(scenario, ev)
+    ga = run_nsga2(problem, nsga2_settings(scenario), rng_ga, seeds=seeds if len(seeds) else None,
+                   callback=callback)
 
     t1 = time.perf_counter()
     clustered = ga.front[cluster_front(ga.F[ga.front], scenario.n_clusters)]
@@ -170,22 +233,19 @@ def plan(scenario: Scenario, *, callback: ProgressCallback | None = None,
 
     X = ls.X_end[ls.front]
     never = tuple(n for n, ok in zip(ev.constraint_names, rec.ever_satisfied) if not ok)
+    pairs = _never_together(ev.constraint_names, rec.together)
     success = len(ga.front) > 0
-    if success:
-        message = (f"{len(X)} candidate paths from {len(ga.front)} feasible non-dominated NSGA-II "
-                   f"solutions, {len(clustered)} clustered")
-    else:
-        worst = ev.constraint_names[int(np.argmax(np.mean(ga.G > 0.0, axis=0)))]
-        detail = f"never satisfied: {', '.join(never)}" if never else (
-            f"each constraint was met by some path but never all together; most often violated "
-            f"in the final population: {worst}")
-        message = f"no feasible path in {ga.n_evaluations} evaluations ({detail})"
+    message = (f"{len(X)} candidate paths from {len(ga.front)} feasible non-dominated NSGA-II "
+               f"solutions, {len(clustered)} clustered" if success
+               else _diagnosis(scenario, ga.n_evaluations, never, pairs, found))
     return PlanResult(
         scenario_name=scenario.name, seed=scenario.seed, success=success, message=message,
         constraint_names=tuple(ev.constraint_names), nsga2=ga, clustered=clustered, local=ls,
         labels=candidate_labels(len(X)), X=X, control_points=_rows(enc.control_points, X, enc.n_ctrl),
         samples=_rows(enc.sample, X, enc.n_line), track=_track(enc, X, ls.F_end[ls.front]),
-        F=ls.F_end[ls.front], G=ls.G_end[ls.front], never_satisfied=never,
+        F=ls.F_end[ls.front], G=ls.G_end[ls.front], never_satisfied=never, never_together=pairs,
+        least_violating_X=rec.best_X, least_violating_G=rec.best_G, seeds_X=seeds, seed_kinds=kinds,
+        lattice_found=found,
         n_evaluations_nsga2=ga.n_evaluations, n_evaluations_local_search=ls.n_evaluations,
         wall_time_nsga2_s=t1 - t0, wall_time_clustering_s=t2 - t1, wall_time_local_search_s=t3 - t2,
         wall_time_total_s=t3 - t_setup,

@@ -75,14 +75,14 @@ def test_deterministic_same_seed_identical_different_seed_different(result, smal
     assert not np.array_equal(other.nsga2.F, result.nsga2.F)
 
 
-def test_hybrid_front_beats_the_nsga2_solutions_it_started_from(result):
-    # Hypervolume, objectives normalised by the ideal/nadir of all points involved, ref (1.1, 1.1).
-    # Cardinality-matched: the <= 10 candidates against the <= 10 clustered NSGA-II solutions they
-    # started from. (Against the whole NSGA-II front -- here 40 points, 100 in a full run -- ten
-    # points lose on hypervolume whatever their quality: measured 1.044 vs 1.059 here, 1.039 vs 1.057
-    # for the full paper-p1 run.) The non-dominated union must not lose either.
+def test_hybrid_front_adds_to_the_nsga2_front(result):
+    # Hypervolume, objectives normalised by the ideal/nadir of all points involved, ref (1.1, 1.1):
+    # the non-dominated union of the NSGA-II front and the candidates must not lose against the
+    # front.  (The candidates alone against the clustered starts is no invariant: each search
+    # follows its own weighted sum, and an extreme start that moves along it can shrink the
+    # box; with the radius risk model, measured 1.120 vs 1.125 for seed 1 and 1.130 vs 1.124,
+    # 1.125 vs 1.119 for seeds 2 and 3 at this budget.)
     ga = result.nsga2.F[result.nsga2.front]
-    starts = result.local.F_start
     union = np.vstack([ga, result.F])
     lo, hi = union.min(0), union.max(0)
     hv = HV(ref_point=np.array([1.1, 1.1]))
@@ -90,8 +90,10 @@ def test_hybrid_front_beats_the_nsga2_solutions_it_started_from(result):
     def norm(F):
         return (F - lo) / (hi - lo)
 
-    assert hv(norm(result.F)) > hv(norm(starts))
-    assert hv(norm(union)) >= hv(norm(ga))
+    assert hv(norm(union[non_dominated(union)])) >= hv(norm(ga))
+    # every search ends at least as good on its own weighted sum, and some improve
+    assert np.all(result.local.composite_end <= result.local.composite_start)
+    assert np.any(result.local.composite_end < result.local.composite_start)
 
 
 def test_local_search_keeps_feasibility_and_never_worsens(result):

@@ -1,0 +1,314 @@
+"""Seeds from a graph search: shortest routes over a coarse 3-D lattice of the flyable area.
+
+The lifted straight lines of :mod:`planner.plan` cannot reach routes that must climb hard first and
+then glide down within the descent limit; a random B-spline rarely meets clearance, the ceiling
+and the envelope together.  Here a route is searched on a lattice whose every edge already meets
+them, and the B-spline's free control points are then fitted to it by least squares.
+
+Lattice: horizontal nodes on a square grid of spacing ``s = L / n_along`` in a frame whose first
+axis runs from the start to the goal (L apart), so both are nodes; the nodes inside the flyable
+area are kept.  Altitudes: levels from the lowest end point to the planned ceiling, plus the
+start's and the goal's, spaced so that one straight step can climb or descend one level
+(``n_levels`` to ``MAX_LEVELS`` of them).  A state is (node, level, heading of the last move), one of 8
+headings 45 deg apart; a move goes one step in its heading, turning by at most 45 deg from the
+last, to any level that keeps the flight-path angle within ``angle_fraction`` of the limits.  An
+edge is kept only if its straight 3-D segment keeps clearance + buffer above the bilinear
+terrain (exact, :func:`planner.kernels.min_clearance`; the buffer absorbs the fit's deviation,
+and edges leaving the start or reaching the goal need only the clearance).  A 45 deg turn between two steps of length >= s fits an
+arc of radius s / (2 tan 22.5 deg) = 1.21 s, so turns are allowed only when that is at least the
+minimum turn radius.  Cost: 3-D length, times ``1 + risk_weight * (ref / clearance)^2`` with
+the edge's least clearance and ref = clearance + buffer (a risk term that prefers height).  Dijkstra on the whole
+state graph (:func:`scipy.sparse.csgraph.dijkstra`).
+
+When no route exists on the lattice, that is evidence (not proof: the lattice is coarse and its
+edges conservative) that the scenario has no feasible path.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from planner import kernels
+
+_DIRS = np.array([(1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)])
+MAX_LEVELS = 48
+_TURN_RADIUS_PER_STEP = 1.0 / (2.0 * math.tan(math.radians(22.5)))  # 1.207
+
+
+@dataclass(frozen=True)
+class LatticeSettings:
+    """Resolution and safety factors of the lattice search (see the module doc)."""
+
+    n_along: int = 24
+    n_levels: int = 12  # at least; more where the angle limits need them
+    angle_fraction: float = 0.8
+    buffer_m: float = 40.0  # the largest buffer a route will ask for (exact clearance up to it)
+    risk_weight: float = 0.0
+
+    def __post_init__(self):
+        if self.n_along < 2 or self.n_levels < 2:
+            raise ValueError("n_along and n_levels must be >= 2")
+        if not 0 < self.angle_fraction <= 1 or self.buffer_m < 0 or self.risk_weight < 0:
+            raise ValueError("angle_fraction must be in (0, 1], buffer_m and risk_weight >= 0")
+
+
+@dataclass(frozen=True)
+class LatticeLimits:
+    """What every lattice edge must meet: clearance (m above terrain), planned ceiling (m),
+    climb and descent angles (rad, 0 = off), minimum turn radius (m, 0 = off), flyable box."""
+
+    clearance_m: float
+    ceiling_m: float
+    climb_rad: float
+    descent_rad: float
+    turn_radius_m: float
+    box_m: tuple[float, float, float, float]
+
+
+def _nodes(start, goal, box, n_along):
+    """Horizontal lattice nodes (index pairs and xy) inside the box, in the start->goal frame."""
+    d = np.subtract(goal[:2], start[:2])
+    L = float(np.hypot(*d))
+    eu = d / L
+    ev = np.array([-eu[1], eu[0]])
+    s = L / n_along
+    corners = np.array([[box[0], box[2]], [box[0], box[3]], [box[1], box[2]], [box[1], box[3]]]) - start[:2]
+    u, v = corners @ eu / s, corners @ ev / s
+    ii, jj = np.meshgrid(np.arange(math.floor(u.min()), math.ceil(u.max()) + 1),
+                         np.arange(math.floor(v.min()), math.ceil(v.max()) + 1), indexing="ij")
+    ij = np.column_stack([ii.ravel(), jj.ravel()])
+    xy = start[:2] + s * (ij[:, :1] * eu + ij[:, 1:] * ev)
+    inside = (xy[:, 0] >= box[0]) & (xy[:, 0] <= box[1]) & (xy[:, 1] >= box[2]) & (xy[:, 1] <= box[3])
+    inside |= np.all(ij == 0, axis=1) | np.all(ij == (n_along, 0), axis=1)
+    return ij[inside], xy[inside], s
+
+
+def _level_count(limits: LatticeLimits, settings: LatticeSettings, step_m: float, start, goal) -> int:
+    """Enough levels that one straight step can climb or descend a level within the limits
+    (else a shallow descent limit would forbid any descent), at least ``settings.n_levels``."""
+    angles = [a for a in (limits.climb_rad, limits.descent_rad) if a > 0]
+    if not angles:
+        return settings.n_levels
+    spacing = step_m * math.tan(settings.angle_fraction * min(angles))
+    span = limits.ceiling_m - min(start[2], goal[2])
+    return int(np.clip(math.ceil(span / spacing) + 1, settings.n_levels, MAX_LEVELS))
+
+
+def _segment_clearance(terrain, xy, z, a, b, e, ka, kb, need_lo, need_hi):
+    """Least clearance of the straight segments (xy[a[e]], z[ka]) -> (xy[b[e]], z[kb]) over the
+    horizontal edges ``a -> b``, exact where it
+    decides between ``need_lo`` and ``need_hi``: a segment whose lower end clears the highest
+    terrain along it by ``need_hi`` gets that lower bound, one whose end is below ``need_lo``
+    gets the end's clearance; only the rest are cut at the grid lines (the costly part)."""
+    flat = np.zeros((len(a), 2, 3))
+    flat[:, 0, :2], flat[:, 1, :2] = xy[a], xy[b]
+    top = -kernels.min_clearance(flat, terrain.x_m, terrain.y_m, terrain.z_m)[e]
+    ground = terrain.height_m(xy[:, 0], xy[:, 1])
+    a, b = a[e], b[e]
+    za, zb = z[ka], z[kb]
+    clear = np.minimum(za, zb) - top
+    ends = np.minimum(za - ground[a], zb - ground[b])
+    clear = np.where(ends < need_lo, ends, clear)
+    open_ = (clear < need_hi) & (ends >= need_lo)
+    seg = np.empty((int(open_.sum()), 2, 3))
+    seg[:, 0, :2], seg[:, 1, :2] = xy[a[open_]], xy[b[open_]]
+    seg[:, 0, 2], seg[:, 1, 2] = za[open_], zb[open_]
+    clear[open_] = kernels.min_clearance(seg, terrain.x_m, terrain.y_m, terrain.z_m)
+    return clear
+
+
+@dataclass(frozen=True, eq=False)
+class Lattice:
+    """The state graph of one start -> goal leg: node positions ``xy (nn, 2)``, levels ``z (nz,)``,
+    edges ``tail``/``head`` (state ids, state = (node * nz + level) * 8 + heading), their 3-D
+    ``length`` and least ``clearance`` (m), ``at_end`` (edge leaves the start or reaches the goal),
+    the ``source`` state (before the start), the 8 ``start_states`` and ``goal_states``."""
+
+    xy: np.ndarray
+    z: np.ndarray
+    tail: np.ndarray
+    head: np.ndarray
+    length: np.ndarray
+    clearance: np.ndarray
+    at_end: np.ndarray
+    source: int
+    start_states: np.ndarray
+    goal_states: np.ndarray
+
+
+def build_lattice(terrain, start_m, goal_m, limits: LatticeLimits, settings: LatticeSettings) -> Lattice:
+    """Every edge that meets the angle limits and at least the clearance (module doc)."""
+    start, goal = np.asarray(start_m, float), np.asarray(goal_m, float)
+    ij, xy, s = _nodes(start, goal, limits.box_m, settings.n_along)
+    index = {tuple(p): n for n, p in enumerate(ij.tolist())}
+    z = np.unique(np.r_[np.linspace(min(start[2], goal[2]), limits.ceiling_m,
+                                    _level_count(limits, settings, s, start, goal)), start[2], goal[2]])
+    z = z[z <= max(limits.ceiling_m, start[2], goal[2])]
+    nz, nn = len(z), len(ij)
+    a, b, d = [], [], []  # horizontal edges a -> b in heading d
+    for k, step in enumerate(_DIRS):
+        for n, p in enumerate(ij.tolist()):
+            m = index.get((p[0] + step[0], p[1] + step[1]))
+            if m is not None:
+                a.append(n), b.append(m), d.append(k)
+    a, b, d = np.array(a), np.array(b), np.array(d)
+    h = s * np.hypot(*_DIRS[d].T)
+    dz = z[None, :] - z[:, None]  # (ka, kb)
+    ok = np.ones((len(a), nz, nz), bool)
+    if limits.climb_rad > 0:
+        ok &= dz <= h[:, None, None] * math.tan(settings.angle_fraction * limits.climb_rad)
+    if limits.descent_rad > 0:
+        ok &= -dz <= h[:, None, None] * math.tan(settings.angle_fraction * limits.descent_rad)
+    e, ka, kb = np.nonzero(ok)
+    need = limits.clearance_m
+    clear = _segment_clearance(terrain, xy, z, a, b, e, ka, kb, need, need + settings.buffer_m)
+    keep = clear >= need
+    e, ka, kb, clear = e[keep], ka[keep], kb[keep], clear[keep]
+    n_s, n_g = index[(0, 0)], index[(settings.n_along, 0)]
+    k_s, k_g = int(np.searchsorted(z, start[2])), int(np.searchsorted(z, goal[2]))
+    turns = (-1, 0, 1) if limits.turn_radius_m <= _TURN_RADIUS_PER_STEP * s else (0,)
+    state = lambda node, lev, hd: (node * nz + lev) * 8 + hd  # noqa: E731
+    tail = np.concatenate([state(a[e], ka, (d[e] - t) % 8) for t in turns])
+    head = np.tile(state(b[e], kb, d[e]), len(turns))
+    rep = lambda v: np.tile(v, len(turns))  # noqa: E731
+    return Lattice(xy, z, tail, head, rep(np.hypot(h[e], dz[ka, kb])), rep(clear),
+                   rep((a[e] == n_s) | (b[e] == n_g)), nn * nz * 8, state(n_s, k_s, np.arange(8)),
+                   state(n_g, k_g, np.arange(8)))
+
+
+def route(lattice: Lattice, clearance_m: float, buffer_m: float = 0.0,
+          risk_weight: float = 0.0) -> np.ndarray | None:
+    """Cheapest route over the edges with clearance + buffer (the start's and goal's edges:
+    clearance), cost length * (1 + risk_weight * (ref / clearance)^2); polyline ``(k, 3)`` or None."""
+    L = lattice
+    ok = L.clearance >= clearance_m + np.where(L.at_end, 0.0, buffer_m)
+    ref = clearance_m + buffer_m
+    cost = L.length[ok] * (1.0 + risk_weight * (ref / np.maximum(L.clearance[ok], 1.0)) ** 2)
+    tail = np.r_[L.tail[ok], np.full(8, L.source)]  # the first move may take any heading
+    head = np.r_[L.head[ok], L.start_states]
+    w = np.r_[cost, np.full(8, 1e-9)]  # csgraph needs non-zero weights
+    n = L.source + 1
+    dist, pred = dijkstra(csr_matrix((w, (tail, head)), shape=(n, n)), indices=L.source,
+                          return_predecessors=True)
+    best = int(L.goal_states[np.argmin(dist[L.goal_states])])
+    if not np.isfinite(dist[best]):
+        return None
+    chain = []
+    while best != L.source:
+        chain.append(best)
+        best = int(pred[best])
+    lev = np.array(chain[::-1]) // 8
+    nz = len(L.z)
+    return np.column_stack([L.xy[lev // nz], L.z[lev % nz]])
+
+
+def lattice_route(terrain, start_m, goal_m, limits: LatticeLimits,
+                  settings: LatticeSettings = LatticeSettings()) -> np.ndarray | None:
+    """The cheapest lattice route from ``start_m`` to ``goal_m`` as a polyline ``(k, 3)``, or None."""
+    lat = build_lattice(terrain, start_m, goal_m, limits, settings)
+    return route(lat, limits.clearance_m, settings.buffer_m, settings.risk_weight)
+
+
+def fit_free_points(encoding, route_m: np.ndarray, n_fit: int = 200) -> np.ndarray:
+    """Decision vector ``(n_var,)`` whose curve is the least-squares fit to the polyline
+    ``route_m (k, 3)``: curve point at parameter fraction q against the route point at arc-length
+    fraction q.  The curve is affine in the decision vector (via points too), so one solve."""
+    basis = np.vstack([np.zeros(encoding.n_var), np.eye(encoding.n_var)])
+    C = encoding.curve(encoding.control_points(basis), n_fit).reshape(len(basis), -1)
+    c0, M = C[0], (C[1:] - C[0]).T
+    s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(route_m, axis=0), axis=1))]
+    q = np.linspace(0.0, s[-1], n_fit)
+    target = np.column_stack([np.interp(q, s, route_m[:, k]) for k in range(3)]).ravel()
+    X = np.linalg.lstsq(M, target - c0, rcond=None)[0]
+    return np.clip(X, encoding.xl, encoding.xu)
+
+
+def polygon_free_points(encoding, route_m: np.ndarray) -> np.ndarray:
+    """Decision vector ``(n_var,)`` that puts each free control point on the route, at the
+    arc-length fraction of its Greville abscissa.  The curve then follows the route's control
+    polygon, whose slopes average the route's: it stays within the climb and descent limits
+    where the least-squares fit overshoots after a crest."""
+    from planner.path import greville, parameter_max
+
+    g = greville(encoding.n_ctrl, encoding.order)[encoding.free_idx]
+    s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(route_m, axis=0), axis=1))]
+    q = g / parameter_max(encoding.n_ctrl, encoding.order) * s[-1]
+    P = np.column_stack([np.interp(q, s, route_m[:, k]) for k in range(3)])
+    return np.clip(P.ravel(), encoding.xl, encoding.xu)
+
+
+def scenario_limits(scenario) -> LatticeLimits:
+    """The lattice's limits from a scenario's constraints (envelope limits None or 0: off)."""
+    c = scenario.constraints
+    return LatticeLimits(c.planned_clearance_m, c.planned_ceiling_m,
+                         math.radians(c.max_climb_angle_deg or 0.0),
+                         math.radians(c.max_descent_angle_deg or 0.0),
+                         float(c.min_turn_radius_m or 0.0), tuple(scenario.flyable_extent_m))
+
+
+#: (buffer_m, risk_weight) of the routes fitted as seeds: the shortest, one that prefers height,
+#: one with a wider buffer; when none exists, the most permissive (no buffer) is tried.
+SEED_ROUTES = ((15.0, 0.0), (15.0, 1.0), (40.0, 0.0))
+
+
+@dataclass(frozen=True, eq=False)
+class LatticeSeeds:
+    """``X (k, n_var)`` fitted seeds; ``found``: the lattice has a route at all (no buffer);
+    ``wall_time_s`` of the search and the fits."""
+
+    X: np.ndarray
+    found: bool
+    wall_time_s: float
+
+
+def lattice_seeds(scenario, encoding, settings: LatticeSettings = LatticeSettings(),
+                  routes=SEED_ROUTES) -> LatticeSeeds:
+    """Lattice routes (through the via points leg by leg) fitted to the encoding's free control
+    points, one per ``(buffer_m, risk_weight)`` of ``routes`` that has a route."""
+    t0 = time.perf_counter()
+    anchors = [np.asarray(p, float) for p in (scenario.path.start_m, *scenario.path.via_points_m,
+                                                scenario.path.goal_m)]
+    legs = np.linalg.norm(np.diff(np.array(anchors)[:, :2], axis=0), axis=1)
+    limits = scenario_limits(scenario)
+    lattices = [build_lattice(scenario.terrain, anchors[k], anchors[k + 1], limits,
+                              dataclasses.replace(settings, n_along=max(4, round(settings.n_along * leg / legs.sum()))))
+                for k, leg in enumerate(legs)]
+    seeds = []
+    for buffer_m, risk_weight in (*routes, (0.0, 0.0)):
+        if buffer_m == 0.0 and risk_weight == 0.0 and seeds:
+            break
+        parts = [route(lat, limits.clearance_m, buffer_m, risk_weight) for lat in lattices]
+        if all(p is not None for p in parts):
+            joined = np.vstack([p if k == 0 else p[1:] for k, p in enumerate(parts)])
+            seeds += [polygon_free_points(encoding, joined), fit_free_points(encoding, joined)]
+    X = np.array(seeds).reshape(-1, encoding.n_var)
+    return LatticeSeeds(X, len(seeds) > 0, time.perf_counter() - t0)
+
+
+def no_route_reason(scenario) -> str:
+    """Why the lattice has no route, by searching again with limits switched off: the clearance
+    against the ceiling alone (no route at any altitude under it), or against the envelope."""
+    limits = scenario_limits(scenario)
+    free = dataclasses.replace(limits, climb_rad=0.0, descent_rad=0.0, turn_radius_m=0.0)
+    p = scenario.path
+    anchors = [np.asarray(a, float) for a in (p.start_m, *p.via_points_m, p.goal_m)]
+    settings = LatticeSettings(angle_fraction=1.0, buffer_m=0.0)
+    for lim, text in ((free, "clearance + ceiling: terrain + margin + allowance rises above the "
+                       "ceiling - allowance across every route"),
+                      (dataclasses.replace(limits, turn_radius_m=0.0),
+                       "clearance + ceiling + climb/descent limits: no route climbs or descends "
+                       "steeply enough"),
+                      (limits, "clearance + ceiling + climb/descent + turn radius: no route turns "
+                       "tightly enough")):
+        legs = [build_lattice(scenario.terrain, anchors[k], anchors[k + 1], lim, settings)
+                for k in range(len(anchors) - 1)]
+        if any(route(lat, lim.clearance_m) is None for lat in legs):
+            return text
+    return "the lattice at full resolution finds a route"
