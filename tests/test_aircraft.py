@@ -81,9 +81,19 @@ def test_steep_climb_start_trims_at_700_m():
 
 
 def test_banked_turn_trim_has_steady_turn_rate(aerosonde):
+    # Measured, not recomputed: after the trim the free-flying model turns for 5 s; its heading
+    # change over time must be the coordinated-turn rate g tan(30 deg) / 25 m/s = 0.2265 rad/s.
     tp = trim(aerosonde, 25.0, bank_rad=math.radians(30.0))
     assert tp.success
-    assert tp.turn_rate_rad_s == pytest.approx(P.G0_MPS2 * math.tan(math.radians(30.0)) / 25.0, rel=1e-6)
+    psi0, t0 = aerosonde[P.PSI_RAD], aerosonde[P.SIM_TIME_S]
+    psi = [psi0]
+    for _ in range(600):
+        aerosonde.run()
+        psi.append(aerosonde[P.PSI_RAD])
+    turned = np.unwrap(psi)[-1] - psi0
+    rate = turned / (aerosonde[P.SIM_TIME_S] - t0)
+    assert rate == pytest.approx(P.G0_MPS2 * math.tan(math.radians(30.0)) / 25.0, rel=0.01)
+    assert math.degrees(aerosonde[P.PHI_RAD]) == pytest.approx(30.0, abs=1.0)
     level = trim(aerosonde, 25.0)
     assert tp.alpha_rad > level.alpha_rad          # n = 1.155 needs more lift
     assert tp.throttle > level.throttle            # and more power for the induced drag
