@@ -126,6 +126,7 @@ def test_unknown_aircraft_is_a_clear_error():
         load_fdm("nosuchplane", 120.0)
 
 
+@pytest.mark.filterwarnings("ignore:the matrix subclass:PendingDeprecationWarning")   # jsbsim returns np.matrix
 def test_aerosonde_inertia_matrix_holds_the_published_product_of_inertia(aerosonde):
     # Beard & McLain table E.2: Jx, Jy, Jz = 0.8244, 1.135, 1.759, Jxz = +0.1204 kg m^2 (Jxz the
     # product integral(x z dm)); the inertia tensor holds -Jxz off the diagonal.  The model used
