@@ -30,18 +30,26 @@ def colours(labels) -> dict:
     return {label: cmap(i % cmap.N) for i, label in enumerate(labels)}
 
 
-def save_png(fig: Figure, path: Path) -> None:
-    """Write ``fig`` as an 8-bit palette PNG (a third of RGBA's size).  The palette keeps the 64
-    most frequent colours exactly (background, text, lines, markers: drawn flat, never dithered)
-    and spends the rest on the shaded terrain, which Floyd-Steinberg dithering keeps free of
-    visible colour bands."""
+#: colours the figures draw flat (markers, ceiling, terrain fill), kept exact in every palette
+FLAT_COLOURS = ("black", "white", "lime", "red", "yellow", "crimson", "saddlebrown", "tan",
+                "darkred", "0.88", "0.6", "0.35", "0.2")
+
+
+def save_png(fig: Figure, path: Path, keep=()) -> None:
+    """Write ``fig`` as an 8-bit palette PNG (a third of RGBA's size).  The palette holds the
+    colours ``keep`` (candidate colours) and :data:`FLAT_COLOURS` exactly, then the most frequent
+    ones up to 96 (background, text, lines: drawn flat, never dithered), and spends the rest on
+    the shaded terrain, which Floyd-Steinberg dithering keeps free of visible colour bands."""
+    from matplotlib.colors import to_rgb
     from PIL import Image
 
     buf = io.BytesIO()
     fig.savefig(buf, format="png", facecolor="white")
     image = Image.open(buf).convert("RGB")
-    counts = image.getcolors(maxcolors=image.width * image.height)
-    exact = [rgb for _, rgb in sorted(counts, reverse=True)[:64]]
+    exact = list(dict.fromkeys(tuple(round(255 * v) for v in to_rgb(c))
+                               for c in (*keep, *FLAT_COLOURS)))
+    counts = sorted(image.getcolors(maxcolors=image.width * image.height), reverse=True)
+    exact += [rgb for _, rgb in counts if rgb not in exact][:max(0, 96 - len(exact))]
     rest = image.quantize(colors=256 - len(exact), method=Image.Quantize.MEDIANCUT).getpalette()
     values = [v for rgb in exact for v in rgb] + rest[:3 * (256 - len(exact))]
     palette = Image.new("P", (1, 1))

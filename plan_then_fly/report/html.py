@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from plan_then_fly.export import missions_html
 from plan_then_fly.report import decision as dec
 from plan_then_fly.report.fmt import cell, esc, header, number
 
@@ -121,7 +122,7 @@ def metrics_html(candidates: pd.DataFrame) -> str:
 
 def _figure(name: str) -> str:
     # click to enlarge: the image links to itself at full size
-    return (f"<figure><a href='{esc(name)}'><img src='{esc(name)}' alt='{esc(name)}' loading='lazy'>"
+    return (f"<figure><a href='{esc(name)}'><img src='{esc(name)}' alt='{esc(name)}'>"
             f"</a><figcaption><b>{esc(name)}</b>: {esc(CAPTIONS.get(name, ''))}</figcaption></figure>")
 
 
@@ -180,6 +181,7 @@ def scenario_page(outcome, candidates: pd.DataFrame, meta: dict, folder: Path | 
         "run.json"]
     body.append("<h2>Candidates</h2><p>Files: "
                 + ", ".join(f"<a href='{f}'>{f}</a>" for f in files) + ".</p>")
+    body.append(missions_html(meta.get("missions")))  # plan_then_fly.export
     body.append(metrics_html(candidates) if len(candidates) else "<p>No candidates.</p>")
     body.append("<h2>Plots</h2><p>Click a plot to open it at full size.</p>"
                 + "".join(_figure(n) for n in meta["images"]))

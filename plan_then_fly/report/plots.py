@@ -61,7 +61,7 @@ def pareto_plot(plan, path: Path, colour_of: dict, recommended=None) -> None:
     ax.set_xlabel("f1: path length (m)")
     ax.set_ylabel("f2: terrain risk (dimensionless)")
     ax.grid(alpha=0.3)
-    save_png(fig, path)
+    save_png(fig, path, colour_of.values())
 
 
 def _wrap(text: str, width: int) -> list[str]:
@@ -149,7 +149,7 @@ def map_plot(scenario, labels, samples, tables: dict, path: Path, colour_of: dic
              recommended=None, closest: dict | None = None, title: str = "") -> None:
     """Terrain from above (elevation colourbar) with every path: planned solid, flown dashed,
     the closest terrain approach en route (``closest``: label -> along-track m) as a dot."""
-    fig = figure(9.0, 6.6)
+    fig = figure(10.0, 6.6)
     ax = fig.add_subplot()
     mappable = _terrain_image(ax, scenario.terrain)
     fig.colorbar(mappable, ax=ax, label="terrain elevation (m ASL)", shrink=0.8, pad=0.01)
@@ -186,7 +186,7 @@ def map_plot(scenario, labels, samples, tables: dict, path: Path, colour_of: dic
     ax.set_xlabel("x east (km)")
     ax.set_ylabel("y north (km)")
     ax.set_title(title or f"{scenario.name}: candidates planned and flown")
-    save_png(fig, path)
+    save_png(fig, path, colour_of.values())
 
 
 def _exaggeration(terrain, zs: np.ndarray) -> float:
@@ -233,7 +233,7 @@ def paths3d_plot(scenario, labels, samples, tables: dict, path: Path, colour_of:
     ax.set_title((title or f"{scenario.name}: paths over the terrain")
                  + f"\nvertical exaggeration {exag:g}x (paths drawn on top of the terrain)")
     fig.legend(*ax.get_legend_handles_labels(), loc="outside right upper", fontsize=8)
-    save_png(fig, path)
+    save_png(fig, path, colour_of.values())
 
 
 def _closest(candidates) -> dict:

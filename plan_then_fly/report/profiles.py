@@ -82,7 +82,7 @@ def profiles_plot(scenario, labels, samples, tables: dict, path: Path, colour_of
         fig.legend(seen.values(), seen.keys(), loc="outside lower center",
                    ncol=min(len(seen), 4), fontsize=8)
     fig.suptitle(title or f"{scenario.name}: altitude profiles")
-    save_png(fig, path)
+    save_png(fig, path, colour_of.values())
 
 
 def tracking_plot(scenario, labels, tables: dict, path: Path, colour_of: dict) -> None:
@@ -113,4 +113,4 @@ def tracking_plot(scenario, labels, tables: dict, path: Path, colour_of: dict) -
     handles, names = list(axes)[0].get_legend_handles_labels()
     fig.legend(handles, names, loc="outside lower center", ncol=3, fontsize=8)
     fig.suptitle(f"{scenario.name}: tracking error in JSBSim (the curve's colour is the candidate)")
-    save_png(fig, path)
+    save_png(fig, path, colour_of.values())
