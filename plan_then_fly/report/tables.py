@@ -242,6 +242,7 @@ def run_metadata(outcome: ScenarioOutcome) -> dict:
 def write_report(outcome: ScenarioOutcome, folder: Path) -> dict:
     """Write every file of one scenario's report into ``folder`` (which must exist); returns the
     run metadata.  Nothing is written outside ``folder``."""
+    from plan_then_fly import export
     from plan_then_fly.report import html, plots
 
     folder = Path(folder)
@@ -264,6 +265,7 @@ def write_report(outcome: ScenarioOutcome, folder: Path) -> dict:
     images = plots.write_plots(outcome, tables, folder, candidates)
     meta = run_metadata(outcome)
     meta["images"] = images
+    meta["missions"] = export.write_missions(outcome, tables, folder)
     (folder / "run.json").write_text(json.dumps(meta, indent=2, sort_keys=True) + "\n")
     source = outcome.scenario.source
     if source is not None and Path(source).is_file():

@@ -1,0 +1,68 @@
+"""Mission files for the ground station, one set per scenario under ``missions/``.
+
+Each candidate's waypoints (:mod:`planner.waypoints`, the legs the flight check flew) become
+``<label>.plan`` (QGroundControl Plan JSON, :mod:`.qgc_plan`) and ``<label>.waypoints`` (the
+plain-text ``QGC WPL 110`` format, :mod:`.wpl`); ``candidates.kml`` (:mod:`.kml`) holds every
+candidate's planned and flown track with start, goal and via points.  All coordinates are
+latitude/longitude in the terrain CRS's datum and altitude above mean sea level (MAV_FRAME_GLOBAL,
+KML ``absolute``), so nothing is written for a terrain without a CRS.
+"""
+
+from __future__ import annotations
+
+from html import escape
+from pathlib import Path
+
+import numpy as np
+
+from plan_then_fly.export import kml, qgc_plan, wpl
+
+
+def _latlon_alt(terrain, xyz_m) -> np.ndarray:
+    """``(n, 3)`` local metres -> ``(n, 3)`` latitude, longitude (deg), altitude AMSL (m)."""
+    xyz = np.asarray(xyz_m, float).reshape(-1, 3)
+    lat, lon = terrain.crs.to_latlon(xyz[:, 0], xyz[:, 1])
+    return np.column_stack([np.atleast_1d(lat), np.atleast_1d(lon), xyz[:, 2]])
+
+
+def write_missions(outcome, flights: dict, folder: Path) -> dict:
+    """Write ``folder/missions/`` for one scenario; returns ``{"files": [...], "note": str}``
+    (relative paths; no files and the reason in ``note`` without a georeferenced terrain)."""
+    scenario, stage = outcome.scenario, outcome.plan_stage
+    terrain = scenario.terrain
+    if terrain.crs is None:
+        return {"files": [], "note": f"no mission files: the terrain is not georeferenced "
+                                     f"(CRS {terrain.crs_description})"}
+    if not stage.waypoints:
+        return {"files": [], "note": "no mission files: no candidates"}
+    out = Path(folder) / "missions"
+    out.mkdir()
+    x0, x1, y0, y1 = scenario.flyable_extent_m
+    fence = _latlon_alt(terrain, [[x0, y0, 0], [x1, y0, 0], [x1, y1, 0], [x0, y1, 0]])[:, :2]
+    start = _latlon_alt(terrain, scenario.path.start_m)[0]
+    home = np.r_[start[:2], float(terrain.height_m(*scenario.path.start_m[:2]))]
+    files, tracks = [], []
+    for label, wp, planned in zip(outcome.plan.labels, stage.waypoints, outcome.plan.track):
+        points = _latlon_alt(terrain, wp.xyz_m)
+        (out / f"{label}.plan").write_text(
+            qgc_plan.plan_text(points, home, scenario.aircraft.cruise_speed_mps, fence), encoding="utf-8")
+        (out / f"{label}.waypoints").write_text(wpl.wpl_text(points, home), encoding="utf-8")
+        files += [f"missions/{label}.plan", f"missions/{label}.waypoints"]
+        flown = flights.get(label)
+        flown_lla = None if flown is None else _latlon_alt(terrain, flown[["x_m", "y_m", "z_m"]].to_numpy())
+        tracks.append(kml.Candidate(label, points, _latlon_alt(terrain, planned), flown_lla))
+    marks = {"start": start, "goal": _latlon_alt(terrain, scenario.path.goal_m)[0]}
+    for i, v in enumerate(scenario.path.via_points_m):
+        marks[f"via {i + 1}"] = _latlon_alt(terrain, v)[0]
+    (out / "candidates.kml").write_text(kml.kml_text(scenario.name, tracks, marks), encoding="utf-8")
+    files.append("missions/candidates.kml")
+    return {"files": files, "note": f"latitude/longitude in {terrain.crs.geodetic_name}, altitude "
+                                    "above mean sea level"}
+
+
+def missions_html(info: dict | None) -> str:
+    """A paragraph of the report page linking the mission files (or saying why there are none)."""
+    if not info:
+        return ""
+    links = ", ".join(f"<a href='{escape(f)}'>{escape(f)}</a>" for f in info["files"])
+    return f"<p>Mission files ({escape(info['note'])}): {links or 'none'}.</p>"

@@ -1,0 +1,57 @@
+"""``candidates.kml``: every candidate's tracks for Google Earth or any GIS (KML 2.2).
+
+A folder per candidate with its waypoints (the mission), its planned curve and, when flown, the
+flown track as ``LineString``s with ``altitudeMode`` absolute (above mean sea level); the
+start, the goal and the via points as ``Point``s.  Coordinates are ``lon,lat,alt``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from xml.sax.saxutils import escape
+
+import numpy as np
+
+KML_NS = "http://www.opengis.net/kml/2.2"
+STYLES = {"waypoints": "ff0000ff", "planned": "ffff0000", "flown": "ff00aa00"}  # aabbggrr
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """Latitude, longitude (deg), altitude AMSL (m) rows of one candidate's lines."""
+
+    label: str
+    waypoints: np.ndarray
+    planned: np.ndarray
+    flown: np.ndarray | None
+
+
+def _coords(points: np.ndarray) -> str:
+    return " ".join(f"{lo:.9f},{la:.9f},{al:.3f}" for la, lo, al in points)
+
+
+def _line(name: str, style: str, points: np.ndarray) -> str:
+    return (f"<Placemark><name>{escape(name)}</name><styleUrl>#{style}</styleUrl><LineString>"
+            f"<altitudeMode>absolute</altitudeMode><coordinates>{_coords(points)}</coordinates>"
+            "</LineString></Placemark>")
+
+
+def _point(name: str, point: np.ndarray) -> str:
+    return (f"<Placemark><name>{escape(name)}</name><Point><altitudeMode>absolute</altitudeMode>"
+            f"<coordinates>{_coords(np.asarray(point)[None])}</coordinates></Point></Placemark>")
+
+
+def kml_text(name: str, candidates: list[Candidate], marks: dict) -> str:
+    styles = "".join(f"<Style id='{k}'><LineStyle><color>{c}</color><width>2</width></LineStyle></Style>"
+                     for k, c in STYLES.items())
+    folders = []
+    for c in candidates:
+        parts = [_line(f"{c.label} waypoints (mission)", "waypoints", c.waypoints),
+                 _line(f"{c.label} planned", "planned", c.planned)]
+        if c.flown is not None:
+            parts.append(_line(f"{c.label} flown", "flown", c.flown))
+        folders.append(f"<Folder><name>candidate {escape(c.label)}</name>{''.join(parts)}</Folder>")
+    points = "".join(_point(k, v) for k, v in marks.items())
+    return ("<?xml version='1.0' encoding='UTF-8'?>\n"
+            f"<kml xmlns='{KML_NS}'><Document><name>{escape(name)}</name>{styles}{points}"
+            + "".join(folders) + "</Document></kml>\n")
