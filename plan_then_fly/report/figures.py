@@ -97,7 +97,8 @@ def place_labels(ax, anchors: dict, fontsize: float = 10.0, avoid=None) -> dict:
     to_px = ax.transData.transform
     pt = ax.figure.dpi / 72.0
     box = ax.get_window_extent()
-    taken = [(*p - 6 * pt, *p + 6 * pt) for p in to_px(np.asarray(avoid, float).reshape(-1, 2))]
+    avoid = np.zeros((0, 2)) if avoid is None else np.asarray(avoid, float).reshape(-1, 2)
+    taken = [(*p - 6 * pt, *p + 6 * pt) for p in to_px(avoid)] if len(avoid) else []
     out = {}
     for label, points in anchors.items():
         w, h = (0.65 * len(label) * fontsize + 4) * pt, 1.2 * fontsize * pt

@@ -74,7 +74,7 @@ def index_page(summary: pd.DataFrame, out_dir: Path | None = None, note: str = "
         has_page = out_dir is not None and (Path(out_dir) / r["scenario"] / "report.html").is_file()
         link = f"<a href='{name}/report.html'>{name}</a>" if has_page else name
         thumb = (f"<a href='{name}/report.html'><img src='{name}/map.png' alt='map of {name}' "
-                 "width='160'></a>" if has_page and (Path(out_dir) / r["scenario"] / "map.png").is_file()
+                 "width='240'></a>" if has_page and (Path(out_dir) / r["scenario"] / "map.png").is_file()
                  else "")
         cls = "ok" if r["status"] == "ok" else "bad"
         rec = esc(r["recommended"]) if isinstance(r["recommended"], str) else ""

@@ -34,7 +34,8 @@ def _panels(n: int, w_in: float, h_in: float, sharey: bool = True):
 
 def _panel_title(ax, label, colour, recommended, extra: str = "") -> None:
     star = " (recommended)" if label == recommended else ""
-    ax.set_title(f"candidate {label}{star}{extra}", color=colour, fontsize=10, weight="bold")
+    noun = "attempt" if label.startswith("try") else "candidate"  # see plots.attempted
+    ax.set_title(f"{noun} {label}{star}{extra}", color=colour, fontsize=10, weight="bold")
 
 
 def profiles_plot(scenario, labels, samples, tables: dict, path: Path, colour_of: dict,

@@ -1,0 +1,162 @@
+"""Report pages and figures against hand-worked answers: en-route clearance, headroom, number
+formatting, the settings dump, the index across runs, palette PNGs, label placement."""
+
+import json
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+from PIL import Image
+
+from plan_then_fly.report import decision as dec
+from plan_then_fly.report import figures, fmt, html, index
+from plan_then_fly.report.tables import enroute_clearance
+from planner.terrain import flat_terrain
+
+LIMITS = dec.Limits(ceiling_m=500.0, clearance_margin_m=30.0, bank_limit_deg=40.0, cruise_speed_mps=25.0)
+
+
+def _track(z_of_x, length_m=1000.0, step_m=10.0):
+    x = np.arange(0.0, length_m + step_m / 2, step_m)
+    return np.column_stack([x - length_m / 2, np.zeros_like(x), z_of_x(x)])
+
+
+def test_enroute_clearance_ignores_the_ends_and_finds_a_dip():
+    ground = flat_terrain(100.0, half_size_m=2000.0, n=41)
+    # 20 m above the ground within 30 m of start and goal (excluded), else 100 m with a V-shaped
+    # dip to 50 m clearance at 600 m along
+    def z(x):
+        cruise = 200.0 - 0.5 * np.maximum(0.0, 100.0 - np.abs(x - 600.0))
+        return np.where((x < 30.0) | (x > 970.0), 120.0, cruise)
+
+    clearance, along = enroute_clearance(_track(z), ground)
+    assert clearance == pytest.approx(50.0, abs=1e-9)
+    assert abs(along - 600.0) <= 5.0  # the middle of the 10 m segment holding the minimum
+    assert all(math.isnan(v) for v in enroute_clearance(_track(z, length_m=50.0), ground))
+
+
+def _row(**kw):
+    row = {"label": "A", "f1_length_m": 4000.0, "f2_risk": 812.2, "planner_feasible": True,
+           "flown_feasible": True, "flown_reasons": "", "flight_time_s": 180.0,
+           "planned_min_clearance_enroute_m": 60.0, "planned_min_clearance_along_m": 1500.0,
+           "flown_min_clearance_enroute_m": 55.0, "flown_min_clearance_along_m": 1520.0,
+           "planned_max_altitude_m": 480.0, "flown_max_altitude_m": 481.5, "max_bank_deg": 31.0,
+           "planned_min_turn_radius_m": 95.0}
+    row.update(kw)
+    return row
+
+
+def test_headroom_of_a_flown_candidate_uses_the_flown_values():
+    r = dec.headroom_row(_row(), LIMITS)
+    assert r["source"] == "flown" and r["verdict"] == "feasible"
+    assert r["length_km"] == 4.0 and r["flight_time_min"] == 3.0
+    assert r["clearance_enroute_m"] == 55.0 and r["clearance_along_km"] == 1.52
+    assert r["margin_headroom_m"] == 25.0 and r["ceiling_headroom_m"] == 18.5
+    assert r["bank_headroom_deg"] == 9.0
+
+
+def test_headroom_of_a_plan_only_candidate_uses_the_plan_and_the_turn_it_needs():
+    r = dec.headroom_row(_row(flown_feasible=None, max_bank_deg=None, flight_time_s=None), LIMITS)
+    assert r["source"] == "planned" and r["verdict"] == "not flown"
+    assert r["flight_time_min"] == pytest.approx(4000.0 / 25.0 / 60.0)
+    assert r["margin_headroom_m"] == 30.0 and r["ceiling_headroom_m"] == 20.0
+    # level coordinated turn: tan(bank) = v^2 / (g R) = 625 / 931.63 = 0.67086 -> 33.856 deg
+    assert r["bank_headroom_deg"] == pytest.approx(40.0 - 33.856, abs=1e-3)
+
+
+def test_a_failed_flight_says_why_and_the_recommendation_is_explained():
+    bad = _row(label="B", flown_feasible=False, flown_reasons="ceiling_exceeded;left_map",
+               flown_max_altitude_m=502.0, f1_length_m=3000.0, f2_risk=900.0)
+    c = pd.DataFrame([_row(recommended=True), dict(bad, recommended=False)])
+    d = dec.decision_table(c, LIMITS)
+    assert list(d["verdict"]) == ["feasible", "fails: ceiling_exceeded, left_map"]
+    assert d.loc[1, "ceiling_headroom_m"] == -2.0
+    assert dec.recommended_label(c) == "A"
+    why = dec.why(d, "A")
+    assert "rank 2 of 2, 1 = shortest" in why and "rank 1 of 2, 1 = safest" in why
+    assert "25.0 m above the clearance margin" in why
+    assert dec.recommended_label(c.drop(columns="recommended")) is None
+
+
+@pytest.mark.parametrize("value, text", [(0.0812272, "0.08123"), (224336.0, "224,336"),
+                                         (3.5, "3.500"), (61.0972, "61.10"), (0.0, "0"),
+                                         (float("nan"), ""), (None, ""), (-12.34567, "-12.35")])
+def test_numbers_have_four_significant_figures_and_no_exponent(value, text):
+    assert fmt.number(value) == text
+
+
+def test_cells_scale_to_the_header_unit():
+    assert fmt.cell("f1_length_m", 3588.9) == "3.589"
+    assert fmt.cell("flight_time_s", 150.0) == "2.500"
+    assert fmt.cell("flown_feasible", np.True_) == "yes" and fmt.cell("reached_goal", "False") == "no"
+    assert fmt.cell("flown_reasons", "a;b") == "a, b"
+    assert "(km)" in fmt.header("f1_length_m") and fmt.header("some_new_col") == "some new col"
+
+
+def test_settings_dump_keeps_only_what_applies_to_the_terrain_kind():
+    analytic = {"kind": "analytic", "constants": [0, 1, 1, 1, 1, 1], "nx": 50, "file": "",
+                "spacing_m": 0.0, "crop": [], "decimate": 1, "risk_decimate": 1}
+    dem = dict(analytic, kind="jacksboro", crop=[0, 100, 0, 120], decimate=2)
+    a = html.settings_for_page({"terrain": analytic, "source": "/home/someone/s/p1.toml"})
+    d = html.settings_for_page({"terrain": dem, "source": None})
+    assert a["source"] == "p1.toml"
+    assert set(a["terrain"]) == {"kind", "constants", "nx", "risk_decimate"}
+    assert set(d["terrain"]) == {"kind", "crop", "decimate", "risk_decimate"}
+
+
+def _report(folder, name, date, recommended="B", success=True):
+    (folder / name).mkdir()
+    meta = {"scenario": name, "success": success, "message": "m", "run_date_utc": date,
+            "plan_only": False, "wall_time_s": {"plan": 1.25, "fly_total": 2.5}}
+    (folder / name / "run.json").write_text(json.dumps(meta))
+    rows = [{"label": lab, "f1_length_m": 1000.0 * (i + 1), "f2_risk": 10.0 / (i + 1),
+             "planner_feasible": True, "flown_feasible": lab != "C", "recommended": lab == recommended}
+            for i, lab in enumerate("ABC")] if success else []
+    pd.DataFrame(rows, columns=["label", "f1_length_m", "f2_risk", "planner_feasible",
+                                "flown_feasible", "recommended"]).to_csv(folder / name / "candidates.csv",
+                                                                         index=False)
+
+
+def test_index_covers_every_report_this_run_first_then_newest(tmp_path):
+    _report(tmp_path, "old", "2026-01-01 10:00:00", "A")
+    _report(tmp_path, "older", "2025-12-31 09:00:00")
+    _report(tmp_path, "now", "2026-02-02 12:00:00")
+    (tmp_path / ".now.tmp-abcdefgh").mkdir()  # a temporary folder is not a report
+    (tmp_path / "notes").mkdir()  # nor is a folder without run.json
+    rows = [{"scenario": "now", "status": "ok"},
+            {"scenario": "broken", "status": "error", "error": "RuntimeError: x"}]
+    table = index.collect(rows, tmp_path)
+    assert list(table["scenario"]) == ["now", "broken", "old", "older"]
+    assert list(table["recommended"][:1]) == ["B"] and table.loc[2, "recommended"] == "A"
+    assert table.loc[0, "flown_feasible"] == 2 and table.loc[0, "min_f1_length_m"] == 1000.0
+    page = index.index_page(table, tmp_path)
+    assert "<NA>" not in page and "nan" not in page
+    assert page.count("<img src=") == 0  # no map.png written here: no thumbnail promised
+    assert "href='old/report.html'" not in page  # nor a link to a page that is not there
+
+
+def test_palette_png_keeps_the_candidate_colours_exact(tmp_path):
+    fig = figures.figure(4.0, 3.0)
+    ax = fig.add_subplot()
+    ax.imshow(np.linspace(0, 1, 200 * 300).reshape(200, 300), cmap="gist_earth")
+    colour_of = figures.colours("ABC")
+    for i, c in enumerate(colour_of.values()):
+        ax.plot([0, 299], [50 * i + 20] * 2, color=c, lw=4)
+    figures.save_png(fig, tmp_path / "f.png", colour_of.values())
+    image = Image.open(tmp_path / "f.png")
+    assert image.mode == "P"
+    used = {rgb for _, rgb in image.convert("RGB").getcolors(maxcolors=1 << 20)}
+    for c in colour_of.values():
+        assert tuple(round(255 * v) for v in c[:3]) in used
+
+
+def test_labels_at_one_point_are_placed_apart():
+    fig = figures.figure(4.0, 3.0)
+    ax = fig.add_subplot()
+    ax.set_xlim(0, 10)
+    ax.set_ylim(0, 10)
+    fig.canvas.draw()
+    placed = figures.place_labels(ax, {lab: [(5.0, 5.0)] for lab in "ABCDEF"}, 10)
+    offsets = [off for _, off in placed.values()]
+    assert len(set(offsets)) == 6  # six labels on one point: six different positions
