@@ -19,6 +19,7 @@ import signal
 import sys
 import threading
 import traceback
+import warnings
 from concurrent.futures import FIRST_COMPLETED, Future, wait
 from multiprocessing.managers import SyncManager
 from importlib.resources import files
@@ -26,6 +27,7 @@ from pathlib import Path
 
 from flightcheck.errors import FlightCheckError
 from plan_then_fly import outdir
+from plan_then_fly.budget import check_flight_csv
 from plan_then_fly.executor import RetryingPool, watch_parent
 from plan_then_fly import montecarlo
 from plan_then_fly.output import error_row, remove_leftovers, write_scenario, write_summary
@@ -35,6 +37,7 @@ from plan_then_fly.pipeline import (
     prepare,
 )
 from plan_then_fly.progress import Bars, QueueProgress, silence_stdout
+from plan_then_fly.report.tables import FLIGHT_COLUMNS
 from planner.scenario import ScenarioError, load_scenario
 
 # The repo's scenarios/ folder, installed as package data (pyproject.toml).
@@ -127,7 +130,10 @@ def load_all(files: list[Path], options: RunOptions) -> tuple[list, dict]:
     Returns the scenarios and ``{envelope_key: FlightEnvelope}``."""
     scenarios, seen, envelopes = [], {}, {}
     for f in files:
-        s = prepare(load_scenario(f), options)
+        try:
+            s = prepare(load_scenario(f), options)
+        except ScenarioError as exc:  # --quick / --seed are validated again
+            raise exc if exc.file else exc.in_file(f) from None
         problem = outdir.name_problem(s.name)
         if problem:
             raise UsageError(f"{f}: name: {problem}")
@@ -141,6 +147,8 @@ def load_all(files: list[Path], options: RunOptions) -> tuple[list, dict]:
         except FlightCheckError as exc:
             raise UsageError(f"{f}: aircraft: {exc}") from None
         scenarios.append(with_derived_limits(s, envelopes[key]))
+        if not options.plan_only:
+            check_flight_csv(scenarios[-1], flight_config(scenarios[-1]), len(FLIGHT_COLUMNS))
     return scenarios, envelopes
 
 
@@ -345,7 +353,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         args = parse_args(argv)
         options = RunOptions(seed=args.seed, quick=args.quick, plan_only=args.plan_only)
-        scenarios, envelopes = load_all(scenario_files(args.paths), options)
+        with warnings.catch_warnings():  # the check that follows a numpy overflow note is the message
+            warnings.simplefilter("ignore")
+            scenarios, envelopes = load_all(scenario_files(args.paths), options)
         _targets_free(scenarios, args.out)
         if threading.current_thread() is threading.main_thread():
             handlers = {sig: signal.signal(sig, _stop) for sig in (signal.SIGTERM, signal.SIGHUP)}

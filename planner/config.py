@@ -180,6 +180,9 @@ class PathSpec:
             _require(len(a) == 4 and a[0] < a[1] and a[2] < a[3], "path.flyable_area",
                      "must be [x_min, x_max, y_min, y_max] in m with min < max")
         _require(math.dist(self.start_m, self.goal_m) > 0, "path.goal_m", "must differ from start_m")
+        from planner.limits import check_path  # caps and derived checks (README "Limits")
+
+        check_path(self.free_control_points, self.r_safe_m, (self.start_m, *self.via_points_m, self.goal_m))
 
 
 @dataclass(frozen=True)
@@ -336,6 +339,9 @@ class OptimizerSettings:
         _require(0 <= self.seed < 2**63, "optimizer.seed", "must be a non-negative integer")
         _require(self.n_clusters >= 1, "optimizer.n_clusters", "must be >= 1")
         _require(self.local_search_h >= 0, "optimizer.local_search_h", "must be >= 0")
+        from planner.limits import check_optimizer  # caps (README "Limits"), --quick included
+
+        check_optimizer(self.pop_size, self.generations)
 
 
 @dataclass(frozen=True)

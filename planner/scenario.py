@@ -18,6 +18,7 @@ from planner.config import (
     WindSpec, ExportSpec,
 )
 from planner.lla import resolve_lla
+from planner.limits import check_terrain
 from planner.terrain import Terrain, TerrainError
 
 __all__ = [
@@ -141,17 +142,18 @@ def scenario_from_dict(data: dict, source: Path | None = None) -> Scenario:
     name = _coerce(data.get("name", source.stem if source else "scenario"), "str", "name")
     if not name or any(c in name for c in '/\\:*?"<>|') or name.startswith("."):
         raise ScenarioError("name", f"{name!r} cannot be used as a folder name")
-    parts = {k: _build(cls, data.get(k, {}), k) for k, cls in _TABLES.items()
-             if k != "terrain" and k != "path"}
-    for k in ("terrain", "path"):
+    for k in ("terrain", "path"):  # first, so an empty file names the missing tables
         if k not in data:
             raise ScenarioError(k, "table is required")
+    parts = {k: _build(cls, data.get(k, {}), k) for k, cls in _TABLES.items()
+             if k != "terrain" and k != "path"}
     parts["terrain"] = _build(_TABLES["terrain"], data["terrain"], "terrain")
     base = source.parent if source else Path.cwd()
     try:
         terrain = parts["terrain"].build(base, name)
     except TerrainError as exc:
         raise ScenarioError("terrain", str(exc)) from None
+    check_terrain(terrain)
     # After the terrain: [lat, lon, alt] points need its CRS.
     parts["path"] = _build(_TABLES["path"], resolve_lla(data["path"], terrain), "path")
     _check_geometry(parts["path"], parts["constraints"], terrain)
@@ -221,6 +223,8 @@ def load_scenario(path) -> Scenario:
         raise ScenarioError(None, f"cannot read ({exc})", path) from None
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(None, f"not valid TOML ({exc})", path) from None
+    except RecursionError:  # tomllib recurses once per level of [[[...]]] or {a={b=...}}
+        raise ScenarioError(None, "not valid TOML (nested too deeply)", path) from None
     try:
         return scenario_from_dict(data, path)
     except ScenarioError as exc:
