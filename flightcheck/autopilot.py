@@ -33,7 +33,8 @@ the total energy rate is hdot + V Vdot / g, its distribution (balance) hdot - V 
   stay inside its band.  When the throttle saturates (idle in an updraft, full in a downdraft)
   pitch keeps the height and the airspeed absorbs the energy; the path-angle command may then
   dive beyond the calm-air idle descent (dive_factor) until the airspeed reaches
-  overspeed_ratio V_c, and climbs less once it falls to underspeed_ratio V_c.
+  overspeed_ratio V_c, or climb beyond the full-throttle climb (zoom_factor) while the climb
+  command falls to the idle descent as the airspeed falls to underspeed_ratio V_c.
 """
 from __future__ import annotations
 
@@ -88,13 +89,13 @@ class AutopilotGains:
     pitch_zeta: float = 0.8
     pitch_integral_gain: float = 0.5  # fraction of w_p^2 per rad s: the elevator a turn needs
     pitch_integral_max_rad_s: float = 0.3
-    height_time_s: float = 4.0       # height error -> climb rate; ~5 pitch-loop time constants
+    height_time_s: float = 1.5       # height error -> climb rate; tuned on light/moderate gusts (4 s: 4x the RMS)
     height_integral_s: float = 20.0  # removes steady height errors (a steady vertical wind)
     height_integral_max_m_s: float = 200.0
-    climb_rate_gain: float = 1.0     # balance-rate error -> path angle: reacts to gusts in hdot
+    climb_rate_gain: float = 3.0     # balance-rate error -> path angle: answers a gust's hdot at once
     balance_integral_per_s: float = 0.1
     balance_integral_max_rad: float = 0.1
-    speed_weight: float = 0.2        # 0: pitch holds height only; 1: height and speed alike
+    speed_weight: float = 0.1        # 0: pitch holds height only; 1: height and speed alike
     speed_gain: float = 0.4          # 1/s: airspeed error -> acceleration wanted
     speed_rate_max_mps2: float = 1.5  # the speed demand's rate; a gust's speed error is not chased
     energy_rate_gain: float = 0.5    # of the energy-rate error, put on the throttle at once
@@ -102,6 +103,7 @@ class AutopilotGains:
     energy_integral_max_mps: float = 3.0  # m/s of climb rate, ~the full-throttle climb rate
     vdot_filter_s: float = 0.3       # low-pass on the differentiated airspeed (turbulence)
     dive_factor: float = 2.0         # x the idle descent angle: pitch may dive while speed allows
+    zoom_factor: float = 1.5         # x the full-throttle climb angle: may climb while speed allows
     overspeed_ratio: float = 1.35    # V / V_c where the dive is limited to the idle descent
     underspeed_ratio: float = 0.75   # V / V_c where the climb command is cut back
 
@@ -201,7 +203,7 @@ class Autopilot:
         over = _clamp((v / self.v_cmd - 1.0) / (g.overspeed_ratio - 1.0), 0.0, 1.0)
         under = _clamp((1.0 - v / self.v_cmd) / (1.0 - g.underspeed_ratio), 0.0, 1.0)
         lo = g.max_descent_rad * (g.dive_factor - (g.dive_factor - 1.0) * over)
-        hi = g.max_climb_rad * (1.0 - under) + g.max_descent_rad * under
+        hi = g.max_climb_rad * g.zoom_factor * (1.0 - under) + g.max_descent_rad * under
         self.sat_gamma = 1.0 if gamma_c >= hi else (-1.0 if gamma_c <= lo else 0.0)
         return _clamp(gamma_c, lo, hi), _clamp(raw_thr, 0.0, 1.0)
 
