@@ -157,3 +157,27 @@ def test_lat_lon_fields_are_checked(tmp_path):
         scenario_from_dict({"terrain": {"kind": "jacksboro"}, "constraints": {"ceiling_m": 900.0},
                             "path": {"start_lla": [36.6, -84.2, 700.0], "start_m": [0, 0, 700],
                                      "goal_m": [1000, 0, 700]}})
+
+
+def test_esri_ascii_and_npz_carry_their_crs(tmp_path):
+    from planner.dem import load_esri_ascii, load_npz
+
+    asc = tmp_path / "dem.asc"
+    asc.write_text("ncols 3\nnrows 2\nxllcorner 740000\nyllcorner 4059000\ncellsize 30\n"
+                   "1 2 3\n4 5 6\n")
+    t = load_esri_ascii(asc, crs=UTM16N)
+    assert (t.crs.offset_x_m, t.crs.offset_y_m) == (740_015.0, 4_059_015.0)  # south-west node centre
+    lon_p, lat_p = pyproj.Transformer.from_crs(UTM16N, "EPSG:4326", always_xy=True).transform(740_045.0, 4_059_045.0)
+    lat, lon = t.crs.to_latlon(30.0, 30.0)
+    assert abs(GEOD.inv(lon, lat, lon_p, lat_p)[2]) < 0.01
+    assert load_esri_ascii(asc).crs is None
+    with pytest.raises(TerrainError, match="not a projected CRS"):
+        load_esri_ascii(asc, crs="EPSG:4326")
+    np.savez(tmp_path / "dem.npz", z_m=np.zeros((3, 4)), dx_m=30.0, dy_m=30.0, origin_lat_deg=47.5,
+             origin_lon_deg=8.25)
+    t = load_npz(tmp_path / "dem.npz")
+    assert (t.origin_lat_deg, t.origin_lon_deg) == pytest.approx((47.5, 8.25), abs=1e-12)
+    # One arc-minute north of the origin is 1853.3 m of meridian at 47.5 deg (Geod, WGS 84).
+    x, y = t.crs.from_latlon(47.5 + 1 / 60, 8.25)
+    assert float(y) == pytest.approx(GEOD.inv(8.25, 47.5, 8.25, 47.5 + 1 / 60)[2], abs=0.01)
+    assert abs(float(x)) < 1e-6
