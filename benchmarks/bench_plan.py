@@ -10,7 +10,12 @@ of the final population, hypervolume of the NSGA-II front, of the clustered subs
 candidates and of the non-dominated union (NSGA-II front + candidates), and of pymoo's stock NSGA2
 (its defaults: SBX eta 15 p 0.9, PM eta 20, duplicate elimination, random initial population) given
 the hybrid's total number of evaluations. All hypervolumes of one scenario share one normalisation
-(ideal and nadir of all fronts shown), reference point (1.1, 1.1).
+(ideal and nadir of all fronts shown), reference point (1.1, 1.1). Then: full-evaluation rate
+(paths/s, on the final NSGA-II population), the largest relative difference of the candidates' f2
+against a direct numpy sum, how many candidates run along the map's or the flyable area's edge
+(> 10 % of their samples within one terrain cell of it), the number of lattice seeds, and how many
+lattice / lifted seeds are still members of the final NSGA-II front. Envelope limits are derived
+from the aircraft as plan-then-fly derives them.
 
 The numba kernels are compiled (or loaded from the on-disk cache) by one warm-up evaluation before
 any timing. Paper: 3-4 minutes on a 2.4 GHz Pentium IV for the whole procedure.
@@ -27,6 +32,7 @@ from pymoo.algorithms.moo.nsga2 import NSGA2
 from pymoo.indicators.hv import HV
 from pymoo.optimize import minimize
 
+from plan_then_fly.pipeline import envelope, with_derived_limits
 from planner.objectives import Evaluator
 from planner.optimize import ArrayProblem, _PymooProblem, _SeededSampling, feasible_front
 from planner.plan import feasible_seed_vectors, plan
@@ -60,12 +66,60 @@ def hypervolumes(fronts: dict[str, np.ndarray]) -> dict[str, float]:
     return {k: float(hv((F - lo) / span)) if len(F) else 0.0 for k, F in fronts.items()}
 
 
-def bench(name: str, stock_seeded: bool, seed_offset: int = 0) -> dict:
+def evaluation_rate(evaluator, X: np.ndarray, repeats: int = 5) -> float:
+    """Paths/s of the full evaluation (objectives and every constraint) on a population."""
+    evaluator(X)
+    t0 = time.perf_counter()
+    for _ in range(repeats):
+        evaluator(X)
+    return repeats * len(X) / (time.perf_counter() - t0)
+
+
+def exact_f2_error(scenario, samples: np.ndarray) -> float:
+    """Largest relative difference of f2 of ``samples (m, n, 3)`` against a direct numpy sum over
+    the nodes within the risk radius (or all nodes for the paper's model)."""
+    if not len(samples):
+        return 0.0
+    p, nodes = scenario.path, scenario.risk_terrain().nodes_m()
+    got = Evaluator(scenario).risk(samples)
+    ref = np.empty(len(samples))
+    for k, line in enumerate(samples):
+        d = line[:, None, :] - nodes[None]
+        near = np.hypot(d[..., 0], d[..., 1]) <= p.risk_radius_m if p.risk_model == "radius" else True
+        ref[k] = p.r_safe_m**2 * np.sum(np.where(near, 1.0 / np.maximum((d**2).sum(-1), 1e-6), 0.0))
+    return float(np.max(np.abs(got - ref) / ref))
+
+
+def edge_share(scenario, samples: np.ndarray) -> int:
+    """Candidates with more than 10 % of their samples within one terrain cell of the map's edge
+    or of the flyable area's edge."""
+    t, (x0, x1, y0, y1) = scenario.terrain, scenario.flyable_extent_m
+    cell = t.min_spacing_m
+    x, y = samples[..., 0], samples[..., 1]
+    near = ((x - x0 < cell) | (x1 - x < cell) | (y - y0 < cell) | (y1 - y < cell)
+            | (x - t.x_min_m < cell) | (t.x_max_m - x < cell) | (y - t.y_min_m < cell)
+            | (t.y_max_m - y < cell))
+    return int(np.sum(near.mean(axis=1) > 0.1))
+
+
+def seed_survivors(r) -> dict[str, int]:
+    """Members of the final NSGA-II front that are (copies of) an initial seed, by seed kind."""
+    front = r.nsga2.X[r.nsga2.front]
+    out = {"lattice": 0, "lifted": 0}
+    for x, kind in zip(r.seeds_X, r.seed_kinds):
+        out[kind] += int(np.any(np.all(np.isclose(front, x, rtol=0, atol=1e-9), axis=1)))
+    return out
+
+
+def bench(name: str, stock_seeded: bool, seed_offset: int = 0, lattice: bool = True) -> dict:
     scenario = load_scenario(SCENARIOS / f"{name}.toml")
-    scenario = scenario.with_optimizer(seed=scenario.seed + seed_offset)
+    # the envelope limits as the workflow derives them from the aircraft
+    scenario = with_derived_limits(scenario, envelope(scenario))
+    scenario = scenario.with_optimizer(seed=scenario.seed + seed_offset, lattice_seeds=lattice)
     evaluator = Evaluator.from_scenario(scenario)
     evaluator(evaluator.encoding.straight_line_seed(0.0)[None])  # numba compile / cache load
     r = plan(scenario, evaluator=evaluator)
+    rate = evaluation_rate(evaluator, r.nsga2.X)
     ga = r.nsga2.F[r.nsga2.front]
     union = np.vstack([ga, r.F])
     stock, stock_s = stock_front(scenario, evaluator, r.n_evaluations, stock_seeded)
@@ -76,7 +130,9 @@ def bench(name: str, stock_seeded: bool, seed_offset: int = 0) -> dict:
         ls_s=r.wall_time_local_search_s, total_s=r.wall_time_total_s, ev_ga=r.n_evaluations_nsga2,
         ev_ls=r.n_evaluations_local_search,
         feasible=int(np.sum(r.nsga2.cv <= 0)), n_front=len(ga), n_cand=len(r.F), stock_s=stock_s,
-        n_stock=len(stock), **{f"hv_{k}": v for k, v in hv.items()},
+        n_stock=len(stock), **{f"hv_{k}": v for k, v in hv.items()}, rate=rate,
+        f2_err=exact_f2_error(scenario, r.samples), edge=edge_share(scenario, r.samples),
+        survivors=seed_survivors(r), n_lattice=r.seed_kinds.count("lattice"),
     )
 
 
@@ -90,7 +146,7 @@ def main() -> None:
     head = (f"{'scenario':10} {'seed':>4} {'NSGA-II s':>9} {'clust s':>7} {'LS s':>6} {'total s':>7} "
             f"{'evals GA+LS':>12} {'feas':>4} {'front':>5} {'cand':>4} | {'HV GA':>6} {'HV clu':>6} "
             f"{'HV hyb':>6} {'HV uni':>6} {'HV stk':>6} | {'hyb/stk':>7} {'uni/stk':>7} {'GA/stk':>6}"
-            f" {'stock s':>7}")
+            f" {'stock s':>7} | {'paths/s':>7} {'f2 err':>7} {'edge':>4} {'lat':>3} {'surv lat/lift':>13}")
     print(head)
     summary = []
     for name in names:
@@ -100,11 +156,12 @@ def main() -> None:
             rows.append(b)
             print(_row(b), flush=True)
         summary.append((name, {key: float(np.median([r[key] for r in rows]))
-                               for key in ("total_s", "hyb_ratio", "uni_ratio", "ga_ratio")}))
-    if args.seeds > 1:
-        print("medians over seeds: " + "; ".join(
-            f"{n} total {m['total_s']:.2f} s, hyb/stk {m['hyb_ratio']:.3f}, uni/stk "
-            f"{m['uni_ratio']:.3f}, GA/stk {m['ga_ratio']:.3f}" for n, m in summary))
+                               for key in ("total_s", "hyb_ratio", "uni_ratio", "ga_ratio", "rate")}))
+        summary[-1][1]["max_f2_err"] = max(r["f2_err"] for r in rows)
+    print("medians over seeds: " + "; ".join(
+        f"{n} total {m['total_s']:.2f} s, hyb/stk {m['hyb_ratio']:.3f}, uni/stk "
+        f"{m['uni_ratio']:.3f}, GA/stk {m['ga_ratio']:.3f}, {m['rate']:.0f} paths/s, "
+        f"f2 rel. err <= {m['max_f2_err']:.1e}" for n, m in summary))
 
 
 def _row(b: dict) -> str:
@@ -114,7 +171,8 @@ def _row(b: dict) -> str:
             f"{b['total_s']:7.2f} {b['ev_ga']:>6}+{b['ev_ls']:<5} {b['feasible']:4} {b['n_front']:5} "
             f"{b['n_cand']:4} | {b['hv_nsga2']:6.3f} {b['hv_clustered']:6.3f} {b['hv_hybrid']:6.3f} "
             f"{b['hv_union']:6.3f} {b['hv_stock']:6.3f} | {b['hyb_ratio']:7.3f} {b['uni_ratio']:7.3f} "
-            f"{b['ga_ratio']:6.3f} {b['stock_s']:7.2f}")
+            f"{b['ga_ratio']:6.3f} {b['stock_s']:7.2f} | {b['rate']:7.0f} {b['f2_err']:7.1e} {b['edge']:4} "
+            f"{b['n_lattice']:3} {b['survivors']['lattice']:6}/{b['survivors']['lifted']:<6}")
 
 
 if __name__ == "__main__":

@@ -203,6 +203,16 @@ def self_crossings(paths):
     n, m = paths.shape[0], paths.shape[1]
     out = np.zeros(n)
     for p in nb.prange(n):
+        # a track that advances monotonically along the start -> end direction cannot cross
+        # itself: the common case, checked in O(m) instead of O(m^2)
+        ex, ey = paths[p, m - 1, 0] - paths[p, 0, 0], paths[p, m - 1, 1] - paths[p, 0, 1]
+        monotone = True
+        for i in range(m - 1):
+            if (paths[p, i + 1, 0] - paths[p, i, 0]) * ex + (paths[p, i + 1, 1] - paths[p, i, 1]) * ey <= 0.0:
+                monotone = False
+                break
+        if monotone:
+            continue
         count = 0
         for a in range(m - 3):
             ax, ay, bx, by = paths[p, a, 0], paths[p, a, 1], paths[p, a + 1, 0], paths[p, a + 1, 1]
@@ -217,6 +227,56 @@ def self_crossings(paths):
                     if o3 * o4 < 0.0:
                         count += 1
         out[p] = count
+    return out
+
+
+@nb.njit(cache=True)
+def _height(xg, yg, z, x, y):
+    return _bilinear_in_cell(xg, yg, z, _cell_index(xg, x), _cell_index(yg, y), x, y)
+
+
+@nb.njit(parallel=True, cache=True)
+def min_clearance_bounded(paths, xg, yg, z, slope):
+    """:func:`min_clearance`, the same exact value, cutting only the segments that can hold it.
+
+    The sampled clearances c_i bound the minimum from above (u = min c_i).  Along a segment of
+    horizontal length l the bilinear terrain rises at most ``slope`` (its steepest gradient) per
+    metre, so the segment's clearance is at least min(c_i, c_i+1) - slope * l; a segment whose
+    bound is not below u cannot hold a smaller value and is not cut at the grid lines."""
+    n, m = paths.shape[0], paths.shape[1]
+    out = np.empty(n)
+    for p in nb.prange(n):
+        cuts = np.empty(xg.shape[0] + yg.shape[0] + 2)
+        c = np.empty(m)
+        best = np.inf
+        for s in range(m):
+            c[s] = paths[p, s, 2] - _height(xg, yg, z, paths[p, s, 0], paths[p, s, 1])
+            best = min(best, c[s])
+        for s in range(m - 1):
+            dx, dy = paths[p, s + 1, 0] - paths[p, s, 0], paths[p, s + 1, 1] - paths[p, s, 1]
+            if min(c[s], c[s + 1]) - slope * np.sqrt(dx * dx + dy * dy) < best:
+                best = min(best, _segment_min_clearance(xg, yg, z, paths[p, s], paths[p, s + 1], cuts))
+        out[p] = best
+    return out
+
+
+@nb.njit(parallel=True, cache=True)
+def line_metrics(line):
+    """Per sampled curve ``(n, m, 3)``: length, least angle between successive segments (deg,
+    180 = straight; a zero-length segment counts as straight) and self-crossings of the ground
+    track (:func:`self_crossings`)."""
+    n, m = line.shape[0], line.shape[1]
+    out = np.empty((n, 2))
+    for p in nb.prange(n):
+        length, worst = 0.0, np.pi
+        for i in range(m - 1):
+            ax, ay, az = line[p, i + 1, 0] - line[p, i, 0], line[p, i + 1, 1] - line[p, i, 1], line[p, i + 1, 2] - line[p, i, 2]
+            length += np.sqrt(ax * ax + ay * ay + az * az)
+            if i < m - 2:
+                bx, by, bz = line[p, i + 2, 0] - line[p, i + 1, 0], line[p, i + 2, 1] - line[p, i + 1, 1], line[p, i + 2, 2] - line[p, i + 1, 2]
+                cx, cy, cz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+                worst = min(worst, np.pi - np.arctan2(np.sqrt(cx * cx + cy * cy + cz * cz), ax * bx + ay * by + az * bz))
+        out[p, 0], out[p, 1] = length, np.degrees(worst)
     return out
 
 
@@ -242,8 +302,12 @@ def dense_metrics(dense, d1, d2, x_lo, x_hi, y_lo, y_hi):
             h2 = vx * vx + vy * vy
             if h2 > 0.0:
                 kappa = max(kappa, abs(vx * d2[p, i, 1] - vy * d2[p, i, 0]) / h2**1.5)
-            gamma = np.arctan2(vz, np.sqrt(h2))
-            climb, descent = max(climb, gamma), max(descent, -gamma)
+            # the steepest angle is that of the steepest slope: one arctan per path, not per sample
+            if h2 > 0.0:
+                slope = vz / np.sqrt(h2)
+                climb, descent = max(climb, slope), max(descent, -slope)
+            elif vz != 0.0:
+                climb, descent = max(climb, np.inf * vz), max(descent, -np.inf * vz)
             if 0 < i < m - 1:
                 ax, ay = x - dense[p, i - 1, 0], y - dense[p, i - 1, 1]
                 bx, by = dense[p, i + 1, 0] - x, dense[p, i + 1, 1] - y
@@ -251,5 +315,5 @@ def dense_metrics(dense, d1, d2, x_lo, x_hi, y_lo, y_hi):
                 if la > 0.0 and lb > 0.0:
                     turn = np.arctan2(abs(ax * by - ay * bx), ax * bx + ay * by)
                     kappa = max(kappa, 2.0 * turn / (la + lb))
-        out[p] = (z_max, outside, kappa, climb, descent)
+        out[p] = (z_max, outside, kappa, np.arctan(climb), np.arctan(descent))
     return out

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner import kernels
-from planner.path import PathEncoding, polyline_length, turn_angles_deg
+from planner.path import PathEncoding
 from planner.scenario import Scenario
 
 R_MIN2_M2 = 1e-6  # guards 1/r^2 only against an exact hit on a node (1 mm)
@@ -55,6 +55,18 @@ class Evaluation:
         return np.all(self.G <= 0.0, axis=1)
 
 
+def max_terrain_slope(terrain) -> float:
+    """Steepest gradient of the bilinear terrain (dimensionless, m/m): in each cell dz/dx is
+    linear between its values on the cell's south and north edges, dz/dy between the west and
+    east edges, so the largest of each bounds the gradient's magnitude there."""
+    z = terrain.z_m
+    gx = np.abs(np.diff(z, axis=1)) / np.diff(terrain.x_m)[None, :]  # (ny, nx-1): along x edges
+    gy = np.abs(np.diff(z, axis=0)) / np.diff(terrain.y_m)[:, None]  # (ny-1, nx): along y edges
+    cell_gx = np.maximum(gx[:-1], gx[1:])
+    cell_gy = np.maximum(gy[:, :-1], gy[:, 1:])
+    return float(np.sqrt(cell_gx**2 + cell_gy**2).max())
+
+
 class Evaluator:
     """Batch evaluator for one scenario.  Holds the basis matrices and terrain arrays (state
     built once), so ``evaluate`` is pure in ``X``."""
@@ -67,6 +79,7 @@ class Evaluator:
         rt = scenario.risk_terrain()
         self._risk_grid = (rt.x_m, rt.y_m, rt.z_m)
         self.flyable_extent_m = scenario.flyable_extent_m
+        self.max_slope = max_terrain_slope(self.terrain)
         self.length_scale_m = max(c.clearance_margin_m, 1.0)
         names = ["clearance", "turn_angle", "ceiling", "extent"]
         if not scenario.path.allow_loops:
@@ -110,10 +123,9 @@ class Evaluator:
         enc, t, c = self.encoding, self.terrain, self.scenario.constraints
         line = enc.sample(X)
         dense, d1, d2 = enc.sample_dense(X)
-        f1 = polyline_length(line)
+        f1, angle = kernels.line_metrics(line).T
         f2 = self.risk(line)
-        clearance = kernels.min_clearance(np.ascontiguousarray(dense), t.x_m, t.y_m, t.z_m)
-        angle = turn_angles_deg(line).min(axis=1)
+        clearance = kernels.min_clearance_bounded(dense, t.x_m, t.y_m, t.z_m, self.max_slope)
         box = self.flyable_extent_m
         max_alt, outside, kappa, climb, descent = kernels.dense_metrics(dense, d1, d2, *box).T
         max_alt = np.maximum(line[..., 2].max(axis=1), max_alt)

@@ -261,3 +261,33 @@ def test_envelope_limits_left_to_the_workflow_count_as_off():
     undecided = dataclasses.replace(sc, constraints=dataclasses.replace(sc.constraints, min_turn_radius_m=0.0))
     object.__setattr__(undecided.constraints, "min_turn_radius_m", None)  # as the workflow sees it
     assert "turn_radius" not in Evaluator(undecided).constraint_names
+
+
+def test_bounded_clearance_is_the_exact_minimum():
+    # The slope bound only decides which segments are cut at the grid lines; the minimum is the
+    # same number as the exact kernel's, on rough terrain and on paths that graze it.
+    from planner.objectives import max_terrain_slope
+    rng = np.random.default_rng(7)
+    x, y = np.linspace(0, 900, 10), np.linspace(0, 700, 8)
+    t = terrain_from_grid(x, y, rng.uniform(0, 200, (8, 10)))
+    slope = max_terrain_slope(t)
+    gx, gy = t.gradient(rng.uniform(0, 900, 5000), rng.uniform(0, 700, 5000))
+    assert np.hypot(gx, gy).max() <= slope + 1e-12
+    s = np.linspace(0.0, 1.0, 60)[None, :, None]
+    a, b = rng.uniform([0, 0, 150], [900, 700, 260], (2, 40, 1, 3))
+    paths = a + s * (b - a)  # straight lines, many through the terrain
+    exact = kernels.min_clearance(paths, t.x_m, t.y_m, t.z_m)
+    np.testing.assert_array_equal(kernels.min_clearance_bounded(paths, t.x_m, t.y_m, t.z_m, slope), exact)
+    # a ridge between two samples is still found
+    r = _ridge_terrain()
+    path = np.array([[[450.0, 500.0, 50.0], [550.0, 500.0, 50.0]]])
+    assert kernels.min_clearance_bounded(path, r.x_m, r.y_m, r.z_m, max_terrain_slope(r))[0] == pytest.approx(-50.0)
+
+
+def test_line_metrics_match_numpy():
+    from planner.path import polyline_length, turn_angles_deg
+    line = np.random.default_rng(8).uniform(0, 1000, (6, 30, 3))
+    line[0, 5] = line[0, 4]  # a zero-length segment counts as straight
+    got = kernels.line_metrics(line)
+    np.testing.assert_allclose(got[:, 0], polyline_length(line), rtol=1e-12)
+    np.testing.assert_allclose(got[:, 1], turn_angles_deg(line).min(axis=1), rtol=1e-12)
