@@ -18,6 +18,7 @@ from flightcheck.autopilot import Autopilot, AutopilotGains, PathTrack
 from flightcheck.envelope import FlightEnvelope, flight_envelope
 from flightcheck.errors import FlightCheckError
 from flightcheck.geodesy import map_frame
+from flightcheck.legs import turn_path
 from flightcheck.model import TrimPoint, control_derivatives, prepare, trim
 from flightcheck.simulate import SERIES, LoopSettings, run_loop
 from flightcheck.terrain_lookup import TerrainLookup
@@ -61,6 +62,9 @@ class FlightConfig:
     load_factor_margin: float = 1.25
     stall_margin: float = 1.2
     divergence_xtrack_m: float = 300.0
+    # > 0: path_xyz_m are a mission's waypoints, flown as straight legs joined by turns of this
+    # radius tangent to both legs, as a fixed-wing autopilot flies them (flightcheck.legs).
+    waypoint_turn_radius_m: float = 0.0
     default_origin_lat_deg: float = 47.0  # used when the terrain has no real origin
     default_origin_lon_deg: float = 8.0
 
@@ -72,6 +76,8 @@ class FlightConfig:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise FlightCheckError(f"FlightConfig.{name} must be a positive number, got {v!r}")
+        if not (math.isfinite(self.waypoint_turn_radius_m) and self.waypoint_turn_radius_m >= 0):
+            raise FlightCheckError(f"FlightConfig.waypoint_turn_radius_m must be >= 0, got {self.waypoint_turn_radius_m!r}")
         if not 5.0 <= self.bank_limit_deg <= 75.0:
             raise FlightCheckError(f"FlightConfig.bank_limit_deg must be within 5..75, got {self.bank_limit_deg}")
         if self.flyable_extent_m is not None:
@@ -164,14 +170,18 @@ def fly(path_xyz_m, terrain, config: FlightConfig, envelope: FlightEnvelope | No
         reference_xyz_m=None, wind=None) -> FlightResult:
     """Fly `path_xyz_m` (n, 3; x east, y north, z ASL, m) over `terrain` with `config`.
 
-    The autopilot follows `path_xyz_m` (e.g. a mission's waypoints); tracking errors are measured
-    against `reference_xyz_m` (the planned curve; default the path itself).  `envelope` (from
+    The autopilot follows `path_xyz_m` (with ``config.waypoint_turn_radius_m`` > 0: a mission's
+    waypoints, flown as legs and turns); tracking errors are measured against `reference_xyz_m`
+    (the planned curve; default the path itself).  `envelope` (from
     `flight_envelope`, same aircraft and speed) is measured if not given; `wind` is a
     :class:`flightcheck.wind.WindCondition` or None for calm air.  Raises FlightCheckError only
     for set-up errors; what happens in flight is in the result's verdict.
     """
     try:
-        guide = PathTrack(path_xyz_m)
+        path = np.asarray(path_xyz_m, dtype=float)
+        if config.waypoint_turn_radius_m > 0 and path.ndim == 2 and path.shape[1:] == (3,):
+            path = turn_path(path, config.waypoint_turn_radius_m)
+        guide = PathTrack(path)
         reference = guide if reference_xyz_m is None else PathTrack(reference_xyz_m)
     except ValueError as exc:
         raise FlightCheckError(str(exc)) from None

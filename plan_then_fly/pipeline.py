@@ -150,7 +150,8 @@ def flight_config(scenario: Scenario):
     return FlightConfig(aircraft=a.name, cruise_speed_mps=a.cruise_speed_mps,
                         bank_limit_deg=a.bank_limit_deg, clearance_margin_m=c.clearance_margin_m,
                         ceiling_m=c.ceiling_m, corridor_half_width_m=c.corridor_m,
-                        flyable_extent_m=scenario.flyable_extent_m)
+                        flyable_extent_m=scenario.flyable_extent_m,
+                        waypoint_turn_radius_m=c.min_turn_radius_m or 0.0)
 
 
 def envelope_key(scenario: Scenario) -> tuple:

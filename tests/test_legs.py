@@ -1,0 +1,43 @@
+"""The legs-and-turns path through waypoints: tangent arcs of the given radius, geometry by hand."""
+import math
+
+import numpy as np
+import pytest
+
+from flightcheck.legs import turn_path
+
+
+def headings(p):
+    d = np.diff(p[:, :2], axis=0)
+    return np.arctan2(d[:, 0], d[:, 1])
+
+
+def test_right_angle_corner_is_a_quarter_circle_tangent_to_both_legs():
+    # North 1000 m, then east 1000 m; R = 100 m: the turn starts 100 m before the corner (tan 45
+    # deg = 1) on a circle centred at (100, 900), and its midpoint lies R (sqrt(2) - 1) = 41.4 m
+    # inside the corner.
+    w = np.array([[0.0, 0.0, 100.0], [0.0, 1000.0, 200.0], [1000.0, 1000.0, 200.0]])
+    p = turn_path(w, 100.0, spacing_m=5.0)
+    assert np.allclose(p[0], w[0]) and np.allclose(p[-1], w[-1])
+    on_arc = (p[:, 1] > 900.0 + 1e-9) & (p[:, 0] < 100.0 - 1e-9)
+    r = np.hypot(p[on_arc, 0] - 100.0, p[on_arc, 1] - 900.0)
+    assert r == pytest.approx(100.0, abs=1e-9)
+    assert np.min(np.hypot(p[:, 0], p[:, 1] - 1000.0)) == pytest.approx(100.0 * (math.sqrt(2) - 1), abs=0.1)
+    # Heading changes smoothly (at most 5 m / 100 m rad per sample), 90 deg in all, to the right.
+    dh = np.diff(np.unwrap(headings(p)))
+    assert np.max(np.abs(dh)) <= 5.0 / 100.0 + 1e-9
+    assert np.sum(dh) == pytest.approx(math.pi / 2, abs=1e-9)
+    # Heights: linear along the first leg, level on the second.
+    first = p[:, 1] <= 900.0
+    assert p[first, 2] == pytest.approx(100.0 + 0.1 * p[first, 1], abs=1e-9)
+    assert p[p[:, 0] >= 100.0, 2] == pytest.approx(200.0, abs=1e-9)
+
+
+def test_short_legs_shrink_the_radius_and_straight_corners_stay():
+    # A 90 deg corner between 100 m legs: the tangent distance can be at most 50 m, so R = 50 m.
+    w = np.array([[0.0, 0.0, 0.0], [0.0, 100.0, 0.0], [100.0, 100.0, 0.0]])
+    p = turn_path(w, 500.0, spacing_m=2.0)
+    assert np.min(np.hypot(p[:, 0], p[:, 1] - 100.0)) == pytest.approx(50.0 * (math.sqrt(2) - 1), abs=0.05)
+    line = np.array([[0.0, 0.0, 0.0], [0.0, 50.0, 5.0], [0.0, 100.0, 10.0]])
+    q = turn_path(line, 100.0)
+    assert np.allclose(q[:, 0], 0.0) and np.allclose(q[:, 2], 0.1 * q[:, 1])
