@@ -54,7 +54,7 @@ def main(aircraft: str = "aerosonde") -> None:
     terrain = flat_terrain(0.0, 30_000.0, 11)
     config = fly_module.FlightConfig(aircraft=aircraft, cruise_speed_mps=speed, clearance_margin_m=50.0)
     loop_wall = {}
-    original = fly_module._run
+    original = fly_module.run_loop
 
     def timed(*args, **kwargs):
         t = time.perf_counter()
@@ -62,7 +62,7 @@ def main(aircraft: str = "aerosonde") -> None:
         loop_wall["s"] = time.perf_counter() - t
         return out
 
-    fly_module._run = timed
+    fly_module.run_loop = timed
     print(f"{'curve':24s} {'sim s':>6s} {'loop x':>7s} {'fly x':>6s} {'xt rms':>7s} {'xt max':>7s} "
           f"{'v rms':>6s} {'v max':>6s} {'bank':>5s} verdict")
     for name, path in curves(env.min_turn_radius_m, env.max_climb_angle_deg, env.max_descent_angle_deg).items():
@@ -73,7 +73,7 @@ def main(aircraft: str = "aerosonde") -> None:
               f"{r.flight_time_s / wall:6.0f} {r.xtrack_rms_m:7.2f} {r.xtrack_max_m:7.2f} "
               f"{r.vertical_rms_m:6.2f} {r.vertical_max_m:6.2f} {r.max_bank_deg:5.1f} "
               f"{'feasible' if r.flown_feasible else r.flown_reasons}")
-    fly_module._run = original
+    fly_module.run_loop = original
     print(f"peak RSS {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
 
 
