@@ -96,3 +96,22 @@ def inject_wind(fdm, wind: WindCondition) -> None:
         fdm[P.TURB_TYPE] = MILSPEC_DRYDEN
         fdm[P.TURB_WINDSPEED_20FT_FPS] = P.m_to_ft(speed_20ft_mps)
         fdm[P.TURB_SEVERITY] = severity
+
+
+def limits_in_wind(limits: dict, airspeed_mps: float, wind_mps: float) -> dict:
+    """Calm-air planner limits (`FlightEnvelope.planner_limits`) made to hold in a mean wind of
+    up to `wind_mps` from any direction.
+
+    * Turn radius: a turn over the ground at ground speed V + w needs the bank of radius
+      (V + w)^2 / (g tan phi), so the calm radius grows by ((V + w) / V)^2.
+    * Climb and descent: the air-relative path angle gamma is what the engine limits; over the
+      ground it is atan(V sin gamma / (V cos gamma + w)) with a tailwind w, the worst case for
+      both (a headwind steepens the ground angle the aircraft can fly).
+    """
+    ratio = wind_mps / airspeed_mps
+    out = dict(limits)
+    out["min_turn_radius_m"] = limits["min_turn_radius_m"] * (1.0 + ratio) ** 2
+    for name in ("max_climb_angle_deg", "max_descent_angle_deg"):
+        gamma = math.radians(limits[name])
+        out[name] = math.degrees(math.atan2(math.sin(gamma), math.cos(gamma) + ratio))
+    return out

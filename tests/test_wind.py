@@ -95,3 +95,26 @@ def test_severe_turbulence_is_rougher_than_light():
 def test_bad_wind_conditions_are_named(kwargs, field):
     with pytest.raises(FlightCheckError, match=f"WindCondition.{field}"):
         WindCondition(**kwargs)
+
+
+def test_steady_crosswind_is_flown_with_the_crab_angle():
+    # Northbound leg, 6 m/s from the west: holding the track needs the nose asin(w / V) into
+    # the wind (left of north), measured from the flown heading, not from the autopilot's formula.
+    from flightcheck import FlightConfig, flight_envelope, fly
+    from planner.terrain import flat_terrain
+
+    s = np.linspace(0.0, 2500.0, 100)
+    path = np.c_[0.0 * s, s, np.full_like(s, 300.0)]
+    env = flight_envelope("aerosonde", 25.0, 40.0)
+    r = fly(path, flat_terrain(0.0, 20_000.0, 11), FlightConfig(clearance_margin_m=20.0, ceiling_m=2000.0),
+            env, wind=WindCondition(6.0, 270.0))
+    assert r.reached_goal and r.flown_feasible, r.flown_reasons
+    steady = (r.t_s > 30.0) & (r.t_s < r.t_s[-1] - 5.0)
+    crab_deg = -((r.heading_deg[steady] + 180.0) % 360.0 - 180.0)
+    expected = np.degrees(np.arcsin(6.0 / r.airspeed_mps[steady]))
+    assert np.median(crab_deg - expected) == pytest.approx(0.0, abs=0.3)
+    assert np.max(np.abs(r.xtrack_m[steady])) < 1.0
+    # Ground speed over the leg is the airspeed's along-track part: V cos(crab).
+    dt = r.t_s[steady][-1] - r.t_s[steady][0]
+    ground_speed = (r.along_track_m[steady][-1] - r.along_track_m[steady][0]) / dt
+    assert ground_speed == pytest.approx(np.mean(r.airspeed_mps[steady] * np.cos(np.radians(crab_deg))), abs=0.2)

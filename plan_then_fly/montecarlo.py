@@ -1,0 +1,146 @@
+"""Monte Carlo flights: each candidate flown ``[wind].runs`` times in sampled wind and turbulence,
+and the robust verdict made from them.
+
+Run r of candidate i draws its mean wind (speed in ``speed_mps``'s range, direction uniform when
+``from_deg = "any"``) and its turbulence seed from ``SeedSequence(scenario seed, spawn_key=(i, r))``,
+so every run is the same whatever the worker count or the order jobs finish in.  Each run is a
+job of its own (:func:`mc_stage`); :func:`summary` turns a candidate's runs into the ``mc_*``
+columns of candidates.csv, :func:`runs_table` into montecarlo.csv (one row per run), from which
+every ``mc_*`` value can be recomputed (tested).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import Counter
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from planner.config import WindSpec
+
+#: per-run flight metrics kept in montecarlo.csv
+RUN_METRICS = ("reached_goal", "xtrack_rms_m", "xtrack_max_m", "vertical_rms_m", "vertical_max_m",
+               "flown_min_clearance_m", "flown_max_altitude_m", "max_bank_deg", "max_load_factor",
+               "min_airspeed_mps", "flight_time_s")
+RUN_COLUMNS = ("label", "run", "seed", "wind_from_deg", "wind_speed_mps", "turbulence", "flown_feasible",
+               "flown_reasons") + RUN_METRICS
+#: candidates.csv columns; each is a statistic over the candidate's rows of montecarlo.csv
+MC_COLUMNS = ("mc_runs", "mc_success_fraction", "mc_success_lower95", "mc_min_clearance_p05_m",
+              "mc_max_altitude_p95_m", "mc_xtrack_p95_m", "mc_vertical_p95_m", "mc_max_bank_p95_deg",
+              "mc_reasons", "robust_feasible")
+#: mc column -> (montecarlo.csv column, percentile over the runs)
+PERCENTILES = {"mc_min_clearance_p05_m": ("flown_min_clearance_m", 5.0),
+               "mc_max_altitude_p95_m": ("flown_max_altitude_m", 95.0),
+               "mc_xtrack_p95_m": ("xtrack_max_m", 95.0), "mc_vertical_p95_m": ("vertical_max_m", 95.0),
+               "mc_max_bank_p95_deg": ("max_bank_deg", 95.0)}
+TRACK_EVERY = 10          # keep every 10th recorded sample (1 s at 10 Hz) of a run for the plots
+Z95 = 1.959963984540054   # two-sided 95 % normal quantile
+
+
+def conditions(wind: WindSpec, scenario_seed: int, candidate: int):
+    """The ``WindCondition`` of every run of candidate number ``candidate`` (0-based)."""
+    from flightcheck.wind import MAX_SEED, WindCondition
+
+    lo, hi = wind.speed_range_mps
+    out = []
+    for run in range(wind.runs):
+        rng = np.random.default_rng(np.random.SeedSequence(scenario_seed, spawn_key=(candidate, run)))
+        speed = float(rng.uniform(lo, hi)) if hi > lo else lo
+        from_deg = float(rng.uniform(0.0, 360.0)) if wind.from_deg == "any" else float(wind.from_deg)
+        seed = int(rng.integers(1, MAX_SEED, endpoint=True))
+        out.append(WindCondition(speed, from_deg % 360.0, wind.turbulence, seed))
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class MonteCarloRun:
+    """One Monte Carlo flight: its weather, verdict, metrics and a thinned flown track
+    (``track_xyz_m`` (n, 3), ``track_along_m`` (n,)) for the report's dispersion plots."""
+
+    label: str
+    run: int
+    condition: object              # flightcheck.wind.WindCondition
+    flown_feasible: bool
+    flown_reasons: tuple[str, ...]
+    metrics: dict
+    track_xyz_m: np.ndarray
+    track_along_m: np.ndarray
+    wall_time_s: float
+
+
+def mc_stage(label: str, run: int, condition, path_xyz_m, terrain, config, env=None,
+             reference_xyz_m=None) -> MonteCarloRun:
+    """Fly one candidate in one sampled weather (a pool job)."""
+    from flightcheck import fly
+
+    t0 = time.perf_counter()
+    r = fly(np.asarray(path_xyz_m, float), terrain, config, env, wind=condition,
+            reference_xyz_m=None if reference_xyz_m is None else np.asarray(reference_xyz_m, float))
+    keep = slice(None, None, TRACK_EVERY)
+    xyz = np.c_[r.x_m, r.y_m, r.z_m]
+    idx = np.r_[np.arange(len(xyz))[keep], len(xyz) - 1] if len(xyz) else np.zeros(0, int)
+    return MonteCarloRun(label, run, condition, bool(r.flown_feasible), tuple(str(x) for x in r.flown_reasons),
+                         {m: getattr(r, m) for m in RUN_METRICS}, xyz[idx], np.asarray(r.along_track_m)[idx],
+                         time.perf_counter() - t0)
+
+
+def wilson_lower95(successes: int, n: int) -> float:
+    """Lower end of the Wilson score interval (95 %) of a success fraction."""
+    if n == 0:
+        return math.nan
+    p, z2 = successes / n, Z95 * Z95
+    centre = p + z2 / (2 * n)
+    spread = Z95 * math.sqrt(p * (1 - p) / n + z2 / (4 * n * n))
+    return max(0.0, (centre - spread) / (1 + z2 / n))
+
+
+def summary(runs, required_success: float) -> dict:
+    """The ``mc_*`` columns and ``robust_feasible`` of one candidate from its runs (any order).
+    Percentiles are numpy's (linear) over the runs with a finite value."""
+    if not runs:
+        return {c: None for c in MC_COLUMNS}
+    n, ok = len(runs), sum(r.flown_feasible for r in runs)
+    out = {"mc_runs": n, "mc_success_fraction": ok / n, "mc_success_lower95": wilson_lower95(ok, n)}
+    for col, (metric, q) in PERCENTILES.items():
+        v = np.array([r.metrics[metric] for r in runs], float)
+        v = v[np.isfinite(v)]
+        out[col] = float(np.percentile(v, q)) if len(v) else math.nan
+    counts = Counter(reason for r in runs for reason in r.flown_reasons)
+    out["mc_reasons"] = ";".join(f"{k}:{counts[k]}" for k in sorted(counts))
+    out["robust_feasible"] = bool(ok / n >= required_success)
+    return out
+
+
+def runs_table(runs, labels) -> pd.DataFrame:
+    """montecarlo.csv: one row per run in candidate (``labels``) then run order, columns
+    :data:`RUN_COLUMNS`."""
+    order = {label: i for i, label in enumerate(labels)}
+    rows = [{"label": r.label, "run": r.run, "seed": r.condition.seed,
+             "wind_from_deg": r.condition.from_deg, "wind_speed_mps": r.condition.speed_mps,
+             "turbulence": r.condition.turbulence, "flown_feasible": r.flown_feasible,
+             "flown_reasons": ";".join(r.flown_reasons), **{m: r.metrics[m] for m in RUN_METRICS}}
+            for r in sorted(runs, key=lambda r: (order[r.label], r.run))]
+    df = pd.DataFrame(rows, columns=list(RUN_COLUMNS))
+    return df.astype({"reached_goal": bool, "flown_feasible": bool}) if len(df) else df
+
+
+def jobs(scenario, tracks):
+    """``(label, run, condition, track)`` of every Monte Carlo flight of a planned scenario;
+    ``tracks`` maps each label, in candidate order, to its flown track."""
+    for i, (label, xyz) in enumerate(tracks.items()):
+        for run, condition in enumerate(conditions(scenario.wind, scenario.seed, i)):
+            yield label, run, condition, xyz
+
+
+def candidate_columns(outcome) -> dict:
+    """The :data:`MC_COLUMNS` of candidates.csv, one value per candidate in label order (None
+    for every candidate when the scenario has no Monte Carlo runs)."""
+    by_label = {}
+    for r in outcome.montecarlo:
+        by_label.setdefault(r.label, []).append(r)
+    required = outcome.scenario.wind.required_success
+    rows = [summary(by_label.get(label, []), required) for label in outcome.plan.labels]
+    return {c: [row[c] for row in rows] for c in MC_COLUMNS}

@@ -1,0 +1,81 @@
+"""Monte Carlo flights: per-run weather from SeedSequence (deterministic, distinct per candidate and
+run), the Wilson bound, and mc_* columns recomputable from montecarlo.csv of real flights."""
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from plan_then_fly.montecarlo import MC_COLUMNS, RUN_COLUMNS, conditions, mc_stage, runs_table, summary, \
+    wilson_lower95
+from planner.config import WindSpec
+
+
+def test_conditions_are_seeded_per_scenario_candidate_and_run():
+    wind = WindSpec(speed_mps=(2.0, 8.0), from_deg="any", turbulence="light", runs=50)
+    a, again = conditions(wind, 7, 3), conditions(wind, 7, 3)
+    assert a == again and len(a) == 50
+    assert conditions(wind, 7, 4) != a and conditions(wind, 8, 3) != a
+    assert len({c.seed for c in a}) == 50                      # every run its own turbulence
+    speeds, dirs = np.array([c.speed_mps for c in a]), np.array([c.from_deg for c in a])
+    assert np.all((speeds >= 2.0) & (speeds <= 8.0)) and np.ptp(speeds) > 3.0
+    assert np.all((dirs >= 0.0) & (dirs < 360.0)) and np.ptp(dirs) > 180.0
+    fixed = conditions(WindSpec(speed_mps=5.0, from_deg=90.0, runs=3), 7, 0)
+    assert [(c.speed_mps, c.from_deg, c.turbulence) for c in fixed] == [(5.0, 90.0, "none")] * 3
+
+
+def test_wilson_lower_bound_known_values():
+    # Hand-worked: 10/10 -> 1 / (1 + z^2/10) = 0.7225; 5/10 -> 0.2366; 0/n -> 0.
+    assert wilson_lower95(10, 10) == pytest.approx(0.72246, abs=1e-4)
+    assert wilson_lower95(5, 10) == pytest.approx(0.23659, abs=1e-4)
+    assert wilson_lower95(0, 20) == 0.0
+    assert math.isnan(wilson_lower95(0, 0))
+
+
+@pytest.fixture(scope="module")
+def runs():
+    from flightcheck import FlightConfig, flight_envelope
+    from planner.terrain import flat_terrain
+
+    s = np.linspace(0.0, 800.0, 60)
+    path = np.c_[s, 0.3 * s, 300.0 + 0.02 * s]
+    env = flight_envelope("aerosonde", 25.0, 40.0)
+    # The ceiling sits 2 m above the path's end: some gusty runs exceed it, some do not.
+    config = FlightConfig(clearance_margin_m=20.0, ceiling_m=318.0)
+    terrain = flat_terrain(0.0, 5_000.0, 11)
+    conds = conditions(WindSpec(speed_mps=5.0, turbulence="moderate", runs=4), 1, 0)
+    out = [mc_stage("B", i, c, path, terrain, config, env) for i, c in enumerate(conds)]
+    return out + [mc_stage("A", 0, conds[0], path, terrain, config, env)]
+
+
+def test_mc_columns_are_recomputable_from_montecarlo_csv(runs, tmp_path):
+    from plan_then_fly.report.tables import write_csv
+
+    write_csv(runs_table(runs, ["B", "A"]), tmp_path / "montecarlo.csv")
+    table = pd.read_csv(tmp_path / "montecarlo.csv", keep_default_na=False)
+    assert list(table.columns) == list(RUN_COLUMNS)
+    assert list(zip(table.label, table.run)) == [("B", 0), ("B", 1), ("B", 2), ("B", 3), ("A", 0)]
+    b = table[table.label == "B"]
+    got = summary([r for r in runs if r.label == "B"], required_success=0.5)
+    assert set(got) == set(MC_COLUMNS)
+    assert got["mc_runs"] == 4
+    assert got["mc_success_fraction"] == pytest.approx(b.flown_feasible.mean())
+    assert got["robust_feasible"] == (b.flown_feasible.mean() >= 0.5)
+    for col, metric, q in [("mc_min_clearance_p05_m", "flown_min_clearance_m", 5),
+                           ("mc_max_altitude_p95_m", "flown_max_altitude_m", 95),
+                           ("mc_xtrack_p95_m", "xtrack_max_m", 95), ("mc_vertical_p95_m", "vertical_max_m", 95),
+                           ("mc_max_bank_p95_deg", "max_bank_deg", 95)]:
+        assert got[col] == pytest.approx(np.percentile(b[metric], q), abs=2e-6), col
+    reasons = {}
+    for text in b.flown_reasons:
+        for reason in filter(None, text.split(";")):
+            reasons[reason] = reasons.get(reason, 0) + 1
+    assert got["mc_reasons"] == ";".join(f"{k}:{v}" for k, v in sorted(reasons.items()))
+    # Turbulence differs between the runs: their flights do too.
+    assert b.vertical_max_m.nunique() == 4
+
+
+def test_same_run_reproduces_its_flight(runs):
+    a = [r for r in runs if r.label == "A"][0]
+    b0 = [r for r in runs if r.label == "B" and r.run == 0][0]
+    assert a.metrics == b0.metrics and np.array_equal(a.track_xyz_m, b0.track_xyz_m)
