@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba as nb
 import numpy as np
 
 from planner import kernels
@@ -72,8 +73,19 @@ def deviations_m(track: np.ndarray, i: int, j: int) -> np.ndarray:
     return np.linalg.norm(p - (a + t[:, None] * ab), axis=1)
 
 
+@nb.njit(cache=True)
 def _leg_ok(track, i, j, tol) -> bool:
-    return j - i < 2 or float(deviations_m(track, i, j).max()) <= tol
+    """Every point strictly between i and j within ``tol`` of the segment i -> j (3-D)."""
+    ax, ay, az = track[i, 0], track[i, 1], track[i, 2]
+    bx, by, bz = track[j, 0] - ax, track[j, 1] - ay, track[j, 2] - az
+    bb = max(bx * bx + by * by + bz * bz, 1e-300)
+    for k in range(i + 1, j):
+        px, py, pz = track[k, 0] - ax, track[k, 1] - ay, track[k, 2] - az
+        t = min(max((px * bx + py * by + pz * bz) / bb, 0.0), 1.0)
+        dx, dy, dz = px - t * bx, py - t * by, pz - t * bz
+        if dx * dx + dy * dy + dz * dz > tol * tol:
+            return False
+    return True
 
 
 def _reach(track: np.ndarray, i: int, tol: float) -> int:
