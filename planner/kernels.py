@@ -41,6 +41,34 @@ def basis_apply(basis, P):
     return out
 
 
+@nb.njit(cache=True)
+def _apply_one(basis, P, p, out):
+    c = P.shape[1]
+    for i in range(basis.shape[0]):
+        x = y = z = 0.0
+        for k in range(c):
+            b = basis[i, k]
+            x += b * P[p, k, 0]
+            y += b * P[p, k, 1]
+            z += b * P[p, k, 2]
+        out[p, i, 0], out[p, i, 1], out[p, i, 2] = x, y, z
+
+
+@nb.njit(parallel=True, cache=True)
+def basis_apply4(b0, b1, b2, b3, P):
+    """:func:`basis_apply` of four basis matrices to the same control points in one parallel
+    loop (one thread start instead of four; on shared cores each start costs more than the work)."""
+    n = P.shape[0]
+    o0, o1 = np.empty((n, b0.shape[0], 3)), np.empty((n, b1.shape[0], 3))
+    o2, o3 = np.empty((n, b2.shape[0], 3)), np.empty((n, b3.shape[0], 3))
+    for p in nb.prange(n):
+        _apply_one(b0, P, p, o0)
+        _apply_one(b1, P, p, o1)
+        _apply_one(b2, P, p, o2)
+        _apply_one(b3, P, p, o3)
+    return o0, o1, o2, o3
+
+
 @nb.njit(parallel=True, fastmath=True, cache=True)
 def inverse_square_sums(points, xg, yg, z, r_min2):
     """``out[p] = sum over grid nodes of 1 / max(|points[p] - node|^2, r_min2)``.

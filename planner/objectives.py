@@ -121,8 +121,7 @@ class Evaluator:
         """Objectives and constraints for decision vectors ``X (n, n_var)``."""
         X = np.atleast_2d(np.asarray(X, float))
         enc, t, c = self.encoding, self.terrain, self.scenario.constraints
-        line = enc.sample(X)
-        dense, d1, d2 = enc.sample_dense(X)
+        line, dense, d1, d2 = enc.sample_all(X)
         f1, angle = kernels.line_metrics(line).T
         f2 = self.risk(line)
         clearance = kernels.min_clearance_bounded(dense, t.x_m, t.y_m, t.z_m, self.max_slope)
