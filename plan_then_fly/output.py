@@ -111,6 +111,11 @@ def write_summary(rows: list[dict], out_dir: Path, note: str = "") -> pd.DataFra
                       summary.to_csv(index=False, float_format=FLOAT_FORMAT, lineterminator="\n"))
     atomic_write_text(Path(out_dir) / "index.html",
                       index.index_page(summary, Path(out_dir), f"This run: {note}" if note else ""))
+    from plan_then_fly.report.fmt import number
+
     names = [r["scenario"] for r in rows]
     mine = summary.set_index("scenario").reindex(names).reset_index()
-    return mine.astype(object).where(mine.notna(), "")
+    mine = mine.astype(object).where(mine.notna(), "")
+    for name in ("min_f1_length_m", "min_f2_risk", "plan_wall_time_s", "fly_wall_time_s"):
+        mine[name] = [number(v) if isinstance(v, float) else v for v in mine[name]]
+    return mine

@@ -10,7 +10,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
 import pandas as pd
 
 G_MPS2 = 9.80665
@@ -68,9 +67,10 @@ def wind_text(row) -> str:
     parts = []
     if row.get("robust_feasible") in (True, False):
         parts.append("robust" if row["robust_feasible"] else "not robust")
-    fraction = _num(row, "mc_success_fraction")
+    fraction, runs = _num(row, "mc_success_fraction"), _num(row, "mc_runs")
     if math.isfinite(fraction):
-        parts.append(f"{100 * fraction:.0f} % of runs pass")
+        of = f" of {runs:.0f}" if math.isfinite(runs) else ""
+        parts.append(f"{100 * fraction:.0f} %{of} runs pass")
     return ", ".join(parts)
 
 
@@ -113,6 +113,15 @@ def recommended_label(candidates: pd.DataFrame) -> str | None:
         return None
     picked = candidates.loc[candidates["recommended"].astype(str).str.lower() == "true", "label"]
     return str(picked.iloc[0]) if len(picked) else None
+
+
+def rule_text(weights) -> str:
+    """The planner's recommendation rule in words (:func:`planner.selection.recommend`)."""
+    among = "among the candidates that are planner-feasible and pass the flight check"
+    if weights:
+        return (f"the smallest weighted sum {weights[0]:g} x length + {weights[1]:g} x risk "
+                f"(each normalised to [0, 1]) {among}")
+    return f"the knee of the length-risk front {among}"
 
 
 def why(decision: pd.DataFrame, label: str) -> str:

@@ -36,8 +36,23 @@ HEADERS = {
     "max_load_factor": ("max load factor", "g", 1.0),
     "min_airspeed_mps": ("min airspeed", "m/s", 1.0),
     "flight_time_s": ("flight time", "min", 1.0 / 60.0),
+    "goal_miss_horizontal_m": ("goal miss horizontal", "m", 1.0),
+    "goal_miss_vertical_m": ("goal miss vertical", "m", 1.0),
+    "min_stall_ratio": ("min airspeed / stall speed", "", 1.0),
+    "max_outside_map_m": ("max outside map", "m", 1.0),
     "robust_feasible": ("robust in wind", "", 1.0),
-    "mc_success_fraction": ("Monte Carlo pass", "%", 100.0),
+    "mc_runs": ("wind runs", "", 1.0),
+    "mc_success_fraction": ("wind runs passed", "%", 100.0),
+    "mc_success_lower95": ("passed, 95 % lower bound", "%", 100.0),
+    "mc_min_clearance_p05_m": ("wind: min clearance 5th pct", "m", 1.0),
+    "mc_max_altitude_p95_m": ("wind: max altitude 95th pct", "m ASL", 1.0),
+    "mc_xtrack_p95_m": ("wind: cross-track max 95th pct", "m", 1.0),
+    "mc_vertical_p95_m": ("wind: vertical max 95th pct", "m", 1.0),
+    "mc_max_bank_p95_deg": ("wind: max bank 95th pct", "deg", 1.0),
+    "mc_reasons": ("wind: failure reasons (runs)", "", 1.0),
+    "n_waypoints": ("mission waypoints", "", 1.0),
+    "waypoint_tolerance_m": ("waypoint tolerance", "m", 1.0),
+    "waypoint_problems": ("waypoint problems", "", 1.0),
 }
 
 
@@ -51,8 +66,9 @@ def header(column: str) -> str:
     return esc(name) + (f"<br><small>({esc(unit)})</small>" if unit else "")
 
 
-def number(value: float, digits: int = 4) -> str:
-    """``digits`` significant figures without exponent; thousands separated; '' for NaN/None."""
+def number(value: float, digits: int = 4, max_decimals: int = 6) -> str:
+    """``digits`` significant figures (at most ``max_decimals`` decimals) without exponent;
+    thousands separated; '' for NaN/None."""
     if value is None or (isinstance(value, float) and math.isnan(value)):
         return ""
     v = float(value)
@@ -60,7 +76,7 @@ def number(value: float, digits: int = 4) -> str:
         return "inf" if v > 0 else "-inf"
     if v == 0.0:
         return "0"
-    decimals = max(0, digits - 1 - math.floor(math.log10(abs(v))))
+    decimals = min(max_decimals, max(0, digits - 1 - math.floor(math.log10(abs(v)))))
     return f"{v:,.{decimals}f}"
 
 

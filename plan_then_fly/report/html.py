@@ -42,8 +42,9 @@ summary{cursor:pointer;font-weight:bold}
 CAPTIONS = {
     "pareto.png": "Pareto front: NSGA-II (grey circles), clustered (boxes), local-search moves "
                   "(arrows) to the final candidates (triangles, each in its candidate's colour).",
-    "map.png": "Terrain from above with every candidate: planned (solid) and flown in JSBSim "
-               "(dashed white-edged); the marked point on each is its closest terrain approach en route.",
+    "map.png": "Terrain from above with every candidate: planned (solid, in its colour) and flown "
+               "in JSBSim (thin black dashes); the dot on each is its closest terrain approach en "
+               "route; hatched: terrain above ceiling - margin; dash-dot: the flyable area.",
     "paths3d.png": "Paths in 3-D over the terrain (vertical exaggeration stated in the plot).",
     "profiles.png": "Altitude against along-track distance: planned, flown, terrain under the "
                     "planned path, terrain + clearance margin, ceiling, via points and the closest "
@@ -77,16 +78,18 @@ def _row_class(row, recommended) -> str:
     return cls + (" rec" if row["label"] == recommended else "")
 
 
-def decision_html(candidates: pd.DataFrame, limits: dec.Limits) -> str:
+def decision_html(candidates: pd.DataFrame, limits: dec.Limits, weights=()) -> str:
     """The decision summary: the recommendation and why, then every candidate's headroom."""
     if not len(candidates):
         return "<div class='decision'><b>No candidate to fly</b>: the planner found no feasible path.</div>"
     d = dec.decision_table(candidates, limits)
     rec = dec.recommended_label(candidates)
     if rec is None:
-        say = "<b>No recommendation</b>: the planner's run named none (no <code>recommended</code> column)."
+        say = ("<b>No recommendation</b>: no candidate is planner-feasible and passes the flight "
+               "check.")
     else:
-        say = f"<b>Recommended: candidate {esc(rec)}</b>. Why: {esc(dec.why(d, rec))}"
+        say = (f"<b>Recommended: candidate {esc(rec)}</b>, chosen as {esc(dec.rule_text(weights))}. "
+               f"Its facts: {esc(dec.why(d, rec))}")
     wind = bool(d["wind"].astype(bool).any())
     cols = ["candidate", "length<br><small>(km)</small>", "flight time<br><small>(min)</small>",
             "risk f2", "verdict<br><small>(calm air)</small>"] + (["wind"] if wind else []) + [
@@ -99,7 +102,7 @@ def decision_html(candidates: pd.DataFrame, limits: dec.Limits) -> str:
         star = " &#9733;" if r["label"] == rec else ""
         rows.append([esc(r["label"]) + star, number(r["length_km"], 3), number(r["flight_time_min"], 3),
                      number(r["risk"], 3), esc(r["verdict"])] + ([esc(r["wind"])] if wind else []) + [
-            number(r["clearance_enroute_m"], 3), number(r["clearance_along_km"], 3),
+            number(r["clearance_enroute_m"], 3), number(r["clearance_along_km"], 3, max_decimals=2),
             number(r["ceiling_headroom_m"], 3), number(r["margin_headroom_m"], 3),
             number(r["bank_headroom_deg"], 3), r["source"]])
     classes = [_row_class(r, rec) for r in candidates.to_dict("records")]
@@ -176,7 +179,7 @@ def scenario_page(outcome, candidates: pd.DataFrame, meta: dict, folder: Path | 
                     f"local_search_h {s.optimizer.local_search_h}. Not the paper's budget.</p>")
     if o.plan_only:
         body.append("<p class='note'><b>plan only</b>: no flights were flown.</p>")
-    body += ["<h2>Decision</h2>", decision_html(candidates, dec.Limits.of(s)), _facts(outcome, meta, folder)]
+    body += ["<h2>Decision</h2>", decision_html(candidates, dec.Limits.of(s), s.selection.weights), _facts(outcome, meta, folder)]
     files = ["candidates.csv", "front.csv", "paths/"] + (["flights/"] if outcome.flights else []) + [
         "run.json"]
     body.append("<h2>Candidates</h2><p>Files: "

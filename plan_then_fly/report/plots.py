@@ -159,7 +159,7 @@ def map_plot(scenario, labels, samples, tables: dict, path: Path, colour_of: dic
         c, big = colour_of[label], label == recommended
         ax.plot(xyz[:, 0] / KM, xyz[:, 1] / KM, "-", color=c, lw=3.2 if big else 2.0,
                 path_effects=[pe.Stroke(linewidth=5.5 if big else 3.6, foreground="k" if big else "white"),
-                              pe.Normal()], zorder=3)
+                              pe.Normal()], zorder=2.5 if big else 3)  # thin ones stay visible on it
         if label in tables:
             t = tables[label]
             ax.plot(t["x_m"] / KM, t["y_m"] / KM, "--", color="k", lw=0.9, dashes=(3, 2), zorder=4)
