@@ -36,7 +36,7 @@ EXTRA_CANDIDATE_COLUMNS = ("planned_min_turn_radius_m", "planned_max_climb_angle
                            "planned_max_descent_angle_deg", "planned_min_clearance_enroute_m",
                            "planned_min_clearance_along_m", "flown_min_clearance_enroute_m",
                            "flown_min_clearance_along_m", "recommended", "n_waypoints",
-                           "waypoint_tolerance_m", "waypoint_problems")
+                           "waypoint_tolerance_m", "waypoint_problems") + montecarlo.MC_COLUMNS
 #: en-route clearance leaves out the departure and arrival: track points within this horizontal
 #: distance of the start or the goal (the flight check's default goal capture radius)
 ENROUTE_EXCLUSION_M = 30.0
@@ -111,14 +111,16 @@ def candidates_table(outcome: ScenarioOutcome) -> pd.DataFrame:
 
 def recommended_mask(outcome: ScenarioOutcome) -> np.ndarray:
     """``recommended`` of candidates.csv: True for exactly one candidate when any is eligible --
-    planner-feasible and, when flown, passing the flight check -- chosen by
+    planner-feasible and, when flown, passing the flight check (and the robust verdict of its
+    Monte Carlo flights when the scenario has them) -- chosen by
     :func:`planner.selection.recommend` (knee, or the scenario's ``[selection] weights``)."""
     from planner.selection import recommend
 
     p = outcome.plan
     flown = {f.label: bool(f.flight.flown_feasible) for f in outcome.flights}
+    robust = montecarlo.candidate_columns(outcome)["robust_feasible"]
     eligible = np.array([bool(np.all(p.G[i] <= 0.0)) and flown.get(label, not outcome.flights)
-                         for i, label in enumerate(p.labels)], bool)
+                         and robust[i] is not False for i, label in enumerate(p.labels)], bool)
     mask = np.zeros(len(p.labels), bool)
     best = recommend(p.F, eligible, outcome.scenario.selection.weights)
     if best is not None:
