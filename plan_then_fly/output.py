@@ -118,4 +118,6 @@ def write_summary(rows: list[dict], out_dir: Path, note: str = "") -> pd.DataFra
     mine = mine.astype(object).where(mine.notna(), "")
     for name in ("min_f1_length_m", "min_f2_risk", "plan_wall_time_s", "fly_wall_time_s"):
         mine[name] = [number(v) if isinstance(v, float) else v for v in mine[name]]
+    # the whole message is in summary.csv and on the page; a terminal line needs its start
+    mine["error"] = [e if len(str(e)) <= 60 else str(e)[:57] + "..." for e in mine["error"]]
     return mine

@@ -13,6 +13,7 @@ import pandas as pd
 
 from plan_then_fly.export import missions_html
 from plan_then_fly.report import decision as dec
+from plan_then_fly.report.verdict_html import verdict_section
 from plan_then_fly.report.fmt import cell, esc, header, number
 
 PAPER = ("Pal, Deb et al., <i>Three-Dimensional Offline Path Planning for UAVs Using "
@@ -29,10 +30,10 @@ overflow-wrap:normal}
 tr>:first-child{position:sticky;left:0;z-index:1;text-align:left;border-left:1px solid #ccc;
 background:inherit}
 tr{background:#fff}
-th,tr>th:first-child{background:#eee;vertical-align:bottom;border-top:1px solid #ccc}td.l{text-align:left}tr.ok{background:#e3f5e1}tr.bad{background:#fbe3e3}tr.warn{background:#fff4d6}
+th,tr>th:first-child{background:#eee;vertical-align:bottom;border-top:1px solid #ccc}td.l{text-align:left}tr.ok{background:#e3f5e1}tr.bad{background:#fbe3e3}tr.warn{background:#fff4d6}td.bad{background:#f6c4c4;font-weight:bold}
 tr.rec{font-weight:bold}tr.rec>:first-child{box-shadow:inset 4px 0 #1f5fbf}
 figure{margin:1em 0}figcaption{font-size:0.9em;color:#444}
-img{max-width:100%;height:auto;border:1px solid #ddd}
+img{max-width:100%;height:auto;border:1px solid #ddd}img.thumb{max-width:none;width:180px}td.msg{min-width:16em;max-width:30em}
 .note{background:#fff4d6;border:1px solid #e0c060;padding:0.5em 1em}
 .decision{background:#eef4ff;border:1px solid #9bb6e6;padding:0.6em 1em}
 pre{background:#f6f6f6;padding:0.7em;font-size:0.8em;white-space:pre-wrap}
@@ -186,6 +187,7 @@ def scenario_page(outcome, candidates: pd.DataFrame, meta: dict, folder: Path | 
                 + ", ".join(f"<a href='{f}'>{f}</a>" for f in files) + ".</p>")
     body.append(missions_html(meta.get("missions")))  # plan_then_fly.export
     body.append(metrics_html(candidates) if len(candidates) else "<p>No candidates.</p>")
+    body.append(verdict_section(outcome.flights))  # every limit beside every flight's value
     body.append("<h2>Plots</h2><p>Click a plot to open it at full size.</p>"
                 + "".join(_figure(n) for n in meta["images"]))
     settings = json.dumps(settings_for_page(meta["settings"]), indent=2)

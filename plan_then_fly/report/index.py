@@ -74,13 +74,13 @@ def index_page(summary: pd.DataFrame, out_dir: Path | None = None, note: str = "
         has_page = out_dir is not None and (Path(out_dir) / r["scenario"] / "report.html").is_file()
         link = f"<a href='{name}/report.html'>{name}</a>" if has_page else name
         thumb = (f"<a href='{name}/report.html'><img src='{name}/map.png' alt='map of {name}' "
-                 "width='240'></a>" if has_page and (Path(out_dir) / r["scenario"] / "map.png").is_file()
+                 "class='thumb'></a>" if has_page and (Path(out_dir) / r["scenario"] / "map.png").is_file()
                  else "")
         cls = "ok" if r["status"] == "ok" else "bad"
         rec = esc(r["recommended"]) if isinstance(r["recommended"], str) else ""
         counts = [_count(r[k]) for k in ("candidates", "planner_feasible", "flown_feasible")]
         rows.append(f"<tr class='{cls}'><td class='l'>{link}</td><td>{thumb}</td>"
-                    f"<td class='l'>{esc(r['status'])}<br><small>{esc(r['error'] or '')}</small></td>"
+                    f"<td class='l msg'>{esc(r['status'])}<br><small>{esc(r['error'] or '')}</small></td>"
                     f"<td>{esc(r['run_date_utc'])}</td><td><b>{rec}</b></td>"
                     + "".join(f"<td>{c}</td>" for c in counts)
                     + f"<td>{number(_km(r['min_f1_length_m']), 3)}</td>"
