@@ -97,11 +97,12 @@ def test_cells_scale_to_the_header_unit():
 def test_settings_dump_keeps_only_what_applies_to_the_terrain_kind():
     analytic = {"kind": "analytic", "constants": [0, 1, 1, 1, 1, 1], "nx": 50, "file": "",
                 "spacing_m": 0.0, "crop": [], "decimate": 1, "risk_decimate": 1}
+    analytic.update(crs="", bounds=[], fill_nodata=False)  # GeoTIFF fields at their defaults
     dem = dict(analytic, kind="jacksboro", crop=[0, 100, 0, 120], decimate=2)
     a = html.settings_for_page({"terrain": analytic, "source": "/home/someone/s/p1.toml"})
     d = html.settings_for_page({"terrain": dem, "source": None})
     assert a["source"] == "p1.toml"
-    assert set(a["terrain"]) == {"kind", "constants", "nx", "risk_decimate"}
+    assert set(a["terrain"]) == {"kind", "constants", "nx", "decimate", "risk_decimate"}
     assert set(d["terrain"]) == {"kind", "crop", "decimate", "risk_decimate"}
 
 

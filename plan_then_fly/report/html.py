@@ -132,7 +132,7 @@ def _figure(name: str) -> str:
 
 ANALYTIC_ONLY = ("constants", "u_range", "v_range", "extent_x_m", "extent_y_m", "nx", "ny",
                  "vertical_scale_m", "vertical_offset_m")
-DEM_ONLY = {"file": "", "spacing_m": 0.0, "crop": [], "decimate": 1}
+DEM_ONLY = {"file": "", "spacing_m": 0.0, "crop": []}
 
 
 def settings_for_page(settings: dict) -> dict:
@@ -140,12 +140,17 @@ def settings_for_page(settings: dict) -> dict:
     scenario file named relative to the report (its copy sits beside the page)."""
     out = dict(settings)
     terrain = dict(out.get("terrain", {}))
-    if terrain.get("kind") == "analytic":
-        drop = set(DEM_ONLY)
-    else:  # a DEM: the analytic mesh fields are unused, DEM fields at their defaults are noise
-        drop = set(ANALYTIC_ONLY) | {k for k, v in DEM_ONLY.items() if terrain.get(k) in (v, (), None)}
-        drop.discard("decimate")
-    out["terrain"] = {k: v for k, v in terrain.items() if k not in drop}
+    analytic = terrain.get("kind") == "analytic"
+
+    def applies(key, value) -> bool:
+        if key in ("kind", "decimate", "risk_decimate"):  # every kind
+            return True
+        if key in ANALYTIC_ONLY:
+            return analytic
+        # DEM fields (file, crop, CRS, bounds, ...) only when set: at their defaults they are noise
+        return not analytic and value not in ("", [], (), None, False, DEM_ONLY.get(key, ""))
+
+    out["terrain"] = {k: v for k, v in terrain.items() if applies(k, v)}
     if out.get("source"):
         out["source"] = Path(out["source"]).name
     return out
