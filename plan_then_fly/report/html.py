@@ -169,7 +169,7 @@ def _facts(outcome, meta: dict, folder: Path | None) -> str:
     scenario_link = f" (<a href='{esc(source)}'>{esc(source)}</a>)" if source else ""
     return (f"<p>Run {esc(meta.get('run_date_utc', 'date unknown'))} UTC; scenario "
             f"{esc(s.name)}{scenario_link}; seed {p.seed}; {esc(meta['budget'])}. Planning followed "
-            f"{PAPER}, with every candidate then flown in JSBSim.</p>"
+            f"{PAPER}" + (", with every candidate then flown in JSBSim" if n_fly else "") + ".</p>"
             f"<p><b>Planner:</b> {esc(p.message)}; {p.n_evaluations} evaluations in "
             f"{wall['plan']:.1f} s{flights}.</p><p><small>Versions: {esc(versions)}</small></p>")
 
