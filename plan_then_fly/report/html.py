@@ -186,7 +186,7 @@ def scenario_page(outcome, candidates: pd.DataFrame, meta: dict, folder: Path | 
     if o.plan_only:
         body.append("<p class='note'><b>plan only</b>: no flights were flown.</p>")
     body += ["<h2>Decision</h2>", decision_html(candidates, dec.Limits.of(s), s.selection.weights), _facts(outcome, meta, folder)]
-    files = ["candidates.csv", "front.csv", "paths/"] + (["flights/"] if outcome.flights else []) + [
+    files = ["candidates.csv", "front.csv", "paths/"] + (["flights/", "verdict.csv"] if outcome.flights else []) + [
         "run.json"]
     body.append("<h2>Candidates</h2><p>Files: "
                 + ", ".join(f"<a href='{f}'>{f}</a>" for f in files) + ".</p>")
