@@ -2,7 +2,8 @@
 
     python benchmarks/bench_objectives.py [--repeats 5]
 
-Prints, for the 50 x 50 paper terrain and the full Jacksboro DEM (138,632 nodes): paths/s and
+Prints, for the 50 x 50 paper terrain and the full Jacksboro DEM (138,632 nodes), with the default
+risk model (nodes within ``risk_radius_m``) and the paper's (every node): paths/s and
 terrain-pair evaluations/s for f2 alone, for the whole evaluation (f1, f2, all constraints),
 and for a naive numpy broadcast of eq. (2); and the ratio compiled / naive.
 """
@@ -22,12 +23,15 @@ from planner.scenario import load_scenario
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def naive_risk(samples: np.ndarray, nodes: np.ndarray, r_safe_m: float) -> np.ndarray:
-    """Eq. (2) by numpy broadcasting, one path at a time (a whole population would not fit)."""
+def naive_risk(samples: np.ndarray, nodes: np.ndarray, r_safe_m: float,
+               radius_m: float = np.inf) -> np.ndarray:
+    """Eq. (2) by numpy broadcasting, one path at a time (a whole population would not fit), over
+    the nodes within ``radius_m`` (horizontally) of each sample."""
     out = np.empty(samples.shape[0])
     for p, line in enumerate(samples):
-        r2 = ((line[:, None, :] - nodes[None, :, :]) ** 2).sum(axis=-1)
-        out[p] = (r_safe_m**2 / r2).sum()
+        d = line[:, None, :] - nodes[None, :, :]
+        near = np.hypot(d[..., 0], d[..., 1]) <= radius_m
+        out[p] = np.where(near, r_safe_m**2 / (d**2).sum(axis=-1), 0.0).sum()
     return out
 
 
@@ -41,9 +45,12 @@ def best_time(fn, repeats: int) -> float:
     return min(times)
 
 
-def bench(scenario_file: str, repeats: int, n_pop: int = 100, naive_paths: int = 4) -> None:
+def bench(scenario_file: str, repeats: int, n_pop: int = 100, naive_paths: int = 4,
+          risk_model: str = "radius") -> None:
     sc = load_scenario(ROOT / "scenarios" / scenario_file)
-    sc = dataclasses.replace(sc, terrain_spec=dataclasses.replace(sc.terrain_spec, risk_decimate=1))
+    sc = dataclasses.replace(sc, terrain_spec=dataclasses.replace(sc.terrain_spec, risk_decimate=1),
+                             path=dataclasses.replace(sc.path, risk_model=risk_model))
+    radius = sc.path.risk_radius_m if risk_model == "radius" else np.inf
     ev = Evaluator(sc)
     rng = np.random.default_rng(0)
     base = ev.encoding.straight_line_seed(100.0)
@@ -54,12 +61,13 @@ def bench(scenario_file: str, repeats: int, n_pop: int = 100, naive_paths: int =
     pairs = line.shape[1] * nodes.shape[0]
     t_risk = best_time(lambda: ev.risk(line), repeats)
     t_eval = best_time(lambda: ev.evaluate(X), repeats)
-    t_naive = best_time(lambda: naive_risk(line[:naive_paths], nodes, sc.path.r_safe_m), max(1, repeats // 2))
+    t_naive = best_time(lambda: naive_risk(line[:naive_paths], nodes, sc.path.r_safe_m, radius),
+                        max(1, repeats // 2))
     t_naive_per_path = t_naive / naive_paths
-    check = naive_risk(line[:2], nodes, sc.path.r_safe_m)
+    check = naive_risk(line[:2], nodes, sc.path.r_safe_m, radius)
     rel = np.abs(ev.risk(line[:2]) / check - 1).max()
-    print(f"\n{sc.name}: {nodes.shape[0]:,} nodes x {line.shape[1]} samples = {pairs:,} pairs/path, "
-          f"population {n_pop}")
+    print(f"\n{sc.name}, risk model {risk_model!r}: {nodes.shape[0]:,} nodes x {line.shape[1]} samples "
+          f"= {pairs:,} pairs/path, population {n_pop}")
     print(f"  f2 kernel       {n_pop / t_risk:10.1f} paths/s  {n_pop * pairs / t_risk:10.3e} pairs/s")
     print(f"  full evaluation {n_pop / t_eval:10.1f} paths/s  {n_pop * pairs / t_eval:10.3e} pairs/s")
     print(f"  naive numpy     {1 / t_naive_per_path:10.1f} paths/s  {pairs / t_naive_per_path:10.3e} pairs/s")
@@ -77,8 +85,9 @@ def main() -> None:
     import numba
 
     print(f"numba {numba.__version__}, threads {numba.get_num_threads()}")
-    bench("paper-p1.toml", args.repeats)
-    bench("jacksboro.toml", args.repeats, naive_paths=2)
+    for model in ("radius", "paper"):
+        bench("paper-p1.toml", args.repeats, risk_model=model)
+        bench("jacksboro.toml", args.repeats, naive_paths=2, risk_model=model)
 
 
 if __name__ == "__main__":

@@ -46,7 +46,7 @@ _TURN_RADIUS_PER_STEP = 1.0 / (2.0 * math.tan(math.radians(22.5)))  # 1.207
 class LatticeSettings:
     """Resolution and safety factors of the lattice search (see the module doc)."""
 
-    n_along: int = 24
+    n_along: int = 16
     n_levels: int = 12  # at least; more where the angle limits need them
     angle_fraction: float = 0.8
     buffer_m: float = 40.0  # the largest buffer a route will ask for (exact clearance up to it)
@@ -141,6 +141,14 @@ class Lattice:
     source: int
     start_states: np.ndarray
     goal_states: np.ndarray
+    graph: csr_matrix  # every edge, then the 8 from the source; data: 1 + the edge's index
+
+    @classmethod
+    def make(cls, xy, z, tail, head, length, clearance, at_end, source, start_states, goal_states):
+        t = np.r_[tail, np.full(8, source)]  # the first move may take any heading
+        h = np.r_[head, start_states]
+        graph = csr_matrix((np.arange(1.0, len(t) + 1), (t, h)), shape=(source + 1, source + 1))
+        return cls(xy, z, tail, head, length, clearance, at_end, source, start_states, goal_states, graph)
 
 
 def build_lattice(terrain, start_m, goal_m, limits: LatticeLimits, settings: LatticeSettings) -> Lattice:
@@ -178,7 +186,7 @@ def build_lattice(terrain, start_m, goal_m, limits: LatticeLimits, settings: Lat
     tail = np.concatenate([state(a[e], ka, (d[e] - t) % 8) for t in turns])
     head = np.tile(state(b[e], kb, d[e]), len(turns))
     rep = lambda v: np.tile(v, len(turns))  # noqa: E731
-    return Lattice(xy, z, tail, head, rep(np.hypot(h[e], dz[ka, kb])), rep(clear),
+    return Lattice.make(xy, z, tail, head, rep(np.hypot(h[e], dz[ka, kb])), rep(clear),
                    rep((a[e] == n_s) | (b[e] == n_g)), nn * nz * 8, state(n_s, k_s, np.arange(8)),
                    state(n_g, k_g, np.arange(8)))
 
@@ -190,13 +198,11 @@ def route(lattice: Lattice, clearance_m: float, buffer_m: float = 0.0,
     L = lattice
     ok = L.clearance >= clearance_m + np.where(L.at_end, 0.0, buffer_m)
     ref = clearance_m + buffer_m
-    cost = L.length[ok] * (1.0 + risk_weight * (ref / np.maximum(L.clearance[ok], 1.0)) ** 2)
-    tail = np.r_[L.tail[ok], np.full(8, L.source)]  # the first move may take any heading
-    head = np.r_[L.head[ok], L.start_states]
-    w = np.r_[cost, np.full(8, 1e-9)]  # csgraph needs non-zero weights
-    n = L.source + 1
-    dist, pred = dijkstra(csr_matrix((w, (tail, head)), shape=(n, n)), indices=L.source,
-                          return_predecessors=True)
+    cost = L.length * (1.0 + risk_weight * (ref / np.maximum(L.clearance, 1.0)) ** 2)
+    w = np.r_[np.where(ok, cost, np.inf), np.full(8, 1e-9)]  # csgraph needs non-zero weights
+    graph = L.graph.copy()
+    graph.data = w[L.graph.data.astype(np.int64) - 1]
+    dist, pred = dijkstra(graph, indices=L.source, return_predecessors=True)
     best = int(L.goal_states[np.argmin(dist[L.goal_states])])
     if not np.isfinite(dist[best]):
         return None
