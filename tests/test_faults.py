@@ -187,3 +187,16 @@ def test_sigkill_of_the_parent_leaves_no_orphan(tmp_path):
     while alive(children) and time.monotonic() < deadline:
         time.sleep(0.2)
     assert alive(children) == set()
+
+
+def test_a_closed_stdout_ends_quietly_with_exit_0(tmp_path):
+    # plan-then-fly ... | head -1: the reader leaves after the first line
+    proc = subprocess.Popen([sys.executable, "-m", "plan_then_fly.cli", str(TINY), "--out",
+                             str(tmp_path / "out"), "--quick", "--plan-only", "--workers", "1"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    first = proc.stdout.readline()
+    proc.stdout.close()
+    stderr = proc.stderr.read().decode()
+    assert proc.wait(timeout=300) == 0, stderr
+    assert first.startswith(b"tiny: ok") and stderr == ""
+    assert (tmp_path / "out" / "summary.csv").is_file()  # the run still finished its work
