@@ -29,6 +29,7 @@ from flightcheck.errors import FlightCheckError
 from plan_then_fly import outdir
 from plan_then_fly.budget import check_flight_csv
 from plan_then_fly.executor import RetryingPool, watch_parent
+from plan_then_fly import dask_executor
 from plan_then_fly import montecarlo
 from plan_then_fly.output import error_row, remove_leftovers, write_scenario, write_summary
 from plan_then_fly.pipeline import (
@@ -96,6 +97,9 @@ def parse_args(argv) -> argparse.Namespace:
     p.add_argument("--quick", action="store_true", help="reduced budget for smoke runs ("
                    + ", ".join(f"{k} {v}" for k, v in QUICK_OPTIMIZER.items()) + ")")
     p.add_argument("--plan-only", action="store_true", help="plan, do not fly")
+    p.add_argument("--dask", metavar="ADDRESS", default=None,
+                   help="run the jobs on the Dask scheduler at ADDRESS (e.g. tcp://10.0.0.5:8786), or "
+                   "'local' for a LocalCluster of --workers processes on 127.0.0.1 (needs the dask extra)")
     args = p.parse_args(argv)
     if args.seed is not None and not 0 <= args.seed < 2**63:
         raise UsageError(f"--seed: must be a non-negative integer, got {args.seed}")
@@ -263,11 +267,15 @@ class _Run:
 
 
 def run_all(scenarios: list, envelopes: dict, options: RunOptions, out_dir: Path,
-            workers: int) -> list[dict]:
-    """Run every scenario through plan -> fly -> report; one summary row each, in input order."""
+            workers: int, executor=None) -> list[dict]:
+    """Run every scenario through plan -> fly -> report; one summary row each, in input order.
+    ``executor``: a connected :class:`~plan_then_fly.dask_executor.DaskPool` (closed here), or
+    None for the local pool of ``workers`` processes."""
     bars = Bars([s.name for s in scenarios])
     manager = queue = None
-    if workers > 1:
+    if executor is not None:
+        pool, progress, queue = executor, executor.progress, executor.queue
+    elif workers > 1:
         spawn = multiprocessing.get_context("spawn")
         manager = SyncManager(ctx=spawn)
         manager.start(watch_parent, (os.getpid(),))  # gone within a second if we are killed
@@ -329,7 +337,7 @@ def _write_and_report(rows: list[dict], args, options: RunOptions) -> int:
     return 1 if (summary["status"] == "error").any() else 0
 
 
-def _run_locked(scenarios: list, envelopes: dict, options: RunOptions, args) -> int:
+def _run_locked(scenarios: list, envelopes: dict, options: RunOptions, args, executor=None) -> int:
     """Hold the ``--out`` lock for the whole run; a run stopped early removes its temporary
     folders (its workers are dead by then and no other run can own them)."""
     try:
@@ -339,7 +347,7 @@ def _run_locked(scenarios: list, envelopes: dict, options: RunOptions, args) -> 
         raise UsageError(f"--out: cannot create or lock {args.out} ({exc.strerror or exc})") from None
     with lock:
         try:
-            rows = run_all(scenarios, envelopes, options, args.out, args.workers)
+            rows = run_all(scenarios, envelopes, options, args.out, args.workers, executor)
         except BaseException:
             for s in scenarios:
                 remove_leftovers(args.out, s.name)
@@ -349,7 +357,7 @@ def _run_locked(scenarios: list, envelopes: dict, options: RunOptions, args) -> 
 
 def main(argv: list[str] | None = None) -> int:
     """The console script; returns the exit status."""
-    handlers = {}
+    handlers, executor = {}, None
     try:
         args = parse_args(argv)
         options = RunOptions(seed=args.seed, quick=args.quick, plan_only=args.plan_only)
@@ -359,8 +367,12 @@ def main(argv: list[str] | None = None) -> int:
         _targets_free(scenarios, args.out)
         if threading.current_thread() is threading.main_thread():
             handlers = {sig: signal.signal(sig, _stop) for sig in (signal.SIGTERM, signal.SIGHUP)}
-        return _run_locked(scenarios, envelopes, options, args)
-    except (UsageError, ScenarioError, FlightCheckError, outdir.OutDirError) as exc:
+        executor = dask_executor.connect(args.dask, args.workers) if args.dask else None
+        if executor is not None and executor.dashboard:
+            print(f"plan-then-fly: Dask dashboard at {executor.dashboard}", file=sys.stderr)
+        return _run_locked(scenarios, envelopes, options, args, executor)
+    except (UsageError, ScenarioError, FlightCheckError, outdir.OutDirError,
+            dask_executor.DaskError) as exc:
         print(f"plan-then-fly: error: {exc}", file=sys.stderr)
         return 2
     except (KeyboardInterrupt, Stopped) as exc:
@@ -369,6 +381,8 @@ def main(argv: list[str] | None = None) -> int:
               "summary.csv not updated", file=sys.stderr)
         return code
     finally:
+        if executor is not None:
+            executor.shutdown()  # when the run did not get to close it (nothing if it did)
         for sig, handler in handlers.items():
             signal.signal(sig, handler)
 

@@ -1,0 +1,232 @@
+"""Run the batch's jobs on a Dask distributed cluster (``plan-then-fly --dask ADDRESS|local``).
+
+:class:`DaskPool` has the executor interface of :class:`plan_then_fly.executor.RetryingPool`
+(``submit(fn, *args) -> concurrent.futures.Future``, ``poll``, ``shutdown``, ``terminate``,
+``restarts``), so the batch loop waits on the same futures whatever runs the jobs.  Every job is a
+module-level function of its arguments and carries its own seeds, so a job's result does not
+depend on the worker it ran on.  A worker that dies mid-job is Dask's to handle: the scheduler
+reruns its tasks on another worker (up to ``distributed.scheduler.allowed-failures`` times, then
+the job fails with ``KilledWorker``, that scenario only); a job that raises is not rerun (the same
+inputs would raise again).
+
+Progress messages from workers travel as Dask events on a topic of this client
+(``Worker.log_event`` -> ``Client.subscribe_topic``) onto a local queue that the bars drain.
+
+Dask is an optional dependency (``pip install 'uav-plan-then-fly[dask]'``): this module imports
+it only inside :func:`connect`.
+"""
+
+from __future__ import annotations
+
+import os
+import queue
+from concurrent.futures import Future
+from importlib import metadata
+
+#: How long to try to reach a scheduler before the run is refused (a typo should fail fast).
+CONNECT_TIMEOUT_S = 5.0
+INSTALL_HINT = "Dask is not installed: pip install 'uav-plan-then-fly[dask]'"
+
+
+class DaskError(Exception):
+    """``--dask`` cannot be used: Dask missing, scheduler unreachable, mismatched workers."""
+
+
+def _cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on every platform
+        return os.cpu_count() or 1
+
+
+def _share_cores(threads: int | None) -> None:
+    """On a worker: numba threads for this task, ``threads`` or (None) an equal share of the
+    worker machine's cores per task thread of this worker (results do not depend on it)."""
+    import numba
+    from distributed import get_worker
+
+    if threads is None:
+        threads = max(1, _cores() // max(1, get_worker().state.nthreads))
+    numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))  # per calling thread
+
+
+def _run_job(threads, fn, *args):
+    """Runs on a worker: one job of the batch."""
+    _share_cores(threads)
+    return fn(*args)
+
+
+class EventProgress:
+    """A picklable ``progress(scenario, stage, done, total)`` for jobs on Dask workers: each call
+    is an event on ``topic``, which the client forwards to its queue."""
+
+    def __init__(self, topic: str):
+        self.topic = topic
+
+    def __call__(self, name: str, stage: str, done: int, total: int) -> None:
+        from distributed import get_worker
+
+        get_worker().log_event(self.topic, [name, stage, int(done), int(total)])
+
+
+def _package_version() -> str | None:
+    try:
+        return metadata.version("uav-plan-then-fly")
+    except metadata.PackageNotFoundError:
+        return None
+
+
+class DaskPool:
+    """The executor over a connected ``distributed.Client`` (and the ``LocalCluster`` it owns, if
+    any).  ``scatter``: send each terrain to the cluster once and pass a reference to its jobs
+    (otherwise every job carries its terrain).  ``progress`` and ``queue`` are what the batch's
+    progress bars need; ``dashboard`` is the dashboard's address or None."""
+
+    restarts = 0  # the scheduler reruns a dead worker's tasks itself; nothing to rebuild here
+
+    def __init__(self, client, cluster=None, scatter: bool = False, numba_threads: int | None = None):
+        self.client, self.cluster, self.scatter = client, cluster, scatter
+        self.numba_threads = numba_threads  # per task; None: each worker shares its own cores
+        self.inner: dict = {}   # outer future -> Dask future (kept: a dropped Dask future is cancelled)
+        self.shared: dict = {}  # id(object) -> (object, its scattered future)
+        self.queue: queue.Queue = queue.Queue()
+        self.progress = EventProgress(f"plan-then-fly-progress-{client.id}")
+        client.subscribe_topic(self.progress.topic, lambda event: self.queue.put(tuple(event[1])))
+        self.dashboard = _dashboard(client)
+        self.closed = False
+
+    def _ref(self, arg):
+        from planner.terrain import Terrain
+
+        if not (self.scatter and isinstance(arg, Terrain)):
+            return arg
+        if id(arg) not in self.shared:  # the object is kept, so its id is not reused
+            self.shared[id(arg)] = (arg, self.client.scatter(arg, hash=False, broadcast=True))
+        return self.shared[id(arg)][1]
+
+    def submit(self, fn, *args) -> Future:
+        outer = Future()
+        inner = self.client.submit(_run_job, self.numba_threads, fn, *(self._ref(a) for a in args),
+                                   pure=False)
+        self.inner[outer] = inner
+        inner.add_done_callback(lambda f: self._done(outer, f))
+        return outer
+
+    def _done(self, outer: Future, inner) -> None:
+        """Runs on a Dask callback thread: hand the outcome to the outer future."""
+        self.inner.pop(outer, None)
+        if inner.status == "finished":
+            try:
+                outer.set_result(inner.result())
+            except Exception as exc:  # noqa: BLE001 - the result could not be fetched
+                outer.set_exception(exc)
+        elif inner.status == "cancelled":
+            outer.cancel()
+        else:
+            outer.set_exception(inner.exception())
+
+    def poll(self) -> None:
+        pass  # nothing to do: Dask reschedules by itself
+
+    def shutdown(self, wait: bool = True, cancel_futures: bool = False) -> None:
+        """Close the client and any own cluster (again: nothing)."""
+        if self.closed:
+            return
+        if cancel_futures:
+            self.client.cancel(list(self.inner.values()))
+        self._close(timeout_s=None)
+
+    def terminate(self, grace_s: float = 2.0) -> None:
+        """Stop now (Ctrl-C, a signal): cancel every job, close the client and any own cluster."""
+        if self.closed:
+            return
+        try:
+            self.client.cancel(list(self.inner.values()), force=True)
+        finally:
+            self._close(timeout_s=grace_s)
+
+    def _close(self, timeout_s) -> None:
+        self.closed = True
+        self.inner.clear()
+        try:
+            self.client.unsubscribe_topic(self.progress.topic)
+            self.client.close(**({} if timeout_s is None else {"timeout": timeout_s}))
+        finally:
+            if self.cluster is not None:
+                self.cluster.close(**({} if timeout_s is None else {"timeout": timeout_s}))
+
+
+def connect(address: str, workers: int, scatter: bool = False) -> DaskPool:
+    """A :class:`DaskPool` on the scheduler at ``address`` (e.g. ``tcp://10.0.0.5:8786``), or on a
+    new ``LocalCluster`` of ``workers`` processes on 127.0.0.1 for ``address == "local"`` (closed
+    by :meth:`DaskPool.shutdown`).  Raises :class:`DaskError` (one line) when Dask is missing, the
+    scheduler cannot be reached within :data:`CONNECT_TIMEOUT_S`, it has no worker, or a worker
+    runs another version of this package."""
+    try:
+        import dask
+        import distributed
+    except ImportError:
+        raise DaskError(INSTALL_HINT) from None
+    cluster = _local_cluster(workers) if address == "local" else None
+    try:
+        with dask.config.set({"distributed.comm.timeouts.connect": f"{CONNECT_TIMEOUT_S}s"}):
+            client = distributed.Client(cluster or address, timeout=CONNECT_TIMEOUT_S,
+                                        set_as_default=False)
+    except Exception as exc:  # noqa: BLE001 - OSError, TimeoutError, ValueError (bad address)
+        if cluster is not None:
+            cluster.close()
+        raise DaskError(f"--dask: cannot reach a Dask scheduler at {address} within "
+                        f"{CONNECT_TIMEOUT_S:g} s ({_first_line(exc)})") from None
+    try:
+        _check_workers(client, address)
+    except BaseException:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+        raise
+    # a LocalCluster's workers share this machine's cores, as the local pool's do
+    threads = max(1, _cores() // workers) if cluster is not None else None
+    return DaskPool(client, cluster, scatter, threads)
+
+
+def _local_cluster(workers: int):
+    """``workers`` single-threaded worker processes on the loopback interface; a worker that dies
+    has its job rerun once (``allowed-failures`` 1, as the local pool), then the job fails."""
+    import importlib.util
+    import logging
+
+    import dask
+    from distributed import LocalCluster
+
+    dashboard = "127.0.0.1:0" if importlib.util.find_spec("bokeh") else None
+    with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
+        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                            dashboard_address=dashboard, silence_logs=logging.ERROR)
+
+
+def _check_workers(client, address: str) -> None:
+    try:
+        client.wait_for_workers(1, timeout=CONNECT_TIMEOUT_S)
+    except Exception:  # noqa: BLE001 - TimeoutError (its type differs between versions)
+        raise DaskError(f"--dask: the scheduler at {address} has no worker "
+                        f"(start one with: dask worker {client.scheduler.address})") from None
+    mine = _package_version()
+    for worker, theirs in sorted(client.run(_package_version).items()):
+        if theirs != mine:
+            raise DaskError(f"--dask: worker {worker} has uav-plan-then-fly {theirs}, this machine "
+                            f"{mine} (install the same version on every worker)")
+
+
+def _first_line(exc: BaseException) -> str:
+    text = str(exc).strip() or type(exc).__name__
+    return text.splitlines()[0]
+
+
+def _dashboard(client) -> str | None:
+    """The dashboard's address, when the scheduler serves one (it needs bokeh)."""
+    try:
+        if "dashboard" not in client.scheduler_info().get("services", {}):
+            return None
+        return client.dashboard_link
+    except Exception:  # noqa: BLE001 - an address we cannot form is simply not printed
+        return None
