@@ -83,7 +83,7 @@ def along_of(xyz: np.ndarray, point) -> float:
     return float(horizontal_distance_m(xyz)[k])
 
 
-OFFSETS_PT = [(dx * r, dy * r) for r in (9, 18, 30) for dx, dy in
+OFFSETS_PT = [(dx * r, dy * r) for r in (9, 18, 30, 45) for dx, dy in
               ((1, 1), (-1, 1), (1, -1), (-1, -1), (1.4, 0), (-1.4, 0), (0, 1.3), (0, -1.3))]
 
 
