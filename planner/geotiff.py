@@ -28,6 +28,7 @@ from affine import Affine
 from rasterio.crs import CRS as RasterioCRS
 from rasterio.enums import Resampling
 
+from planner import dem_checks as check
 from planner.geodesy import MapCRS, tangent_plane_crs
 from planner.terrain import Terrain, TerrainError
 
@@ -45,13 +46,16 @@ def load_geotiff(path: Path, bounds=(), bounds_latlon_deg=(), fill_nodata: bool 
     """
     path, name = Path(path), name or Path(path).stem
     try:
-        with rasterio.open(path) as src:
+        with check.reading(path, "a raster"), rasterio.open(path) as src:
             src_crs = _source_crs(src, crs, path)
             window = _window(src, src_crs, bounds, bounds_latlon_deg, path)
+            check.check_nodes((round(window.height), round(window.width)), path)  # before reading
+            if np.dtype(src.dtypes[0]).kind not in "iuf":
+                raise TerrainError(f"{path}: heights must be real numbers, got dtype {src.dtypes[0]}")
             z = src.read(1, window=window, masked=True).astype(np.float64)
             transform = src.window_transform(window)
-    except rasterio.errors.RasterioIOError as exc:
-        raise TerrainError(f"{path}: cannot read as a raster ({exc})") from None
+    except rasterio.errors.RasterioError as exc:
+        raise TerrainError(f"{path}: cannot read as a raster ({check.short(exc)})") from None
     z = _checked_heights(z, transform, path, fill_nodata)
     projected = pyproj.CRS.from_user_input(src_crs.to_wkt())
     metric = projected.is_projected and {a.unit_name for a in projected.axis_info[:2]} == {"metre"}

@@ -168,3 +168,37 @@ def test_zip_bomb_member_is_refused_before_unpacking(tmp_path):
         zf.writestr("z_m.npy", b"\0" * (8 * dem_checks.MAX_DEM_FILE_NODES + 8192))
     with pytest.raises(TerrainError, match="unpacks to"):
         dem.load_npz(path)
+
+
+def geotiff(path: Path, z) -> Path:
+    import rasterio
+    from rasterio.transform import from_origin
+
+    with rasterio.open(path, "w", driver="GTiff", width=z.shape[1], height=z.shape[0], count=1,
+                       dtype=z.dtype, crs="EPSG:32616", transform=from_origin(500000, 4000000, 30, 30)) as dst:
+        dst.write(z, 1)
+    return path
+
+
+@pytest.mark.parametrize("case, words", [
+    ("text", "cannot read as a raster"),
+    ("truncated", "cannot read as a raster"),
+    ("complex", "real numbers"),
+    ("1 x n", "2 x 2"),
+])
+def test_malformed_geotiff_is_one_terrain_error(tmp_path, case, words):
+    from planner.geotiff import load_geotiff
+
+    path = tmp_path / "dem.tif"
+    if case == "text":
+        write(path, "not a tiff\n")
+    elif case == "truncated":
+        data = geotiff(tmp_path / "ok.tif", np.arange(400.0).reshape(20, 20)).read_bytes()
+        write(path, data[: len(data) // 2])
+    elif case == "complex":
+        geotiff(path, (GOOD + 1j).astype(np.complex64))
+    else:
+        geotiff(path, np.zeros((1, 5)))
+    with pytest.raises(TerrainError) as exc:
+        load_geotiff(path)
+    assert_one_line(exc, path, words)
