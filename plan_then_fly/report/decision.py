@@ -136,7 +136,8 @@ def why(decision: pd.DataFrame, label: str) -> str:
     if math.isfinite(r["bank_headroom_deg"]):
         head.append(f"{r['bank_headroom_deg']:.1f} deg inside the bank limit")
     wind = f"; in wind: {r['wind']}" if r["wind"] else ""
-    return (f"{r['verdict']} in calm air ({r['source']}){wind}; length {r['length_km']:.3g} km "
+    verdict = f"{r['verdict']} in calm air" if r["source"] == "flown" else "planner-feasible, not flown"
+    return (f"{verdict}{wind}; length {r['length_km']:.3g} km "
             f"(rank {rank_len} of {n}, 1 = shortest), risk {r['risk']:.3g} (rank {rank_risk} of {n}, "
             f"1 = safest); closest terrain approach en route {r['clearance_enroute_m']:.1f} m at "
             f"{r['clearance_along_km']:.2f} km; " + ", ".join(head) + ".")

@@ -236,7 +236,12 @@ def paths3d_plot(scenario, labels, samples, tables: dict, path: Path, colour_of:
     ax.view_init(elev=35, azim=-60)
     ax.set_title((title or f"{scenario.name}: paths over the terrain")
                  + f"\nvertical exaggeration {exag:g}x (paths drawn on top of the terrain)")
-    fig.legend(*ax.get_legend_handles_labels(), loc="outside right upper", fontsize=8)
+    handles, names = ax.get_legend_handles_labels()
+    lines = {lab: Line2D([], [], color=colour_of[lab], lw=3.5 if lab == recommended else 2)
+             for lab in labels}  # plain lines: the drawn ones carry outline effects
+    handles = [lines.get(n, h) for h, n in zip(handles, names)]
+    names = [f"{n} (recommended)" if n == recommended else n for n in names]
+    fig.legend(handles, names, loc="outside right upper", fontsize=8)
     save_png(fig, path, colour_of.values())
 
 
