@@ -118,3 +118,16 @@ def test_steady_crosswind_is_flown_with_the_crab_angle():
     dt = r.t_s[steady][-1] - r.t_s[steady][0]
     ground_speed = (r.along_track_m[steady][-1] - r.along_track_m[steady][0]) / dt
     assert ground_speed == pytest.approx(np.mean(r.airspeed_mps[steady] * np.cos(np.radians(crab_deg))), abs=0.2)
+
+
+def test_planner_limits_hold_in_the_declared_wind():
+    from flightcheck.wind import limits_in_wind
+
+    calm = {"min_turn_radius_m": 95.0, "max_climb_angle_deg": 9.3, "max_descent_angle_deg": 5.6}
+    assert limits_in_wind(calm, 25.0, 0.0) == pytest.approx(calm)
+    w = limits_in_wind(calm, 25.0, 5.0)
+    # Hand-worked: radius x (30 / 25)^2 = 136.8 m; a 9.3 deg air path with 5 m/s tailwind climbs
+    # 25 sin 9.3 = 4.04 m/s over 25 cos 9.3 + 5 = 29.67 m/s of ground: 7.75 deg.
+    assert w["min_turn_radius_m"] == pytest.approx(136.8)
+    assert w["max_climb_angle_deg"] == pytest.approx(7.754, abs=1e-3)
+    assert w["max_descent_angle_deg"] == pytest.approx(4.667, abs=1e-3)
