@@ -41,34 +41,6 @@ def basis_apply(basis, P):
     return out
 
 
-@nb.njit(cache=True)
-def _apply_one(basis, P, p, out):
-    c = P.shape[1]
-    for i in range(basis.shape[0]):
-        x = y = z = 0.0
-        for k in range(c):
-            b = basis[i, k]
-            x += b * P[p, k, 0]
-            y += b * P[p, k, 1]
-            z += b * P[p, k, 2]
-        out[p, i, 0], out[p, i, 1], out[p, i, 2] = x, y, z
-
-
-@nb.njit(parallel=True, cache=True)
-def basis_apply4(b0, b1, b2, b3, P):
-    """:func:`basis_apply` of four basis matrices to the same control points in one parallel
-    loop (one thread start instead of four; on shared cores each start costs more than the work)."""
-    n = P.shape[0]
-    o0, o1 = np.empty((n, b0.shape[0], 3)), np.empty((n, b1.shape[0], 3))
-    o2, o3 = np.empty((n, b2.shape[0], 3)), np.empty((n, b3.shape[0], 3))
-    for p in nb.prange(n):
-        _apply_one(b0, P, p, o0)
-        _apply_one(b1, P, p, o1)
-        _apply_one(b2, P, p, o2)
-        _apply_one(b3, P, p, o3)
-    return o0, o1, o2, o3
-
-
 @nb.njit(parallel=True, fastmath=True, cache=True)
 def inverse_square_sums(points, xg, yg, z, r_min2):
     """``out[p] = sum over grid nodes of 1 / max(|points[p] - node|^2, r_min2)``.
@@ -263,6 +235,21 @@ def _height(xg, yg, z, x, y):
     return _bilinear_in_cell(xg, yg, z, _cell_index(xg, x), _cell_index(yg, y), x, y)
 
 
+@nb.njit(cache=True)
+def _bounded_path_clearance(path, xg, yg, z, slope, cuts, c):
+    """Exact least clearance of one polyline ``(m, 3)``; see :func:`min_clearance_bounded`."""
+    m = path.shape[0]
+    best = np.inf
+    for s in range(m):
+        c[s] = path[s, 2] - _height(xg, yg, z, path[s, 0], path[s, 1])
+        best = min(best, c[s])
+    for s in range(m - 1):
+        dx, dy = path[s + 1, 0] - path[s, 0], path[s + 1, 1] - path[s, 1]
+        if min(c[s], c[s + 1]) - slope * np.sqrt(dx * dx + dy * dy) < best:
+            best = min(best, _segment_min_clearance(xg, yg, z, path[s], path[s + 1], cuts))
+    return best
+
+
 @nb.njit(parallel=True, cache=True)
 def min_clearance_bounded(paths, xg, yg, z, slope):
     """:func:`min_clearance`, the same exact value, cutting only the segments that can hold it.
@@ -275,16 +262,7 @@ def min_clearance_bounded(paths, xg, yg, z, slope):
     out = np.empty(n)
     for p in nb.prange(n):
         cuts = np.empty(xg.shape[0] + yg.shape[0] + 2)
-        c = np.empty(m)
-        best = np.inf
-        for s in range(m):
-            c[s] = paths[p, s, 2] - _height(xg, yg, z, paths[p, s, 0], paths[p, s, 1])
-            best = min(best, c[s])
-        for s in range(m - 1):
-            dx, dy = paths[p, s + 1, 0] - paths[p, s, 0], paths[p, s + 1, 1] - paths[p, s, 1]
-            if min(c[s], c[s + 1]) - slope * np.sqrt(dx * dx + dy * dy) < best:
-                best = min(best, _segment_min_clearance(xg, yg, z, paths[p, s], paths[p, s + 1], cuts))
-        out[p] = best
+        out[p] = _bounded_path_clearance(paths[p], xg, yg, z, slope, cuts, np.empty(m))
     return out
 
 
@@ -308,6 +286,34 @@ def line_metrics(line):
     return out
 
 
+@nb.njit(cache=True)
+def _dense_path(dense, d1, d2, x_lo, x_hi, y_lo, y_hi):
+    """:func:`dense_metrics` of one path: dense samples and derivatives ``(m, 3)`` each."""
+    m = dense.shape[0]
+    z_max, outside, kappa, climb, descent = -np.inf, 0.0, 0.0, -np.inf, -np.inf
+    for i in range(m):
+        x, y = dense[i, 0], dense[i, 1]
+        z_max = max(z_max, dense[i, 2])
+        outside = max(outside, x_lo - x, x - x_hi, y_lo - y, y - y_hi)
+        vx, vy, vz = d1[i, 0], d1[i, 1], d1[i, 2]
+        h2 = vx * vx + vy * vy
+        # the steepest angle is that of the steepest slope: one arctan per path, not per sample
+        if h2 > 0.0:
+            kappa = max(kappa, abs(vx * d2[i, 1] - vy * d2[i, 0]) / h2**1.5)
+            slope = vz / np.sqrt(h2)
+            climb, descent = max(climb, slope), max(descent, -slope)
+        elif vz != 0.0:
+            climb, descent = max(climb, np.inf * vz), max(descent, -np.inf * vz)
+        if 0 < i < m - 1:
+            ax, ay = x - dense[i - 1, 0], y - dense[i - 1, 1]
+            bx, by = dense[i + 1, 0] - x, dense[i + 1, 1] - y
+            la, lb = np.sqrt(ax * ax + ay * ay), np.sqrt(bx * bx + by * by)
+            if la > 0.0 and lb > 0.0:
+                turn = np.arctan2(abs(ax * by - ay * bx), ax * bx + ay * by)
+                kappa = max(kappa, 2.0 * turn / (la + lb))
+    return z_max, outside, kappa, np.arctan(climb), np.arctan(descent)
+
+
 @nb.njit(parallel=True, cache=True)
 def dense_metrics(dense, d1, d2, x_lo, x_hi, y_lo, y_hi):
     """Per path ``(n, m, 3)``: max altitude, max distance outside the x/y box, max ground-track
@@ -318,30 +324,39 @@ def dense_metrics(dense, d1, d2, x_lo, x_hi, y_lo, y_hi):
     the first cannot: where the curve's speed passes through zero (control points doubling back)
     the track reverses in a cusp that the analytic formula, evaluated between samples, sees as 0.
     """
-    n, m = dense.shape[0], dense.shape[1]
+    n = dense.shape[0]
     out = np.empty((n, 5))
     for p in nb.prange(n):
-        z_max, outside, kappa, climb, descent = -np.inf, 0.0, 0.0, -np.inf, -np.inf
-        for i in range(m):
-            x, y = dense[p, i, 0], dense[p, i, 1]
-            z_max = max(z_max, dense[p, i, 2])
-            outside = max(outside, x_lo - x, x - x_hi, y_lo - y, y - y_hi)
-            vx, vy, vz = d1[p, i, 0], d1[p, i, 1], d1[p, i, 2]
-            h2 = vx * vx + vy * vy
-            if h2 > 0.0:
-                kappa = max(kappa, abs(vx * d2[p, i, 1] - vy * d2[p, i, 0]) / h2**1.5)
-            # the steepest angle is that of the steepest slope: one arctan per path, not per sample
-            if h2 > 0.0:
-                slope = vz / np.sqrt(h2)
-                climb, descent = max(climb, slope), max(descent, -slope)
-            elif vz != 0.0:
-                climb, descent = max(climb, np.inf * vz), max(descent, -np.inf * vz)
-            if 0 < i < m - 1:
-                ax, ay = x - dense[p, i - 1, 0], y - dense[p, i - 1, 1]
-                bx, by = dense[p, i + 1, 0] - x, dense[p, i + 1, 1] - y
-                la, lb = np.sqrt(ax * ax + ay * ay), np.sqrt(bx * bx + by * by)
-                if la > 0.0 and lb > 0.0:
-                    turn = np.arctan2(abs(ax * by - ay * bx), ax * bx + ay * by)
-                    kappa = max(kappa, 2.0 * turn / (la + lb))
-        out[p] = (z_max, outside, kappa, np.arctan(climb), np.arctan(descent))
+        out[p] = _dense_path(dense[p], d1[p], d2[p], x_lo, x_hi, y_lo, y_hi)
+    return out
+
+
+@nb.njit(cache=True)
+def _curve_into(basis, P, out):
+    for i in range(basis.shape[0]):
+        x = y = z = 0.0
+        for k in range(P.shape[0]):
+            b = basis[i, k]
+            x += b * P[k, 0]
+            y += b * P[k, 1]
+            z += b * P[k, 2]
+        out[i, 0], out[i, 1], out[i, 2] = x, y, z
+
+
+@nb.njit(parallel=True, cache=True)
+def dense_evaluate(P, b_dense, d1_dense, d2_dense, xg, yg, z, slope, x_lo, x_hi, y_lo, y_hi):
+    """Per path of control points ``P (n, c, 3)``: :func:`min_clearance_bounded` and
+    :func:`dense_metrics` of its dense samples, which are made, used and dropped path by path
+    (a few hundred kB that stay in cache, instead of three ``(n, m, 3)`` arrays).  Returns
+    ``(n, 6)``: min clearance (m), then the five dense metrics."""
+    n, m = P.shape[0], b_dense.shape[0]
+    out = np.empty((n, 6))
+    for p in nb.prange(n):
+        pts, v1, v2 = np.empty((m, 3)), np.empty((m, 3)), np.empty((m, 3))
+        _curve_into(b_dense, P[p], pts)
+        _curve_into(d1_dense, P[p], v1)
+        _curve_into(d2_dense, P[p], v2)
+        cuts = np.empty(xg.shape[0] + yg.shape[0] + 2)
+        out[p, 0] = _bounded_path_clearance(pts, xg, yg, z, slope, cuts, np.empty(m))
+        out[p, 1:] = _dense_path(pts, v1, v2, x_lo, x_hi, y_lo, y_hi)
     return out

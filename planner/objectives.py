@@ -121,12 +121,13 @@ class Evaluator:
         """Objectives and constraints for decision vectors ``X (n, n_var)``."""
         X = np.atleast_2d(np.asarray(X, float))
         enc, t, c = self.encoding, self.terrain, self.scenario.constraints
-        line, dense, d1, d2 = enc.sample_all(X)
+        P = np.ascontiguousarray(enc.control_points(X))
+        line = kernels.basis_apply(enc.b_line, P)
         f1, angle = kernels.line_metrics(line).T
         f2 = self.risk(line)
-        clearance = kernels.min_clearance_bounded(dense, t.x_m, t.y_m, t.z_m, self.max_slope)
         box = self.flyable_extent_m
-        max_alt, outside, kappa, climb, descent = kernels.dense_metrics(dense, d1, d2, *box).T
+        clearance, max_alt, outside, kappa, climb, descent = kernels.dense_evaluate(
+            P, enc.b_dense, enc.d1_dense, enc.d2_dense, t.x_m, t.y_m, t.z_m, self.max_slope, *box).T
         max_alt = np.maximum(line[..., 2].max(axis=1), max_alt)
         climb, descent = np.degrees(climb), np.degrees(descent)
         L = self.length_scale_m

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import BSpline
 
-from planner.kernels import basis_apply, basis_apply4
+from planner.kernels import basis_apply
 
 
 def knot_vector(n_ctrl: int, order: int) -> np.ndarray:
@@ -191,11 +191,6 @@ class PathEncoding:
         """Dense samples and first/second t-derivatives, each ``(n, n_dense, 3)``."""
         P = self.control_points(X)
         return tuple(_apply(b, P) for b in (self.b_dense, self.d1_dense, self.d2_dense))
-
-    def sample_all(self, X: np.ndarray):
-        """``(line, dense, d1, dense_d2)``: :meth:`sample` and :meth:`sample_dense` in one pass."""
-        P = np.ascontiguousarray(self.control_points(X))
-        return basis_apply4(self.b_line, self.b_dense, self.d1_dense, self.d2_dense, P)
 
     def curve(self, P: np.ndarray, n: int) -> np.ndarray:
         """Control points ``(m, n_ctrl, 3)`` sampled at ``n`` uniform parameters -> ``(m, n, 3)``."""
