@@ -4,6 +4,7 @@
     python benchmarks/bench_plan.py paper-p1 jacksboro  # some of them
     python benchmarks/bench_plan.py --stock-seeded      # stock NSGA2 also gets our feasible seeds
     python benchmarks/bench_plan.py --seeds 3           # scenario seed, +1, +2; medians at the end
+    python benchmarks/bench_plan.py --no-lattice        # NSGA-II seeded with the lifted lines only
 
 Per scenario: wall time of each step (NSGA-II, clustering, local search), evaluations, feasible count
 of the final population, hypervolume of the NSGA-II front, of the clustered subset, of the hybrid
@@ -141,6 +142,7 @@ def main() -> None:
     parser.add_argument("scenarios", nargs="*")
     parser.add_argument("--stock-seeded", action="store_true")
     parser.add_argument("--seeds", type=int, default=1, help="seeds per scenario (default 1)")
+    parser.add_argument("--no-lattice", action="store_true", help="without the lattice seeds")
     args = parser.parse_args()
     names = args.scenarios or sorted(p.stem for p in SCENARIOS.glob("*.toml"))
     head = (f"{'scenario':10} {'seed':>4} {'NSGA-II s':>9} {'clust s':>7} {'LS s':>6} {'total s':>7} "
@@ -152,7 +154,7 @@ def main() -> None:
     for name in names:
         rows = []
         for k in range(args.seeds):
-            b = bench(name, args.stock_seeded, k)
+            b = bench(name, args.stock_seeded, k, lattice=not args.no_lattice)
             rows.append(b)
             print(_row(b), flush=True)
         summary.append((name, {key: float(np.median([r[key] for r in rows]))
