@@ -266,11 +266,11 @@ SEED_ROUTES = ((15.0, 0.0), (15.0, 1.0), (40.0, 0.0))
 
 @dataclass(frozen=True, eq=False)
 class LatticeSeeds:
-    """``X (k, n_var)`` fitted seeds; ``found``: the lattice has a route at all (no buffer);
-    ``wall_time_s`` of the search and the fits."""
+    """``X (k, n_var)`` fitted seeds; ``found``: the lattice has a route at all (no buffer; None:
+    not searched, a leg has no horizontal extent); ``wall_time_s`` of the search and the fits."""
 
     X: np.ndarray
-    found: bool
+    found: bool | None
     wall_time_s: float
 
 
@@ -282,6 +282,8 @@ def lattice_seeds(scenario, encoding, settings: LatticeSettings = LatticeSetting
     anchors = [np.asarray(p, float) for p in (scenario.path.start_m, *scenario.path.via_points_m,
                                                 scenario.path.goal_m)]
     legs = np.linalg.norm(np.diff(np.array(anchors)[:, :2], axis=0), axis=1)
+    if legs.min() < 1.0:  # a leg straight up or down has no horizontal lattice
+        return LatticeSeeds(np.zeros((0, encoding.n_var)), None, time.perf_counter() - t0)
     limits = scenario_limits(scenario)
     lattices = [build_lattice(scenario.terrain, anchors[k], anchors[k + 1], limits,
                               dataclasses.replace(settings, n_along=max(4, round(settings.n_along * leg / legs.sum()))))

@@ -95,3 +95,11 @@ def test_descent_limit_conflict_is_named(climb_then_glide):
     assert not r.success and r.lattice_found is False
     assert "climb/descent limits" in r.message
     assert math.isfinite(r.least_violating_G.max())
+
+
+def test_a_vertical_leg_is_not_searched(climb_then_glide):
+    p = dataclasses.replace(climb_then_glide.path, via_points_m=((400.0, 1000.0, 300.0),),
+                            free_control_points=7)
+    sc = dataclasses.replace(climb_then_glide, path=p)
+    seeds = lattice_seeds(sc, Evaluator(sc).encoding)
+    assert seeds.found is None and seeds.X.shape == (0, 21)
