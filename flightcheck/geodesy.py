@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 
-from planner.geodesy import MapCRS, _transformers, tangent_plane_crs
+from planner.geodesy import MapCRS, transformers, tangent_plane_crs
 
 A_M = 6378137.0                    # WGS84 semi-major axis
 E2 = (1.0 / 298.257223563) * (2.0 - 1.0 / 298.257223563)  # first eccentricity squared
@@ -24,7 +24,7 @@ class MapFrame:
 
     def __init__(self, crs: MapCRS):
         self.crs = crs
-        self._fwd, self._inv = _transformers(crs.definition)
+        self._fwd, self._inv = transformers(crs.definition)
         self._dx, self._dy = crs.offset_x_m, crs.offset_y_m
 
     def to_map(self, lat_deg: float, lon_deg: float) -> tuple[float, float]:

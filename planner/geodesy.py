@@ -32,7 +32,7 @@ def _crs(definition: str) -> pyproj.CRS:
 
 
 @lru_cache(maxsize=32)
-def _transformers(definition: str) -> tuple[pyproj.Transformer, pyproj.Transformer]:
+def transformers(definition: str) -> tuple[pyproj.Transformer, pyproj.Transformer]:
     """(geodetic -> projected, projected -> geodetic), lon/lat axis order."""
     crs = _crs(definition)
     fwd = pyproj.Transformer.from_crs(crs.geodetic_crs, crs, always_xy=True)
@@ -78,17 +78,17 @@ class MapCRS:
     @property
     def operation(self) -> str:
         """PROJ's description of the geodetic -> map transformation used."""
-        return _transformers(self.definition)[0].description
+        return transformers(self.definition)[0].description
 
     def from_latlon(self, lat_deg, lon_deg) -> tuple[np.ndarray, np.ndarray]:
         """Latitude/longitude (deg, any matching shapes) -> local (x east, y north) in m."""
-        e, n = _transformers(self.definition)[0].transform(np.asarray(lon_deg, float),
+        e, n = transformers(self.definition)[0].transform(np.asarray(lon_deg, float),
                                                            np.asarray(lat_deg, float))
         return np.asarray(e) - self.offset_x_m, np.asarray(n) - self.offset_y_m
 
     def to_latlon(self, x_m, y_m) -> tuple[np.ndarray, np.ndarray]:
         """Local (x east, y north) in m -> latitude/longitude in degrees."""
-        lon, lat = _transformers(self.definition)[1].transform(
+        lon, lat = transformers(self.definition)[1].transform(
             np.asarray(x_m, float) + self.offset_x_m, np.asarray(y_m, float) + self.offset_y_m)
         return np.asarray(lat), np.asarray(lon)
 

@@ -64,6 +64,12 @@ def load_geotiff(path: Path, bounds=(), bounds_latlon_deg=(), fill_nodata: bool 
     return _resampled(z, transform, src_crs, path, name, spacing_m)
 
 
+def _xy(t: Affine, col, row):
+    """Coordinates of (column, row) pixel positions: written out, since affine 2.x and 3.x
+    spell the point product differently (``*`` deprecated in 3, ``@`` missing in 2)."""
+    return t.a * col + t.b * row + t.c, t.d * col + t.e * row + t.f
+
+
 def _source_crs(src, crs: str, path: Path) -> RasterioCRS:
     given = RasterioCRS.from_user_input(crs) if crs else None
     if src.crs is None and given is None:
@@ -106,7 +112,7 @@ def _checked_heights(z: np.ma.MaskedArray, transform, path: Path, fill: bool) ->
         out = rasterio.fill.fillnodata(z.filled(0.0), mask=valid, max_search_distance=float(max(z.shape)))
         return np.asarray(out, dtype=np.float64)
     rows, cols = np.nonzero(bad)
-    x, y = transform @ (cols[0] + 0.5, rows[0] + 0.5)
+    x, y = _xy(transform, cols[0] + 0.5, rows[0] + 0.5)
     raise TerrainError(
         f"{path}: {rows.size} NODATA cells of {z.shape[0]} x {z.shape[1]} (rows {rows.min()}-"
         f"{rows.max()}, cols {cols.min()}-{cols.max()}; first at row {rows[0]}, col {cols[0]} = "
@@ -116,7 +122,7 @@ def _checked_heights(z: np.ma.MaskedArray, transform, path: Path, fill: bool) ->
 
 def _native(z, transform, crs: pyproj.CRS, path: Path, name: str) -> Terrain:
     ny, nx = z.shape
-    x_sw, y_sw = transform @ (0.5, ny - 0.5)
+    x_sw, y_sw = _xy(transform, 0.5, ny - 0.5)
     map_crs = MapCRS(crs.to_wkt(), float(x_sw), float(y_sw), f"{path.name}: native grid")
     return Terrain(np.arange(nx) * transform.a, np.arange(ny) * -transform.e, z[::-1], name, map_crs)
 
@@ -130,15 +136,15 @@ def _resampled(z, transform, src_crs, path: Path, name: str, spacing_m: float) -
     c_w, c_e = np.full_like(t, 0.5), np.full_like(t, nx - 0.5)
     r_s, r_n = np.full_like(t, ny - 0.5), np.full_like(t, 0.5)
     cols, rows = t * (nx - 1) + 0.5, t * (ny - 1) + 0.5
-    edges = [transform @ (c, r) for c, r in ((c_w, rows), (c_e, rows), (cols, r_s), (cols, r_n))]
-    lon_c, lat_c = to_geo.transform(*(transform @ (nx / 2.0, ny / 2.0)))
+    edges = [_xy(transform, c, r) for c, r in ((c_w, rows), (c_e, rows), (cols, r_s), (cols, r_n))]
+    lon_c, lat_c = to_geo.transform(*_xy(transform, nx / 2.0, ny / 2.0))
     map_crs = tangent_plane_crs(float(lat_c), float(lon_c), geodetic=geodetic.to_wkt())
     to_map = pyproj.Transformer.from_crs(pyproj.CRS(src_crs.to_wkt()), pyproj.CRS(map_crs.definition),
                                          always_xy=True)
     (xw, _), (xe, _), (_, ys), (_, yn) = (to_map.transform(ex, ey) for ex, ey in edges)
     x0, x1, y0, y1 = np.max(xw), np.min(xe), np.max(ys), np.min(yn)
     if spacing_m <= 0:  # the finer of the DEM's pixel sizes at its centre
-        pc = [to_map.transform(*(transform @ (nx / 2.0 + dc, ny / 2.0 + dr))) for dc, dr in
+        pc = [to_map.transform(*_xy(transform, nx / 2.0 + dc, ny / 2.0 + dr)) for dc, dr in
               ((0, 0), (1, 0), (0, 1))]
         spacing_m = min(np.hypot(pc[1][0] - pc[0][0], pc[1][1] - pc[0][1]),
                         np.hypot(pc[2][0] - pc[0][0], pc[2][1] - pc[0][1]))

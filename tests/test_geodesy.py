@@ -97,10 +97,10 @@ def test_utm_frame_agrees_with_pyproj_and_its_velocities_with_the_ellipsoid():
 def test_transformations_need_no_grid_files(crs):
     # Latitude/longitude are in each CRS's own datum: a pure projection, which PROJ computes
     # without grid files (nothing to download, no network access).
-    from planner.geodesy import MapCRS, _transformers, tangent_plane_crs
+    from planner.geodesy import MapCRS, transformers, tangent_plane_crs
 
     definition = tangent_plane_crs(36.6, -84.2).definition if crs == "tangent" else MapCRS(crs).definition
-    for transformer in _transformers(definition):
+    for transformer in transformers(definition):
         assert transformer.operations, transformer.description
         for op in transformer.operations:
             assert not op.grids, f"{op.name} uses grids {[g.short_name for g in op.grids]}"
