@@ -128,3 +128,21 @@ def test_type_ii_candidates_pass_through_the_via_point():
     # the curve at the via point's parameter, from the candidates' own control points
     at_via = np.einsum("vc,ncd->nvd", enc.b_via, r.control_points)
     np.testing.assert_allclose(at_via, np.broadcast_to(enc.via_m, at_via.shape), atol=1e-6)
+
+
+def test_recorder_finds_the_pairs_never_satisfied_together_and_the_least_violating_path():
+    from planner.plan import _never_together, _Recorder
+
+    class Fake:  # three constraints a, b, c; each row's G is given
+        n_con, n_var = 3, 2
+
+        def __call__(self, X):
+            return np.zeros((len(X), 2)), X[:, 2:]
+
+    rec = _Recorder(Fake())
+    # a and c are met together (row 0), b only alone (row 1); row 2 violates least in total
+    rec(np.array([[0.0, 0.0, -1.0, 3.0, -1.0], [1.0, 1.0, 2.0, -1.0, 2.0], [2.0, 2.0, 0.5, 0.5, -1.0]]))
+    assert rec.ever_satisfied.tolist() == [True, True, True]
+    assert _never_together(("a", "b", "c"), rec.together) == (("a", "b"), ("b", "c"))
+    np.testing.assert_array_equal(rec.best_G, [0.5, 0.5, -1.0])
+    np.testing.assert_array_equal(rec.best_X[:2], [2.0, 2.0])
