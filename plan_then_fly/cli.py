@@ -232,9 +232,11 @@ class _Run:
             self.submit("fly", name, label, fly_stage, label, wp.xyz_m, stage.scenario.terrain, config,
                         self.envelopes[envelope_key(stage.scenario)], xyz)
         self.mc[name] = []      # Monte Carlo flights in sampled wind: one job each
-        for label, run, cond, xyz in montecarlo.jobs(stage.scenario, dict(zip(labels, stage.plan.track))):
+        legs = dict(zip(labels, (wp.xyz_m for wp in stage.waypoints)))  # fly the mission, like above
+        curves = dict(zip(labels, stage.plan.track))
+        for label, run, cond, xyz in montecarlo.jobs(stage.scenario, legs):
             self.submit("mc", name, label, montecarlo.mc_stage, label, run, cond, xyz, stage.scenario.terrain,
-                        config, self.envelopes[envelope_key(stage.scenario)])
+                        config, self.envelopes[envelope_key(stage.scenario)], curves[label])
 
     def _after_fly(self, name, label, flight) -> None:
         self.flights[name][label] = flight
