@@ -181,3 +181,21 @@ def test_esri_ascii_and_npz_carry_their_crs(tmp_path):
     x, y = t.crs.from_latlon(47.5 + 1 / 60, 8.25)
     assert float(y) == pytest.approx(GEOD.inv(8.25, 47.5, 8.25, 47.5 + 1 / 60)[2], abs=0.01)
     assert abs(float(x)) < 1e-6
+
+
+def test_projected_dem_in_feet_is_resampled_in_its_own_datum(tmp_path):
+    # NAD83 / Tennessee (US survey feet): not metres, so resampled onto a NAD83 tangent plane;
+    # the height of a plane z(E, N) at a known point survives to float rounding.
+    crs, e0, n0, px = "EPSG:2274", 2_400_000.0, 600_000.0, 100.0
+    cols, rows = np.meshgrid(np.arange(60) + 0.5, np.arange(40) + 0.5)
+    z = 300.0 + 0.001 * cols * px - 0.002 * rows * px
+    path = tmp_path / "feet.tif"
+    with rasterio.open(path, "w", driver="GTiff", width=60, height=40, count=1, dtype="float64", crs=crs,
+                       transform=Affine(px, 0, e0, 0, -px, n0)) as dst:
+        dst.write(z, 1)
+    t = load_geotiff(path)
+    assert t.crs.geodetic_name == "NAD83" and t.min_spacing_m == pytest.approx(100 * 1200 / 3937, rel=1e-4)
+    e, n = e0 + 2500.3, n0 - 1700.7
+    lon, lat = pyproj.Transformer.from_crs(crs, "EPSG:4269", always_xy=True).transform(e, n)
+    x, y = t.crs.from_latlon(lat, lon)
+    assert float(t.height_m(x, y)) == pytest.approx(300.0 + 0.001 * 2500.3 - 0.002 * 1700.7, abs=1e-4)
