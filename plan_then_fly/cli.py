@@ -150,7 +150,10 @@ def load_all(files: list[Path], options: RunOptions) -> tuple[list, dict]:
                 envelopes[key] = envelope(s)
         except FlightCheckError as exc:
             raise UsageError(f"{f}: aircraft: {exc}") from None
-        scenarios.append(with_derived_limits(s, envelopes[key]))
+        try:
+            scenarios.append(with_derived_limits(s, envelopes[key]))
+        except ScenarioError as exc:  # limits derived from the aircraft are validated again
+            raise exc if exc.file else exc.in_file(f) from None
         if not options.plan_only:
             check_flight_csv(scenarios[-1], flight_config(scenarios[-1]), len(FLIGHT_COLUMNS))
     return scenarios, envelopes
@@ -163,6 +166,7 @@ def _worker_init(numba_threads: int) -> None:
     import numba
 
     numba.set_num_threads(numba_threads)
+    warnings.simplefilter("ignore", RuntimeWarning)  # as in the parent (_run_locked)
 
 
 class _Inline:
@@ -347,7 +351,10 @@ def _run_locked(scenarios: list, envelopes: dict, options: RunOptions, args, exe
         lock = outdir.RunLock(args.out).__enter__()
     except OSError as exc:
         raise UsageError(f"--out: cannot create or lock {args.out} ({exc.strerror or exc})") from None
-    with lock:
+    with lock, warnings.catch_warnings():
+        # numpy's overflow notes from the optimiser's operators are not actionable and would
+        # break the one-line-per-event output; results are judged by explicit checks
+        warnings.simplefilter("ignore", RuntimeWarning)
         try:
             rows = run_all(scenarios, envelopes, options, args.out, args.workers, executor)
         except BaseException:

@@ -107,7 +107,8 @@ class TerrainSpec:
         else:
             path = (base / self.file).resolve()
             if not path.is_file():
-                raise ScenarioError("terrain.file", f"DEM file {path} does not exist")
+                problem = "is not a regular file" if path.exists() else "does not exist"
+                raise ScenarioError("terrain.file", f"DEM file {path} {problem}")
             t = self._load_file(path)
         return t.decimated(self.decimate) if self.decimate > 1 else t
 

@@ -41,6 +41,11 @@ MAX_PATH_LENGTH_M = 200_000.0
 MIN_START_GOAL_M = 100.0
 #: r_safe scales f2 = r_safe^2 sum 1/r^2; beyond 100 km it only risks overflowing float64.
 MAX_R_SAFE_M = 100_000.0
+#: Ceiling: above any small UAV's service ceiling; it bounds the optimiser's z variables (a
+#: ceiling of 1e308 m overflowed its operators).
+MAX_CEILING_M = 30_000.0
+#: A scenario file is a few kB; 1 MiB leaves room for thousands of via points.
+MAX_SCENARIO_BYTES = 2**20
 
 
 def _require(ok: bool, field: str, problem: str) -> None:
@@ -77,6 +82,11 @@ def polyline_length_m(points) -> float:
     """Length of the straight lines through ``points`` ``[(x, y, z), ...]``."""
     p = np.asarray(points, float)
     return float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1)))
+
+
+def check_ceiling(ceiling_m: float) -> None:
+    _require(ceiling_m <= MAX_CEILING_M, "constraints.ceiling_m",
+             f"{ceiling_m:g} m is above the cap of {MAX_CEILING_M:g} m")
 
 
 def check_terrain(terrain) -> None:

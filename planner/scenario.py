@@ -18,7 +18,7 @@ from planner.config import (
     WindSpec, ExportSpec,
 )
 from planner.lla import resolve_lla
-from planner.limits import check_terrain
+from planner.limits import MAX_SCENARIO_BYTES, check_ceiling, check_terrain
 from planner.terrain import Terrain, TerrainError
 
 __all__ = [
@@ -154,6 +154,7 @@ def scenario_from_dict(data: dict, source: Path | None = None) -> Scenario:
     except TerrainError as exc:
         raise ScenarioError("terrain", str(exc)) from None
     check_terrain(terrain)
+    check_ceiling(parts["constraints"].ceiling_m)
     # After the terrain: [lat, lon, alt] points need its CRS.
     parts["path"] = _build(_TABLES["path"], resolve_lla(data["path"], terrain), "path")
     _check_geometry(parts["path"], parts["constraints"], terrain)
@@ -216,6 +217,9 @@ def load_scenario(path) -> Scenario:
     """Read and validate one scenario file; any problem raises a one-line :class:`ScenarioError`."""
     path = Path(path)
     try:
+        if path.stat().st_size > MAX_SCENARIO_BYTES:
+            raise ScenarioError(None, f"{path.stat().st_size} bytes, above the cap of "
+                                f"{MAX_SCENARIO_BYTES} bytes for a scenario file", path)
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise ScenarioError(None, "file not found", path) from None

@@ -117,3 +117,23 @@ def test_the_command_refuses_a_capped_scenario_in_one_line(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and f"{bad}: optimizer.pop_size: 6000 is above the cap of 5000" in err
     assert not (tmp_path / "r").exists()
+
+
+def test_ceiling_cap():
+    limits.check_ceiling(limits.MAX_CEILING_M)
+    with pytest.raises(ScenarioError, match="constraints.ceiling_m: 30001 m is above the cap of 30000 m"):
+        limits.check_ceiling(limits.MAX_CEILING_M + 1)
+
+
+def test_scenario_file_size_cap(tmp_path):
+    from planner.scenario import load_scenario
+
+    text = TINY.read_text()
+    f = tmp_path / "s.toml"
+    pad = limits.MAX_SCENARIO_BYTES - len(text.encode()) - 2
+    f.write_text(text + "#" + "x" * pad + "\n")
+    assert f.stat().st_size == limits.MAX_SCENARIO_BYTES
+    assert load_scenario(f).name == "tiny"
+    f.write_text(text + "#" + "x" * (pad + 1) + "\n")
+    with pytest.raises(ScenarioError, match="1048577 bytes, above the cap of 1048576 bytes"):
+        load_scenario(f)
