@@ -33,6 +33,7 @@ from planner.geodesy import MapCRS, tangent_plane_crs
 from planner.terrain import Terrain, TerrainError
 
 EDGE_SAMPLES = 64  # points per footprint edge when finding the rectangle inside it
+METRE_NAMES = ("m", "metre", "metres", "meter", "meters")  # band units taken as heights in metres
 
 
 def load_geotiff(path: Path, bounds=(), bounds_latlon_deg=(), fill_nodata: bool = False,
@@ -52,6 +53,9 @@ def load_geotiff(path: Path, bounds=(), bounds_latlon_deg=(), fill_nodata: bool 
             check.check_nodes((round(window.height), round(window.width)), path)  # before reading
             if np.dtype(src.dtypes[0]).kind not in "iuf":
                 raise TerrainError(f"{path}: heights must be real numbers, got dtype {src.dtypes[0]}")
+            unit = (src.units or (None,))[0]
+            if unit and unit.strip().lower() not in METRE_NAMES:
+                raise TerrainError(f"{path}: heights are in {unit!r}; convert the DEM to metres")
             z = src.read(1, window=window, masked=True).astype(np.float64)
             transform = src.window_transform(window)
     except rasterio.errors.RasterioError as exc:

@@ -193,6 +193,12 @@ def test_projected_dem_in_feet_is_resampled_in_its_own_datum(tmp_path):
     with rasterio.open(path, "w", driver="GTiff", width=60, height=40, count=1, dtype="float64", crs=crs,
                        transform=Affine(px, 0, e0, 0, -px, n0)) as dst:
         dst.write(z, 1)
+    with rasterio.open(path, "r+") as dst:
+        dst.units = ("ft",)
+    with pytest.raises(TerrainError, match="heights are in 'ft'; convert the DEM to metres"):
+        load_geotiff(path)
+    with rasterio.open(path, "r+") as dst:
+        dst.units = ("metre",)
     t = load_geotiff(path)
     assert t.crs.geodetic_name == "NAD83" and t.min_spacing_m == pytest.approx(100 * 1200 / 3937, rel=1e-4)
     e, n = e0 + 2500.3, n0 - 1700.7
