@@ -166,7 +166,7 @@ def _worker_init(numba_threads: int) -> None:
     import numba
 
     numba.set_num_threads(numba_threads)
-    warnings.simplefilter("ignore", RuntimeWarning)  # as in the parent (_run_locked)
+    warnings.simplefilter("ignore")  # as in the parent (_run_locked)
 
 
 class _Inline:
@@ -352,9 +352,10 @@ def _run_locked(scenarios: list, envelopes: dict, options: RunOptions, args, exe
     except OSError as exc:
         raise UsageError(f"--out: cannot create or lock {args.out} ({exc.strerror or exc})") from None
     with lock, warnings.catch_warnings():
-        # numpy's overflow notes from the optimiser's operators are not actionable and would
-        # break the one-line-per-event output; results are judged by explicit checks
-        warnings.simplefilter("ignore", RuntimeWarning)
+        # library warnings (numpy overflow notes in the optimiser's operators, rasterio, numba)
+        # are not actionable by a user and would break the one-line-per-event output; our own
+        # code raises errors instead, and results are judged by explicit checks
+        warnings.simplefilter("ignore")
         try:
             rows = run_all(scenarios, envelopes, options, args.out, args.workers, executor)
         except BaseException:
