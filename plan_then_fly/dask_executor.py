@@ -20,6 +20,8 @@ from __future__ import annotations
 
 import os
 import queue
+import signal
+import importlib.util
 from concurrent.futures import Future
 from importlib import metadata
 
@@ -137,13 +139,21 @@ class DaskPool:
         self._close(timeout_s=None)
 
     def terminate(self, grace_s: float = 2.0) -> None:
-        """Stop now (Ctrl-C, a signal): cancel every job, close the client and any own cluster."""
+        """Stop now (Ctrl-C, a signal): cancel every job, close the client and any own cluster;
+        SIGKILL that cluster's worker processes still alive after ``grace_s``."""
         if self.closed:
             return
+        workers = [] if self.cluster is None else [w.pid for w in self.cluster.workers.values()]
         try:
             self.client.cancel(list(self.inner.values()), force=True)
-        finally:
             self._close(timeout_s=grace_s)
+        except Exception:  # noqa: BLE001 - a busy worker did not stop in time: killed below
+            pass
+        for pid in workers:
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except (OSError, TypeError):  # already gone (or never started: pid None)
+                pass
 
     def _close(self, timeout_s) -> None:
         self.closed = True
@@ -192,16 +202,14 @@ def connect(address: str, workers: int, scatter: bool = False) -> DaskPool:
 def _local_cluster(workers: int):
     """``workers`` single-threaded worker processes on the loopback interface; a worker that dies
     has its job rerun once (``allowed-failures`` 1, as the local pool), then the job fails."""
-    import importlib.util
     import logging
 
     import dask
     from distributed import LocalCluster
 
-    dashboard = "127.0.0.1:0" if importlib.util.find_spec("bokeh") else None
     with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
         return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                            dashboard_address=dashboard, silence_logs=logging.ERROR)
+                            dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
 
 
 def _check_workers(client, address: str) -> None:
@@ -222,10 +230,16 @@ def _first_line(exc: BaseException) -> str:
     return text.splitlines()[0]
 
 
+def _has_bokeh() -> bool:
+    return importlib.util.find_spec("bokeh") is not None
+
+
 def _dashboard(client) -> str | None:
-    """The dashboard's address, when the scheduler serves one (it needs bokeh)."""
+    """The dashboard's address, when the scheduler serves one (it needs bokeh there; without,
+    its web server only has a page that says so)."""
     try:
-        if "dashboard" not in client.scheduler_info().get("services", {}):
+        services = client.scheduler_info().get("services", {})
+        if "dashboard" not in services or not client.run_on_scheduler(_has_bokeh):
             return None
         return client.dashboard_link
     except Exception:  # noqa: BLE001 - an address we cannot form is simply not printed
