@@ -83,6 +83,7 @@ class AutopilotGains:
     l1_damping: float = 0.75         # ArduPlane's default
     roll_lead_s: float = 0.4         # curvature read ahead by the roll response time
     roll_zeta: float = 0.8
+    bank_guard_rad: float = math.radians(5.0)  # commands stop inside the limit: gusts roll 5-8 deg (light)
     roll_integral_gain: float = 0.3  # fraction of w_r^2 per rad s: trims the aileron in long turns
     roll_integral_max_rad_s: float = 0.2
     pitch_omega: float = 5.0         # rad/s, a quarter of the 20 rad/s servo bandwidth
@@ -171,7 +172,8 @@ class Autopilot:
         eta = _clamp(eta, -0.5 * math.pi, 0.5 * math.pi)
         kappa = tr.curvature(s + vg * g.roll_lead_s, self.k)
         a_lat = 4.0 * g.l1_damping ** 2 * vg * vg / l1 * math.sin(eta) + vg * vg * kappa
-        phi_c = _clamp(math.atan(a_lat / G), -g.bank_limit_rad, g.bank_limit_rad)
+        limit = g.bank_limit_rad - g.bank_guard_rad
+        phi_c = _clamp(math.atan(a_lat / G), -limit, limit)
         w = g.roll_omega
         err = phi_c - phi
         self.i_roll = _integrate(self.i_roll, err, dt, g.roll_integral_max_rad_s, self.sat_roll)
