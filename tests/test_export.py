@@ -151,3 +151,29 @@ def test_no_mission_files_without_a_georeferenced_terrain(tmp_path):
     assert not (tmp_path / "missions").exists() and meta["missions"]["files"] == []
     assert "no mission files: the terrain is not georeferenced" in (tmp_path / "report.html").read_text()
     assert list(pd.read_csv(tmp_path / "paths" / f"{outcome.plan.labels[0]}.csv").columns) == ["x_m", "y_m", "z_m"]
+
+
+def test_the_command_plans_a_geotiff_scenario_given_in_lat_lon(tmp_path):
+    # The whole command, in worker processes (the terrain and its CRS cross the process boundary):
+    # a relative DEM path, lat/lon points, lat/lon columns and the mission files.
+    from plan_then_fly.cli import main
+
+    _geotiff(tmp_path / "dem.tif")
+    (tmp_path / "field.toml").write_text(
+        'name = "field"\n[terrain]\nkind = "geotiff"\nfile = "dem.tif"\n'
+        "bounds_latlon_deg = [36.603, -84.285, 36.646, -84.226]\n"
+        "[path]\nstart_lla = [36.64, -84.28, 1050.0]\ngoal_lla = [36.61, -84.23, 1050.0]\n"
+        "free_control_points = 3\norder = 4\n"
+        "[constraints]\nceiling_m = 1150.0\nmin_turn_radius_m = 95.0\nmax_climb_angle_deg = 9.3\n"
+        "max_descent_angle_deg = 5.6\n"
+        "[optimizer]\npop_size = 16\ngenerations = 4\nlocal_search_h = 4\nn_clusters = 2\n")
+    assert main([str(tmp_path / "field.toml"), "--plan-only", "--workers", "2",
+                 "--out", str(tmp_path / "out")]) == 0
+    out = tmp_path / "out" / "field"
+    labels = pd.read_csv(out / "candidates.csv")["label"]
+    for label in labels:
+        assert mavwp.MAVWPLoader().load(str(out / "missions" / f"{label}.waypoints")) >= 3
+        path = pd.read_csv(out / "paths" / f"{label}.csv")
+        assert path["lat_deg"].iloc[0] == pytest.approx(36.64, abs=1e-9)
+        assert path["lon_deg"].iloc[0] == pytest.approx(-84.28, abs=1e-9)
+    assert "distance error <=" in json.loads((out / "run.json").read_text())["terrain_crs"]
