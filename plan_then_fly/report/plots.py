@@ -276,6 +276,6 @@ def write_plots(outcome, tables: dict, folder: Path, candidates=None) -> list[st
                            _closest(candidates), title=tried)
     names = ["pareto.png", "map.png", "paths3d.png", "profiles.png"]
     if tables:
-        profiles.tracking_plot(s, labels, tables, folder / "tracking.png", colour_of)
+        profiles.tracking_plot(s, labels, tables, folder / "tracking.png", colour_of, rec)
         names.append("tracking.png")
     return names

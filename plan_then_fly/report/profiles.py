@@ -32,10 +32,10 @@ def _panels(n: int, w_in: float, h_in: float, sharey: bool = True):
     return fig, list(axes.flat)
 
 
-def _panel_title(ax, label, colour, recommended, extra: str = "") -> None:
+def _panel_title(ax, label, colour, recommended, extra: str = "", size: float = 10) -> None:
     star = " (recommended)" if label == recommended else ""
     noun = "attempt" if label.startswith("try") else "candidate"  # see plots.attempted
-    ax.set_title(f"{noun} {label}{star}{extra}", color=colour, fontsize=10, weight="bold")
+    ax.set_title(f"{noun} {label}{star}{extra}", color=colour, fontsize=size, weight="bold")
 
 
 def profiles_plot(scenario, labels, samples, tables: dict, path: Path, colour_of: dict,
@@ -86,7 +86,8 @@ def profiles_plot(scenario, labels, samples, tables: dict, path: Path, colour_of
     save_png(fig, path, colour_of.values())
 
 
-def tracking_plot(scenario, labels, tables: dict, path: Path, colour_of: dict) -> None:
+def tracking_plot(scenario, labels, tables: dict, path: Path, colour_of: dict,
+                  recommended=None) -> None:
     """Per flown candidate: cross-track and vertical error against along-track distance, with the
     +-tracking allowance the planner kept inside the margin and the ceiling shaded."""
     allowance = scenario.constraints.tracking_allowance_m
@@ -101,9 +102,9 @@ def tracking_plot(scenario, labels, tables: dict, path: Path, colour_of: dict) -
         ax.axhspan(-allowance, allowance, color="0.88", lw=0, label=f"+-{allowance:g} m allowance")
         ax.plot(s, f["xtrack_m"], "-", color=colour_of[label], lw=1.2, label="cross-track (+ right)")
         ax.plot(s, f["vertical_err_m"], "--", color="k", lw=1.0, label="vertical (flown - planned)")
-        big = max(f["xtrack_m"].abs().max(), f["vertical_err_m"].abs().max())
-        note = f", |error| up to {big:.0f} m (clipped)" if big > lim else ""
-        _panel_title(ax, label, colour_of[label], None, note)
+        xt, vt = f["xtrack_m"].abs().max(), f["vertical_err_m"].abs().max()
+        note = f": max {xt:.2g} m across, {vt:.2g} m vertical" + (" (clipped)" if max(xt, vt) > lim else "")
+        _panel_title(ax, label, colour_of[label], recommended, note, size=8.5)
         ax.set_ylim(-lim, lim)
         ax.xaxis.set_major_locator(MaxNLocator(6))
         ax.grid(alpha=0.3)
