@@ -177,9 +177,15 @@ def test_a_signal_to_the_parent_stops_every_child_promptly(tmp_path, sig, code):
     assert not [p for p in out.iterdir() if p.name.startswith(".")]  # no half report left
 
 
-def test_sigkill_of_the_parent_leaves_no_orphan(tmp_path):
-    proc, _ = start_run(tmp_path, ["one", "two"])
+def test_sigkill_of_the_parent_leaves_no_orphan(tmp_path, capsys):
+    from plan_then_fly.cli import main
+
+    proc, out = start_run(tmp_path, ["one", "two"])
     busy_worker(proc, 1.0)
+    # meanwhile a second run into the same --out is refused (instead of racing the first)
+    assert main([str(TINY), "--out", str(out), "--plan-only", "--workers", "1"]) == 2
+    assert "in use by another plan-then-fly run" in capsys.readouterr().err
+    assert not (out / "tiny").exists()
     children = descendants(proc.pid)
     proc.kill()
     proc.communicate(timeout=30)
