@@ -8,22 +8,11 @@ import numpy as np
 import pytest
 
 from flightcheck import FlightCheckError
-from flightcheck.envelope import flight_envelope
 from flightcheck.flight import SERIES, FlightConfig, TerrainLookup, fly
 from flightcheck.simulate import EXTREMA
-from planner.terrain import flat_terrain, terrain_from_grid
+from planner.terrain import terrain_from_grid
 
 CONFIG = FlightConfig(clearance_margin_m=20.0, ceiling_m=2000.0)
-
-
-@pytest.fixture(scope="module")
-def envelope():
-    return flight_envelope("aerosonde", 25.0, 40.0)
-
-
-@pytest.fixture(scope="module")
-def flat():
-    return flat_terrain(0.0, 20_000.0, 11)
 
 
 def straight(length_m, heading_deg, z0, climb_deg=0.0, n=100):

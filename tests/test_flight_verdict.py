@@ -6,22 +6,12 @@ import math
 import numpy as np
 import pytest
 
-from flightcheck import FlightConfig, flight_envelope, fly
+from flightcheck import FlightConfig, fly
 from flightcheck import autopilot as autopilot_module
 from planner.terrain import flat_terrain
 
 G = 9.80665
 CONFIG = FlightConfig(clearance_margin_m=20.0, ceiling_m=2000.0)
-
-
-@pytest.fixture(scope="module")
-def envelope():
-    return flight_envelope("aerosonde", 25.0, 40.0)
-
-
-@pytest.fixture(scope="module")
-def flat():
-    return flat_terrain(0.0, 20_000.0, 11)
 
 
 def curve(kappa_of_s, length_m, z_m=300.0, n=600):
