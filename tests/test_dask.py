@@ -5,15 +5,18 @@ missing Dask are one-line errors (exit 2) before anything is written."""
 
 import logging
 import os
+import queue
 import signal
 import socket
 import subprocess
 import sys
 import threading
 import time
+from concurrent.futures import wait
 from pathlib import Path
 
 import distributed  # in the test extra, so CI runs these tests
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -68,6 +71,41 @@ def test_a_two_worker_cluster_writes_the_same_csvs(scenarios, reference, cluster
 def test_dask_local_writes_the_same_csvs(scenarios, reference, tmp_path, capsys):
     assert main([scenarios[1], "--out", str(tmp_path), "--quick", "--dask", "local", "--workers", "2"]) == 0
     assert csvs(tmp_path, "windy") == csvs(reference, "windy")
+
+
+def test_scattered_terrain_flies_the_same_and_progress_reaches_the_client(cluster):
+    from flightcheck import FlightConfig, flight_envelope
+    from plan_then_fly.dask_executor import connect
+    from plan_then_fly.montecarlo import conditions, mc_stage
+    from plan_then_fly.pipeline import RunOptions, plan_stage, prepare
+    from planner.config import WindSpec
+    from planner.scenario import load_scenario
+    from planner.terrain import flat_terrain
+
+    s = np.linspace(0.0, 600.0, 40)
+    path, terrain = np.c_[s, 0.3 * s, np.full_like(s, 300.0)], flat_terrain(0.0, 5_000.0, 11)
+    config, env = FlightConfig(clearance_margin_m=20.0), flight_envelope("aerosonde", 25.0, 40.0)
+    conds = conditions(WindSpec(speed_mps=4.0, turbulence="light", runs=2), 3, 0)
+    scenario = prepare(load_scenario(TINY), RunOptions(quick=True))
+    pool = connect(cluster.scheduler_address, 2, scatter=True)
+    try:
+        flown = [pool.submit(mc_stage, "A", i, c, path, terrain, config, env) for i, c in enumerate(conds)]
+        planned = pool.submit(plan_stage, scenario, pool.progress)
+        wait(flown + [planned], timeout=120)
+        assert len(pool.shared) == 1  # the terrain went once for both flights
+        here = [mc_stage("A", i, c, path, terrain, config, env) for i, c in enumerate(conds)]
+        assert [f.result().metrics for f in flown] == [r.metrics for r in here]
+        assert planned.result().plan.labels
+        generations, seen, deadline = scenario.optimizer.generations, set(), time.monotonic() + 30
+        while ("tiny", "plan", generations, generations) not in seen or not any(
+                m[1] == "local search" for m in seen):
+            assert time.monotonic() < deadline, seen
+            try:
+                seen.add(pool.queue.get(timeout=1.0))
+            except queue.Empty:
+                pass
+    finally:
+        pool.shutdown()
 
 
 def worker_pids(client) -> dict:
