@@ -3,6 +3,7 @@ formatting, the settings dump, the index across runs, palette PNGs, label placem
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -161,3 +162,31 @@ def test_labels_at_one_point_are_placed_apart():
     placed = figures.place_labels(ax, {lab: [(5.0, 5.0)] for lab in "ABCDEF"}, 10)
     offsets = [off for _, off in placed.values()]
     assert len(set(offsets)) == 6  # six labels on one point: six different positions
+
+
+def test_wind_verdict_in_words():
+    assert dec.wind_text({"robust_feasible": True, "mc_success_fraction": 0.85, "mc_runs": 20}) == \
+        "robust, 85 % of 20 runs pass"
+    assert dec.wind_text({"robust_feasible": None, "mc_success_fraction": None}) == ""
+
+
+def test_plan_only_page_states_its_facts_and_stays_light(tmp_path):
+    import re
+
+    from plan_then_fly.pipeline import RunOptions, ScenarioOutcome, plan_stage, prepare
+    from plan_then_fly.report.tables import write_report
+    from planner.scenario import load_scenario
+
+    options = RunOptions(plan_only=True)
+    s = prepare(load_scenario(Path(__file__).parent / "scenarios" / "tiny.toml"), options)
+    outcome = ScenarioOutcome(plan_stage(s), (), options, {"numpy": np.__version__})
+    write_report(outcome, tmp_path)
+    page = (tmp_path / "report.html").read_text()
+    assert "name='viewport'" in page and "href='../index.html'" in page
+    assert re.search(r"Run \d{4}-\d\d-\d\d \d\d:\d\d:\d\d UTC", page)
+    assert f"seed {outcome.plan.seed}" in page and "Pal, Deb et al." in page
+    assert "flown in JSBSim" not in page.split("<h2>Candidates")[0]  # nothing was flown
+    assert "<NA>" not in page and ">nan<" not in page
+    pngs = sorted(tmp_path.glob("*.png"))
+    assert all(Image.open(p).mode == "P" for p in pngs)
+    assert sum(p.stat().st_size for p in pngs + [tmp_path / "report.html"]) <= 1_000_000
