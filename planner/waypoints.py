@@ -8,8 +8,8 @@ search; a shorter leg it picks is checked again); legs of equal length along the
 them when those are within tolerance too.  The polyline is then re-checked exactly:
 clearance above the bilinear terrain along every leg (the planner's kernel), the highest
 waypoint against the ceiling, each leg's climb or descent angle, and the largest turn radius
-whose arcs, tangent to both legs at every waypoint, fit on the legs (an autopilot turning with a
-smaller radius than that cuts no corner short of the next leg).  Chords of a circle of radius R
+whose arcs, tangent to both legs at every waypoint, fit in half of each leg (the turns the
+flight check flies, :mod:`flightcheck.legs`, shrink where they would not).  Chords of a circle of radius R
 within tolerance t leave arcs of about R - t, so the turn check asks for
 ``min_turn_radius_m - tolerance`` (the curve itself met ``min_turn_radius_m``).  When the polyline
 breaks a limit the tolerance is halved, at most ``MAX_HALVINGS`` times; what remains is reported.
@@ -129,15 +129,17 @@ def _balanced(track: np.ndarray, n_legs: int, tol: float):
 
 
 def fillet_radius_m(xyz: np.ndarray) -> float:
-    """Largest turn radius R whose arcs fit: every leg >= R (tan(a_in / 2) + tan(a_out / 2))."""
+    """Largest turn radius R whose arc at every waypoint fits in half of each adjacent leg,
+    R tan(a / 2) <= leg / 2 (a the heading change), as the flight check's turns
+    (:mod:`flightcheck.legs`) are flown; inf without turns."""
     legs = np.diff(xyz[:, :2], axis=0)
     length = np.hypot(legs[:, 0], legs[:, 1])
     heading = np.arctan2(legs[:, 0], legs[:, 1])
     turn = np.abs((np.diff(heading) + np.pi) % (2 * np.pi) - np.pi)
     half = np.tan(np.minimum(turn, np.pi - 1e-9) / 2.0)
-    need = np.r_[0.0, half] + np.r_[half, 0.0]
+    room = 0.5 * np.minimum(length[:-1], length[1:])
     with np.errstate(divide="ignore"):
-        return float(np.min(np.where(need > 0, length / need, np.inf)))
+        return float(np.min(np.where(half > 0, room / half, np.inf), initial=np.inf))
 
 
 def _recheck(track, idx, terrain: Terrain, lim: WaypointLimits, tol: float) -> Waypoints:

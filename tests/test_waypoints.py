@@ -31,10 +31,13 @@ def test_arc_needs_about_the_chord_count_of_its_sagitta():
 
 
 def test_fillet_radius_of_a_square_corner_and_of_straight_legs():
-    # One 90 deg turn between legs of 300 m and 100 m: the arc needs R tan(45 deg) = R of the
-    # shorter leg, so R = 100 m; no turn at all: unlimited.
+    # One 90 deg turn between legs of 300 m and 100 m: the arc needs R tan(45 deg) = R of half
+    # the shorter leg, so R = 50 m; a 60 deg turn there: 50 / tan(30 deg) = 86.6 m; no turn at
+    # all: unlimited.
     corner = np.array([[0.0, 0.0, 0.0], [0.0, 300.0, 0.0], [100.0, 300.0, 0.0]])
-    assert fillet_radius_m(corner) == pytest.approx(100.0)
+    assert fillet_radius_m(corner) == pytest.approx(50.0)
+    s60 = np.array([[0.0, 0.0, 0.0], [0.0, 300.0, 0.0], [100.0 * np.sin(np.pi / 3), 300 + 50.0, 0.0]])
+    assert fillet_radius_m(s60) == pytest.approx(50.0 / np.tan(np.pi / 6))
     assert fillet_radius_m(np.array([[0.0, 0, 0], [0, 100, 0], [0, 300, 0]])) == math.inf
 
 
