@@ -377,7 +377,8 @@ def main(argv: list[str] | None = None) -> int:
         _targets_free(scenarios, args.out)
         if threading.current_thread() is threading.main_thread():
             handlers = {sig: signal.signal(sig, _stop) for sig in (signal.SIGTERM, signal.SIGHUP)}
-        executor = dask_executor.connect(args.dask, args.workers) if args.dask else None
+        # reports are written here: a remote cluster's workers may not see --out
+        executor = dask_executor.connect(args.dask, args.workers, here=(write_scenario,)) if args.dask else None
         if executor is not None and executor.dashboard:
             print(f"plan-then-fly: Dask dashboard at {executor.dashboard}", file=sys.stderr)
         return _run_locked(scenarios, envelopes, options, args, executor)

@@ -9,6 +9,9 @@ reruns its tasks on another worker (up to ``distributed.scheduler.allowed-failur
 the job fails with ``KilledWorker``, that scenario only); a job that raises is not rerun (the same
 inputs would raise again).
 
+Jobs whose function is in ``here`` (the report writer: it writes files under ``--out``) run in
+this process, on one thread, when the scheduler is remote: its workers may have other disks.
+
 Progress messages from workers travel as Dask events on a topic of this client
 (``Worker.log_event`` -> ``Client.subscribe_topic``) onto a local queue that the bars drain.
 
@@ -22,7 +25,7 @@ import os
 import queue
 import signal
 import importlib.util
-from concurrent.futures import Future
+from concurrent.futures import Future, ThreadPoolExecutor
 from importlib import metadata
 
 #: How long to try to reach a scheduler before the run is refused (a typo should fail fast).
@@ -86,8 +89,11 @@ class DaskPool:
 
     restarts = 0  # the scheduler reruns a dead worker's tasks itself; nothing to rebuild here
 
-    def __init__(self, client, cluster=None, scatter: bool = False, numba_threads: int | None = None):
+    def __init__(self, client, cluster=None, scatter: bool = False, numba_threads: int | None = None,
+                 here: frozenset = frozenset()):
         self.client, self.cluster, self.scatter = client, cluster, scatter
+        self.here = here
+        self.threads = ThreadPoolExecutor(1, thread_name_prefix="plan-then-fly-here")
         self.numba_threads = numba_threads  # per task; None: each worker shares its own cores
         self.inner: dict = {}   # outer future -> Dask future (kept: a dropped Dask future is cancelled)
         self.shared: dict = {}  # id(object) -> (object, its scattered future)
@@ -107,6 +113,8 @@ class DaskPool:
         return self.shared[id(arg)][1]
 
     def submit(self, fn, *args) -> Future:
+        if fn in self.here:
+            return self.threads.submit(fn, *args)
         outer = Future()
         inner = self.client.submit(_run_job, self.numba_threads, fn, *(self._ref(a) for a in args),
                                    pure=False)
@@ -158,6 +166,8 @@ class DaskPool:
     def _close(self, timeout_s) -> None:
         self.closed = True
         self.inner.clear()
+        # a report being written finishes (atomically), the ones not started are dropped
+        self.threads.shutdown(wait=True, cancel_futures=True)
         try:
             self.client.unsubscribe_topic(self.progress.topic)
             self.client.close(**({} if timeout_s is None else {"timeout": timeout_s}))
@@ -166,10 +176,11 @@ class DaskPool:
                 self.cluster.close(**({} if timeout_s is None else {"timeout": timeout_s}))
 
 
-def connect(address: str, workers: int, scatter: bool = False) -> DaskPool:
+def connect(address: str, workers: int, scatter: bool = False, here=()) -> DaskPool:
     """A :class:`DaskPool` on the scheduler at ``address`` (e.g. ``tcp://10.0.0.5:8786``), or on a
     new ``LocalCluster`` of ``workers`` processes on 127.0.0.1 for ``address == "local"`` (closed
-    by :meth:`DaskPool.shutdown`).  Raises :class:`DaskError` (one line) when Dask is missing, the
+    by :meth:`DaskPool.shutdown`); with a remote scheduler, jobs of the functions in ``here`` run
+    in this process.  Raises :class:`DaskError` (one line) when Dask is missing, the
     scheduler cannot be reached within :data:`CONNECT_TIMEOUT_S`, it has no worker, or a worker
     runs another version of this package."""
     try:
@@ -196,7 +207,7 @@ def connect(address: str, workers: int, scatter: bool = False) -> DaskPool:
         raise
     # a LocalCluster's workers share this machine's cores, as the local pool's do
     threads = max(1, _cores() // workers) if cluster is not None else None
-    return DaskPool(client, cluster, scatter, threads)
+    return DaskPool(client, cluster, scatter, threads, frozenset(here) if cluster is None else frozenset())
 
 
 def _local_cluster(workers: int):

@@ -73,7 +73,7 @@ def test_dask_local_writes_the_same_csvs(scenarios, reference, tmp_path, capsys)
     assert csvs(tmp_path, "windy") == csvs(reference, "windy")
 
 
-def test_scattered_terrain_flies_the_same_and_progress_reaches_the_client(cluster):
+def test_scattered_terrain_flies_the_same_progress_reaches_the_client_reports_stay_here(cluster):
     from flightcheck import FlightConfig, flight_envelope
     from plan_then_fly.dask_executor import connect
     from plan_then_fly.montecarlo import conditions, mc_stage
@@ -104,6 +104,13 @@ def test_scattered_terrain_flies_the_same_and_progress_reaches_the_client(cluste
                 seen.add(pool.queue.get(timeout=1.0))
             except queue.Empty:
                 pass
+        assert pool.submit(os.getpid).result() != os.getpid()  # on a worker
+    finally:
+        pool.shutdown()
+    # the report writer of a remote cluster's run: in this process (--out is on this machine)
+    pool = connect(cluster.scheduler_address, 2, here=(os.getpid,))
+    try:
+        assert pool.submit(os.getpid).result() == os.getpid()
     finally:
         pool.shutdown()
 
