@@ -168,15 +168,7 @@ def map_plot(scenario, labels, samples, tables: dict, path: Path, colour_of: dic
             ax.plot(q[0] / KM, q[1] / KM, "o", color=c, mec="k", ms=6, zorder=5, path_effects=white)
     _ends(ax, scenario)
     fig.canvas.draw()
-    fractions = (0.5, 0.35, 0.65, 0.2, 0.8)
-    anchors = {lab: [xyz[int(f * (len(xyz) - 1))] / KM for f in np.roll(fractions, -i)]
-               for i, (lab, xyz) in enumerate(zip(labels, samples))}
-    # labels keep clear of the markers and of every path (so they do not hide one another)
-    avoid = [scenario.path.start_m[:2], scenario.path.goal_m[:2]] + [v[:2] for v in scenario.path.via_points_m]
-    avoid += [point_at(xyz, closest[lab])[:2] for lab, xyz in zip(labels, samples)
-              if closest and np.isfinite(closest.get(lab, np.nan))]
-    avoid = np.concatenate([np.array(avoid, float).reshape(-1, 2)] + [xyz[::4, :2] for xyz in samples])
-    annotate_labels(ax, place_labels(ax, anchors, 11, avoid=avoid / KM), colour_of, 11)
+    _map_labels(ax, scenario, labels, samples, colour_of, closest)
     handles += [Line2D([], [], color=colour_of[lab], lw=3.2 if lab == recommended else 2,
                        label=f"{lab} (recommended)" if lab == recommended else lab) for lab in labels]
     handles += [Line2D([], [], color="0.3", lw=2, label="planned (solid)")]
@@ -191,6 +183,19 @@ def map_plot(scenario, labels, samples, tables: dict, path: Path, colour_of: dic
     ax.set_ylabel("y north (km)")
     ax.set_title(title or f"{scenario.name}: candidates planned and flown")
     save_png(fig, path, colour_of.values())
+
+
+def _map_labels(ax, scenario, labels, samples, colour_of: dict, closest: dict | None) -> None:
+    """Candidate labels, each near its path, clear of the markers and of every path."""
+    fractions = (0.5, 0.35, 0.65, 0.2, 0.8)
+    anchors = {lab: [xyz[int(f * (len(xyz) - 1))] / KM for f in np.roll(fractions, -i)]
+               for i, (lab, xyz) in enumerate(zip(labels, samples))}
+    p = scenario.path
+    avoid = [p.start_m[:2], p.goal_m[:2]] + [v[:2] for v in p.via_points_m]
+    avoid += [point_at(xyz, closest[lab])[:2] for lab, xyz in zip(labels, samples)
+              if closest and np.isfinite(closest.get(lab, np.nan))]
+    avoid = np.concatenate([np.array(avoid, float).reshape(-1, 2)] + [xyz[::4, :2] for xyz in samples])
+    annotate_labels(ax, place_labels(ax, anchors, 11, avoid=avoid / KM), colour_of, 11)
 
 
 def _exaggeration(terrain, zs: np.ndarray) -> float:

@@ -38,40 +38,42 @@ def _panel_title(ax, label, colour, recommended, extra: str = "", size: float = 
     ax.set_title(f"{noun} {label}{star}{extra}", color=colour, fontsize=size, weight="bold")
 
 
+def _profile_panel(ax, scenario, label, xyz, s, ground, base, colour, big, flown, at) -> None:
+    """One candidate's profile (see :func:`profiles_plot`); ``at``: closest approach, m along."""
+    c = scenario.constraints
+    ax.fill_between(s / KM, base, ground, color="tan", alpha=0.8, lw=0, label="terrain")
+    ax.plot(s / KM, ground + c.clearance_margin_m, "--", color="saddlebrown", lw=1,
+            label=f"terrain + margin ({c.clearance_margin_m:g} m)")
+    along = horizontal_distance_m(xyz)
+    ax.plot(along / KM, xyz[:, 2], "-", color=colour, lw=3 if big else 2, label="planned", zorder=3)
+    if flown is not None:
+        ax.plot(flown["along_track_m"] / KM, flown["z_m"], "--", color="k", lw=0.9, dashes=(3, 2),
+                label="flown (JSBSim)", zorder=4)
+    # the ceiling on top of everything: paths that fly at it must not hide it
+    ax.axhline(c.ceiling_m, color="crimson", lw=1.6, zorder=5, label=f"ceiling {c.ceiling_m:.0f} m")
+    for v in scenario.path.via_points_m:
+        ax.plot(along_of(xyz, v) / KM, v[2], "D", color="yellow", mec="k", ms=7, zorder=6,
+                label="via point")
+    if np.isfinite(at):
+        ax.plot(at / KM, np.interp(at, along, xyz[:, 2]), "o", color=colour, mec="k", ms=7,
+                zorder=6, label="closest approach en route")
+    ax.xaxis.set_major_locator(MaxNLocator(6))
+    ax.grid(alpha=0.3)
+    ax.set_ylim(base, c.ceiling_m + 0.08 * (c.ceiling_m - base))
+
+
 def profiles_plot(scenario, labels, samples, tables: dict, path: Path, colour_of: dict,
                   recommended=None, closest: dict | None = None, title: str = "") -> None:
     """Per path: planned and flown altitude, terrain under the planned path (one baseline for all
     panels), terrain + margin, the ceiling drawn above the paths, via points and the closest
     terrain approach en route, against along-track distance in km."""
-    c = scenario.constraints
     grounds = [(s, scenario.terrain.height_m(d[:, 0], d[:, 1])) for d, s in map(densify, samples)]
     base = min((g.min() for _, g in grounds), default=0.0) - 20.0
     fig, axes = _panels(len(labels), 4.4, 2.7)
     for ax, label, xyz, (s, ground) in zip(axes, labels, samples, grounds):
-        colour = colour_of[label]
-        ax.fill_between(s / KM, base, ground, color="tan", alpha=0.8, lw=0, label="terrain")
-        ax.plot(s / KM, ground + c.clearance_margin_m, "--", color="saddlebrown", lw=1,
-                label=f"terrain + margin ({c.clearance_margin_m:g} m)")
-        ax.plot(horizontal_distance_m(xyz) / KM, xyz[:, 2], "-", color=colour,
-                lw=3 if label == recommended else 2, label="planned", zorder=3)
-        if label in tables:
-            f = tables[label]
-            ax.plot(f["along_track_m"] / KM, f["z_m"], "--", color="k", lw=0.9, dashes=(3, 2),
-                    label="flown (JSBSim)", zorder=4)
-        # the ceiling on top of everything: paths that fly at it must not hide it
-        ax.axhline(c.ceiling_m, color="crimson", lw=1.6, zorder=5, label=f"ceiling {c.ceiling_m:.0f} m")
-        for v in scenario.path.via_points_m:
-            ax.plot(along_of(xyz, v) / KM, v[2], "D", color="yellow", mec="k", ms=7, zorder=6,
-                    label="via point")
-        at = (closest or {}).get(label, math.nan)
-        if np.isfinite(at):
-            z = np.interp(at, horizontal_distance_m(xyz), xyz[:, 2])
-            ax.plot(at / KM, z, "o", color=colour, mec="k", ms=7, zorder=6,
-                    label="closest approach en route")
-        _panel_title(ax, label, colour, recommended)
-        ax.xaxis.set_major_locator(MaxNLocator(6))
-        ax.grid(alpha=0.3)
-        ax.set_ylim(base, c.ceiling_m + 0.08 * (c.ceiling_m - base))
+        _profile_panel(ax, scenario, label, xyz, s, ground, base, colour_of[label],
+                       label == recommended, tables.get(label), (closest or {}).get(label, math.nan))
+        _panel_title(ax, label, colour_of[label], recommended)
     for ax in list(axes)[:len(labels)]:
         ax.set_xlabel("along track (km)")
         ax.set_ylabel("altitude (m ASL)")
