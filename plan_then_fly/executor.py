@@ -88,7 +88,11 @@ class RetryingPool:
 
     def _send(self, job_id: int) -> None:
         job = self.jobs[job_id]
-        job[3] = inner = self.pool.submit(_run_job, job_id, job[1], job[2])
+        try:
+            job[3] = inner = self.pool.submit(_run_job, job_id, job[1], job[2])
+        except BrokenProcessPool:  # broke since the last poll: the next poll resubmits this job
+            job[3], self.broken = None, True
+            return
         self.processes.update(getattr(self.pool, "_processes", None) or {})  # for exit codes
         inner.add_done_callback(lambda f, i=job_id: self._done(i, f))
 
@@ -102,6 +106,7 @@ class RetryingPool:
             self.broken = True
             return
         del self.jobs[job_id]
+        self.started.pop(job_id, None)
         if exc is None:
             job[0].set_result(inner.result())
         else:

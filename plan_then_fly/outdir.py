@@ -81,10 +81,7 @@ def target_problem(out_dir: Path, name: str) -> str | None:
 def out_problem(out_dir: Path) -> str | None:
     """Why ``--out`` cannot be written (None: it can), found without writing anything: it
     or its nearest existing ancestor must be a searchable, writable folder."""
-    out_dir = Path(out_dir)
-    if str(out_dir) == "":
-        return "must not be empty"
-    probe = out_dir
+    probe = Path(out_dir)  # (an empty --out is refused by the argument parser: Path("") is ".")
     while not os.path.lexists(probe):
         if probe.parent == probe:
             break

@@ -206,3 +206,20 @@ def test_a_closed_stdout_ends_quietly_with_exit_0(tmp_path):
     assert proc.wait(timeout=300) == 0, stderr
     assert first.startswith(b"tiny: ok") and stderr == ""
     assert (tmp_path / "out" / "summary.csv").is_file()  # the run still finished its work
+
+
+def test_a_job_submitted_after_the_pool_broke_is_sent_to_the_new_pool():
+    pool = RetryingPool(1, SPAWN)
+    try:
+        victim = pool.submit(die, None)
+        deadline = time.monotonic() + 60
+        while not pool.broken:  # the worker died; nobody has polled yet
+            assert time.monotonic() < deadline
+            time.sleep(0.05)
+        late = pool.submit(square_later, 7, 0.0)  # e.g. the next stage of a finished scenario
+        drive(pool, [victim, late])
+        assert late.result() == 49
+        with pytest.raises(WorkerDied):
+            victim.result()
+    finally:
+        pool.shutdown()
