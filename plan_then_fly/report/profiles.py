@@ -96,12 +96,14 @@ def tracking_plot(scenario, labels, tables: dict, path: Path, colour_of: dict,
     flown = [lab for lab in labels if lab in tables]
     worst = max(float(max(tables[l]["xtrack_m"].abs().max(), tables[l]["vertical_err_m"].abs().max()))
                 for l in flown)
-    lim = max(2.0 * allowance, 1.1 * min(worst, 10.0 * allowance))
+    scale = allowance if allowance > 0 else 1.0  # an allowance of 0 still needs an axis
+    lim = max(2.0 * scale, min(1.1 * worst, 10.0 * scale))  # beyond 10 allowances: clipped
     fig, axes = _panels(len(flown), 4.4, 2.4)
     for ax, label in zip(axes, flown):
         f = tables[label]
         s = f["along_track_m"] / KM
-        ax.axhspan(-allowance, allowance, color="0.88", lw=0, label=f"+-{allowance:g} m allowance")
+        if allowance > 0:
+            ax.axhspan(-allowance, allowance, color="0.88", lw=0, label=f"+-{allowance:g} m allowance")
         ax.plot(s, f["xtrack_m"], "-", color=colour_of[label], lw=1.2, label="cross-track (+ right)")
         ax.plot(s, f["vertical_err_m"], "--", color="k", lw=1.0, label="vertical (flown - planned)")
         xt, vt = f["xtrack_m"].abs().max(), f["vertical_err_m"].abs().max()
