@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.ticker import MaxNLocator
 
+from plan_then_fly.report.fmt import number
 from plan_then_fly.report.figures import (
     KM, along_of, densify, figure, horizontal_distance_m, save_png,
 )
@@ -32,10 +33,11 @@ def _panels(n: int, w_in: float, h_in: float, sharey: bool = True):
     return fig, list(axes.flat)
 
 
-def _panel_title(ax, label, colour, recommended, extra: str = "", size: float = 10) -> None:
+def _panel_title(ax, label, colour, recommended, extra: str = "", size: float = 10,
+                 noun: bool = True) -> None:
     star = " (recommended)" if label == recommended else ""
-    noun = "attempt" if label.startswith("try") else "candidate"  # see plots.attempted
-    ax.set_title(f"{noun} {label}{star}{extra}", color=colour, fontsize=size, weight="bold")
+    word = ("attempt " if label.startswith("try") else "candidate ") if noun else ""  # plots.attempted
+    ax.set_title(f"{word}{label}{star}{extra}", color=colour, fontsize=size, weight="bold")
 
 
 def _profile_panel(ax, scenario, label, xyz, s, ground, base, colour, big, flown, at) -> None:
@@ -107,8 +109,9 @@ def tracking_plot(scenario, labels, tables: dict, path: Path, colour_of: dict,
         ax.plot(s, f["xtrack_m"], "-", color=colour_of[label], lw=1.2, label="cross-track (+ right)")
         ax.plot(s, f["vertical_err_m"], "--", color="k", lw=1.0, label="vertical (flown - planned)")
         xt, vt = f["xtrack_m"].abs().max(), f["vertical_err_m"].abs().max()
-        note = f": max {xt:.2g} m across, {vt:.2g} m vertical" + (" (clipped)" if max(xt, vt) > lim else "")
-        _panel_title(ax, label, colour_of[label], recommended, note, size=8.5)
+        note = (f": max {number(xt, 2, max_decimals=1)} m across, {number(vt, 2, max_decimals=1)} m "
+                "vertical" + (" (clipped)" if max(xt, vt) > lim else ""))
+        _panel_title(ax, label, colour_of[label], recommended, note, size=8.5, noun=False)
         ax.set_ylim(-lim, lim)
         ax.xaxis.set_major_locator(MaxNLocator(6))
         ax.grid(alpha=0.3)
