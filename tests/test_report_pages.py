@@ -151,6 +151,7 @@ def test_palette_png_keeps_the_candidate_colours_exact(tmp_path):
     used = {rgb for _, rgb in image.convert("RGB").getcolors(maxcolors=1 << 20)}
     for c in colour_of.values():
         assert tuple(round(255 * v) for v in c[:3]) in used
+    assert image.convert("RGB").getpixel((0, 0)) == (255, 255, 255)  # the white margin stays white
 
 
 def test_labels_at_one_point_are_placed_apart():

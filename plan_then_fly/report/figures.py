@@ -54,8 +54,20 @@ def save_png(fig: Figure, path: Path, keep=()) -> None:
     values = [v for rgb in exact for v in rgb] + rest[:3 * (256 - len(exact))]
     palette = Image.new("P", (1, 1))
     palette.putpalette(values + [0] * (768 - len(values)))
-    # Pillow dithers only when mapping onto a given palette
-    image.quantize(palette=palette, dither=Image.Dither.FLOYDSTEINBERG).save(path, optimize=True)
+    # Pillow dithers only when mapping onto a given palette; its nearest-colour lookup is coarse,
+    # so the pixels of the exact colours are then set to their own entries
+    out = image.quantize(palette=palette, dither=Image.Dither.FLOYDSTEINBERG)
+    rgb = np.asarray(image, dtype=np.int64)
+    keys = (rgb[..., 0] << 16) | (rgb[..., 1] << 8) | rgb[..., 2]
+    exact_keys = np.array([(r << 16) | (g << 8) | b for r, g, b in exact], np.int64)
+    order = np.argsort(exact_keys)
+    pos = np.clip(np.searchsorted(exact_keys[order], keys), 0, len(order) - 1)
+    hit = exact_keys[order][pos] == keys
+    index = np.asarray(out, dtype=np.uint8).copy()
+    index[hit] = order[pos[hit]].astype(np.uint8)
+    fixed = Image.fromarray(index, mode="P")
+    fixed.putpalette(out.getpalette())
+    fixed.save(path, optimize=True)
 
 
 def horizontal_distance_m(xyz: np.ndarray) -> np.ndarray:
