@@ -113,4 +113,4 @@ def test_index_lists_both_runs_newest_first_with_thumbnails(reports, browser):
     assert names == ["walled", "tiny"]
     thumbs = browser.execute_script(
         "return [...document.querySelectorAll('table img')].map(i => i.getAttribute('src'))")
-    assert thumbs == ["walled/map.png", "tiny/map.png"]
+    assert thumbs == ["walled/thumb.png", "tiny/thumb.png"]

@@ -67,7 +67,8 @@ def test_plan_only_report_folder(tmp_path, tiny):
     meta = report.write_report(tiny, tmp_path)
     names = sorted(p.name for p in tmp_path.iterdir())
     assert names == sorted(["candidates.csv", "front.csv", "map.png", "paths", "paths3d.png",
-                            "pareto.png", "profiles.png", "report.html", "run.json", "scenario.toml"])
+                            "pareto.png", "profiles.png", "report.html", "run.json", "scenario.toml",
+                            "thumb.png"])
     assert sorted(p.name for p in (tmp_path / "paths").iterdir()) == [f"{l}.csv" for l in tiny.plan.labels]
     run = json.loads((tmp_path / "run.json").read_text())
     assert run == json.loads(json.dumps(meta))

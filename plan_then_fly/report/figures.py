@@ -70,6 +70,17 @@ def save_png(fig: Figure, path: Path, keep=()) -> None:
     fixed.save(path, optimize=True)
 
 
+def thumbnail(source: Path, path: Path, width_px: int = 360) -> None:
+    """A ``width_px`` wide copy of the PNG ``source`` (for the index page, which shows many)."""
+    from PIL import Image
+
+    with Image.open(source) as image:
+        rgb = image.convert("RGB")
+    height = max(1, round(rgb.height * width_px / rgb.width))
+    small = rgb.resize((width_px, height), Image.Resampling.LANCZOS)
+    small.quantize(colors=256, method=Image.Quantize.MEDIANCUT).save(path, optimize=True)
+
+
 def horizontal_distance_m(xyz: np.ndarray) -> np.ndarray:
     """Cumulative horizontal arc length of a polyline ``(n, 3)`` -> ``(n,)``, from 0."""
     d = np.hypot(np.diff(xyz[:, 0]), np.diff(xyz[:, 1]))

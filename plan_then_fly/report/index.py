@@ -73,9 +73,10 @@ def index_page(summary: pd.DataFrame, out_dir: Path | None = None, note: str = "
         name = esc(r["scenario"])
         has_page = out_dir is not None and (Path(out_dir) / r["scenario"] / "report.html").is_file()
         link = f"<a href='{name}/report.html'>{name}</a>" if has_page else name
-        thumb = (f"<a href='{name}/report.html'><img src='{name}/map.png' alt='map of {name}' "
-                 "class='thumb'></a>" if has_page and (Path(out_dir) / r["scenario"] / "map.png").is_file()
-                 else "")
+        picture = next((p for p in ("thumb.png", "map.png")  # older reports have no thumb.png
+                        if has_page and (Path(out_dir) / r["scenario"] / p).is_file()), None)
+        thumb = (f"<a href='{name}/report.html'><img src='{name}/{picture}' alt='map of {name}' "
+                 "class='thumb'></a>" if picture else "")
         cls = "ok" if r["status"] == "ok" else "bad"
         rec = esc(r["recommended"]) if isinstance(r["recommended"], str) else ""
         counts = [_count(r[k]) for k in ("candidates", "planner_feasible", "flown_feasible")]

@@ -20,7 +20,7 @@ from matplotlib.lines import Line2D
 
 from plan_then_fly.report import profiles
 from plan_then_fly.report.figures import (
-    KM, annotate_labels, colours, figure, place_labels, point_at, save_png,
+    KM, annotate_labels, colours, figure, place_labels, point_at, save_png, thumbnail,
 )
 
 TERRAIN_CMAP = "gist_earth"
@@ -276,6 +276,7 @@ def write_plots(outcome, tables: dict, folder: Path, candidates=None) -> list[st
     pareto_plot(p, folder / "pareto.png", colour_of, rec)
     map_plot(s, labels, samples, tables, folder / "map.png", colour_of, rec, _closest(candidates),
              title=tried)
+    thumbnail(folder / "map.png", folder / "thumb.png")  # the index page's picture of it
     paths3d_plot(s, labels, samples, tables, folder / "paths3d.png", colour_of, rec, title=tried)
     profiles.profiles_plot(s, labels, samples, tables, folder / "profiles.png", colour_of, rec,
                            _closest(candidates), title=tried)
