@@ -153,7 +153,10 @@ def load_all(files: list[Path], options: RunOptions) -> tuple[list, dict]:
         try:
             scenarios.append(with_derived_limits(s, envelopes[key]))
         except ScenarioError as exc:  # limits derived from the aircraft are validated again
-            raise exc if exc.file else exc.in_file(f) from None
+            a = s.aircraft
+            raise ScenarioError(exc.field, f"{exc.problem} (derived from the measured envelope of "
+                                f"{a.name} at {a.cruise_speed_mps:g} m/s, bank limit "
+                                f"{a.bank_limit_deg:g} deg)", f) from None
         if not options.plan_only:
             check_flight_csv(scenarios[-1], flight_config(scenarios[-1]), len(FLIGHT_COLUMNS))
     return scenarios, envelopes
