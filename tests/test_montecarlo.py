@@ -79,3 +79,45 @@ def test_same_run_reproduces_its_flight(runs):
     a = [r for r in runs if r.label == "A"][0]
     b0 = [r for r in runs if r.label == "B" and r.run == 0][0]
     assert a.metrics == b0.metrics and np.array_equal(a.track_xyz_m, b0.track_xyz_m)
+
+
+def test_altitude_band_is_the_percentiles_over_the_runs():
+    from plan_then_fly.montecarlo import MonteCarloRun
+    from plan_then_fly.report.dispersion import altitude_band
+
+    def run(z):     # a level flight 0..400 m along track at height z (samples out of order)
+        along = np.array([0.0, 200.0, 100.0, 400.0, 300.0])
+        return MonteCarloRun("A", 0, None, True, (), {}, np.c_[along, 0 * along, np.full(5, z)], along, 0.0)
+
+    s, lo, hi = altitude_band([run(10.0), run(20.0), run(30.0)], 400.0)
+    assert s[0] == 0.0 and s[-1] == pytest.approx(400.0)
+    # numpy's linear percentiles of (10, 20, 30): 5 % -> 11, 95 % -> 29
+    np.testing.assert_allclose(lo, 11.0)
+    np.testing.assert_allclose(hi, 29.0)
+
+
+def test_workflow_writes_the_same_montecarlo_csv_for_any_worker_count(tmp_path):
+    # The tiny scenario with 2 runs per candidate in light turbulence, once inline and once in a
+    # pool: montecarlo.csv byte-identical; candidates.csv's mc_* agree with it; dispersion.png drawn.
+    from pathlib import Path
+
+    from plan_then_fly.cli import main
+
+    text = (Path(__file__).parent / "scenarios" / "tiny.toml").read_text()
+    scenario = tmp_path / "windy.toml"
+    scenario.write_text(text.replace('name = "tiny"', 'name = "windy"')
+                        + '\n[wind]\nspeed_mps = [2.0, 6.0]\nturbulence = "light"\nruns = 2\n')
+    assert main([str(scenario), "--out", str(tmp_path / "one"), "--workers", "1"]) == 0
+    assert main([str(scenario), "--out", str(tmp_path / "two"), "--workers", "2"]) == 0
+    one, two = tmp_path / "one" / "windy", tmp_path / "two" / "windy"
+    assert (one / "montecarlo.csv").read_bytes() == (two / "montecarlo.csv").read_bytes()
+    assert (one / "dispersion.png").stat().st_size > 10_000
+    runs = pd.read_csv(one / "montecarlo.csv", keep_default_na=False)
+    cands = pd.read_csv(one / "candidates.csv", keep_default_na=False)
+    assert len(runs) == 2 * len(cands) and set(runs.turbulence) == {"light"}
+    assert runs.wind_speed_mps.between(2.0, 6.0).all()
+    for _, c in cands.iterrows():
+        mine = runs[runs.label == c.label]
+        assert c.mc_runs == 2
+        assert c.mc_success_fraction == pytest.approx(mine.flown_feasible.mean())
+        assert c.mc_vertical_p95_m == pytest.approx(np.percentile(mine.vertical_max_m, 95), abs=2e-6)

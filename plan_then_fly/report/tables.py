@@ -245,7 +245,7 @@ def write_report(outcome: ScenarioOutcome, folder: Path) -> dict:
     """Write every file of one scenario's report into ``folder`` (which must exist); returns the
     run metadata.  Nothing is written outside ``folder``."""
     from plan_then_fly import export
-    from plan_then_fly.report import html, plots
+    from plan_then_fly.report import dispersion, html, plots
 
     folder = Path(folder)
     candidates = candidates_table(outcome)
@@ -265,6 +265,8 @@ def write_report(outcome: ScenarioOutcome, folder: Path) -> dict:
     if outcome.montecarlo:
         write_csv(montecarlo.runs_table(outcome.montecarlo, outcome.plan.labels), folder / "montecarlo.csv")
     images = plots.write_plots(outcome, tables, folder, candidates)
+    if outcome.montecarlo:  # the fan of tracks and the altitude band of the runs in wind
+        images.append(dispersion.write(outcome, folder))
     meta = run_metadata(outcome)
     meta["images"] = images
     meta["missions"] = export.write_missions(outcome, tables, folder)
