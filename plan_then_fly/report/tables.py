@@ -205,7 +205,7 @@ def scenario_settings(scenario) -> dict:
             "source": str(scenario.source) if scenario.source else None,
             "terrain": asdict(scenario.terrain_spec), "path": asdict(scenario.path),
             "constraints": asdict(scenario.constraints), "aircraft": asdict(scenario.aircraft),
-            "optimizer": asdict(scenario.optimizer)}
+            "optimizer": asdict(scenario.optimizer), "wind": asdict(scenario.wind)}
 
 
 def _limits(outcome: ScenarioOutcome) -> dict | None:
