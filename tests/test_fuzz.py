@@ -22,7 +22,7 @@ from plan_then_fly.cli import main
 
 EXAMPLES = int(os.environ.get("FUZZ_EXAMPLES", "25"))
 FUZZ = settings(max_examples=EXAMPLES, deadline=None, derandomize="FUZZ_EXAMPLES" not in os.environ,
-                suppress_health_check=list(HealthCheck))
+                database=None, suppress_health_check=list(HealthCheck))  # nothing written to the repo
 
 BASE = """name = "fz"
 [terrain]
