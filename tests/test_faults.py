@@ -223,3 +223,30 @@ def test_a_job_submitted_after_the_pool_broke_is_sent_to_the_new_pool():
             victim.result()
     finally:
         pool.shutdown()
+
+
+def plan_or_die(scenario, progress=None):
+    """plan_stage, except that planning "doomed" kills its worker (as the OOM killer would)."""
+    from plan_then_fly.pipeline import plan_stage
+
+    if scenario.name == "doomed":
+        os.kill(os.getpid(), signal.SIGKILL)
+    return plan_stage(scenario, progress)
+
+
+def test_a_scenario_that_keeps_killing_its_worker_is_the_only_error(tmp_path, monkeypatch, capsys):
+    from plan_then_fly import cli
+
+    files = []
+    for name in ("doomed", "fine"):
+        f = tmp_path / f"{name}.toml"
+        f.write_text(TINY.read_text().replace('name = "tiny"', f'name = "{name}"'))
+        files.append(str(f))
+    monkeypatch.setattr(cli, "plan_stage", plan_or_die)  # pickled by name: workers import it too
+    out = tmp_path / "out"
+    assert cli.main(files + ["--out", str(out), "--workers", "2", "--plan-only", "--quick"]) == 1
+    summary = pd.read_csv(out / "summary.csv", keep_default_na=False)
+    assert list(summary["status"]) == ["error", "ok"]
+    assert "WorkerDied" in summary["error"][0] and "died 2 time(s)" in summary["error"][0]
+    assert (out / "fine" / "run.json").is_file() and not (out / "doomed").exists()
+    assert capsys.readouterr().err.count("a worker process died") == 2
