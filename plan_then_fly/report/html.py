@@ -37,7 +37,7 @@ img{max-width:100%;height:auto;border:1px solid #ddd}img.thumb{max-width:none;wi
 .note{background:#fff4d6;border:1px solid #e0c060;padding:0.5em 1em}
 .decision{background:#eef4ff;border:1px solid #9bb6e6;padding:0.6em 1em}
 pre{background:#f6f6f6;padding:0.7em;font-size:0.8em;white-space:pre-wrap}
-summary{cursor:pointer;font-weight:bold}
+summary{cursor:pointer;font-weight:bold}.neg{color:#b00000;font-weight:bold}
 """
 
 CAPTIONS = {
@@ -79,6 +79,12 @@ def _row_class(row, recommended) -> str:
     return cls + (" rec" if row["label"] == recommended else "")
 
 
+def _headroom(value: float) -> str:
+    """A headroom cell; beyond the limit (negative) in red."""
+    text = number(value, 3)
+    return f"<span class='neg'>{text}</span>" if value < 0 else text
+
+
 def decision_html(candidates: pd.DataFrame, limits: dec.Limits, weights=()) -> str:
     """The decision summary: the recommendation and why, then every candidate's headroom."""
     if not len(candidates):
@@ -104,8 +110,8 @@ def decision_html(candidates: pd.DataFrame, limits: dec.Limits, weights=()) -> s
         rows.append([esc(r["label"]) + star, number(r["length_km"], 3), number(r["flight_time_min"], 3),
                      number(r["risk"], 3), esc(r["verdict"])] + ([esc(r["wind"])] if wind else []) + [
             number(r["clearance_enroute_m"], 3), number(r["clearance_along_km"], 3, max_decimals=2),
-            number(r["ceiling_headroom_m"], 3), number(r["margin_headroom_m"], 3),
-            number(r["bank_headroom_deg"], 3), r["source"]])
+            _headroom(r["ceiling_headroom_m"]), _headroom(r["margin_headroom_m"]),
+            _headroom(r["bank_headroom_deg"]), r["source"]])
     classes = [_row_class(r, rec) for r in candidates.to_dict("records")]
     return (f"<div class='decision'><p>{say}</p><p>Limits: {esc(limits.text())}. Headroom = distance "
             "to each limit (negative: beyond it); 'planned' rows were not flown (flight time "
