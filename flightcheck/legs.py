@@ -23,8 +23,9 @@ def turn_path(waypoints_xyz_m, radius_m: float, spacing_m: float = 10.0) -> np.n
     pieces, start = [], w[0]
     for i in range(1, len(w) - 1):
         turn = _corner(w[i - 1], w[i], w[i + 1], radius_m, spacing_m)
-        if turn is None:
-            continue
+        if turn is None:            # no heading change: the waypoint itself (its height counts)
+            turn = w[i:i + 1].copy()
+            turn = np.concatenate([turn, turn])
         pieces.append(_densify(np.array([start, turn[0]]), spacing_m)[:-1])
         pieces.append(turn[:-1])
         start = turn[-1]

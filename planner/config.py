@@ -364,8 +364,9 @@ class SelectionSpec:
 @dataclass(frozen=True)
 class ExportSpec:
     """Mission files (:mod:`plan_then_fly.export`): each candidate becomes the fewest waypoints
-    whose straight legs stay within ``waypoint_tolerance_m`` of its curve (None: the tracking
-    allowance, or 1 m when that is 0; :mod:`planner.waypoints`)."""
+    whose straight legs stay within ``waypoint_tolerance_m`` of its curve (None: half the tracking
+    allowance, or 1 m when that is 0; :mod:`planner.waypoints`).  The legs must keep half of the
+    allowance above terrain + margin and below the ceiling; the other half is the autopilot's."""
 
     waypoint_tolerance_m: float | None = None
 
@@ -377,4 +378,4 @@ class ExportSpec:
     def tolerance_m(self, tracking_allowance_m: float) -> float:
         if self.waypoint_tolerance_m is not None:
             return self.waypoint_tolerance_m
-        return tracking_allowance_m if tracking_allowance_m > 0 else 1.0
+        return 0.5 * tracking_allowance_m if tracking_allowance_m > 0 else 1.0

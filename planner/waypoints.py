@@ -178,8 +178,12 @@ def waypoints_for(track_xyz_m, terrain: Terrain, limits: WaypointLimits) -> Wayp
 
 def scenario_limits(scenario) -> WaypointLimits:
     """The scenario's limits and ``[export] waypoint_tolerance_m`` (envelope limits left to the
-    workflow, None, are not checked)."""
+    workflow, None, are not checked).  The legs keep half of the tracking allowance above terrain
+    + margin and below the ceiling (the curve kept all of it), so the other half is left for the
+    autopilot's tracking error: legs that used the whole allowance left none (paper-p2 A flew
+    3.6 m below the margin)."""
     c = scenario.constraints
-    return WaypointLimits(scenario.export.tolerance_m(c.tracking_allowance_m), c.clearance_margin_m,
-                          c.ceiling_m, c.min_turn_radius_m or 0.0, c.max_climb_angle_deg or 0.0,
+    half = 0.5 * c.tracking_allowance_m
+    return WaypointLimits(scenario.export.tolerance_m(c.tracking_allowance_m), c.clearance_margin_m + half,
+                          c.ceiling_m - half, c.min_turn_radius_m or 0.0, c.max_climb_angle_deg or 0.0,
                           c.max_descent_angle_deg or 0.0)

@@ -41,3 +41,15 @@ def test_short_legs_shrink_the_radius_and_straight_corners_stay():
     line = np.array([[0.0, 0.0, 0.0], [0.0, 50.0, 5.0], [0.0, 100.0, 10.0]])
     q = turn_path(line, 100.0)
     assert np.allclose(q[:, 0], 0.0) and np.allclose(q[:, 2], 0.1 * q[:, 1])
+
+
+def test_a_waypoint_without_heading_change_keeps_its_height():
+    # Guards a bug that dropped collinear waypoints: on a straight diagonal the legs' heights
+    # changed at the waypoint (a descent steepening), and the flown legs cut 18 m under it.
+    w = np.array([[0.0, 0.0, 500.0], [1000.0, 1000.0, 480.0], [2000.0, 2000.0, 400.0]])
+    p = turn_path(w, 100.0, spacing_m=10.0)
+    at = np.flatnonzero(np.all(np.isclose(p, w[1]), axis=1))
+    assert len(at) >= 1
+    s = np.hypot(p[:, 0], p[:, 1])
+    expected = np.interp(s, np.hypot(w[:, 0], w[:, 1]), w[:, 2])
+    assert p[:, 2] == pytest.approx(expected, abs=1e-9)
