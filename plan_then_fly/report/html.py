@@ -52,6 +52,9 @@ CAPTIONS = {
                     "approach en route.",
     "tracking.png": "Tracking error of each flight against the +-tracking allowance the planner "
                     "kept: one panel per candidate.",
+    "dispersion.png": "The Monte Carlo flights in wind: the fan of flown tracks over the terrain and, "
+                      "per candidate, the 5-95 % band of flown altitude relative to the plan against "
+                      "terrain + margin and the ceiling, with the number of runs that passed.",
 }
 
 
