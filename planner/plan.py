@@ -35,7 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.lattice import lattice_seeds, no_route_reason
+from planner.lattice_seeds import lattice_seeds, no_route_reason
 from planner.objectives import Evaluator
 from planner.optimize import ArrayProblem, NSGA2Settings, OptimizationResult, ProgressCallback, run_nsga2
 from planner.scenario import Scenario

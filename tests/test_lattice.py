@@ -9,9 +9,8 @@ import numpy as np
 import pytest
 
 from planner import kernels
-from planner.lattice import (
-    LatticeSettings, build_lattice, lattice_seeds, route, scenario_limits,
-)
+from planner.lattice import LatticeSettings, build_lattice, route
+from planner.lattice_seeds import lattice_seeds, scenario_limits
 from planner.objectives import Evaluator
 from planner.plan import feasible_seed_vectors, plan
 from planner.scenario import load_scenario, scenario_from_dict
