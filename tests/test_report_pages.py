@@ -191,3 +191,12 @@ def test_plan_only_page_states_its_facts_and_stays_light(tmp_path):
     pngs = sorted(tmp_path.glob("*.png"))
     assert all(Image.open(p).mode == "P" for p in pngs)
     assert sum(p.stat().st_size for p in pngs + [tmp_path / "report.html"]) <= 1_000_000
+
+
+def test_decision_table_has_a_wind_column_only_when_the_run_had_wind():
+    calm = pd.DataFrame([_row(recommended=True)])
+    windy = calm.assign(robust_feasible=[False], mc_success_fraction=[0.6], mc_runs=[10])
+    assert "<th>wind</th>" not in html.decision_html(calm, LIMITS)
+    page = html.decision_html(windy, LIMITS)
+    assert "<th>wind</th>" in page and "not robust, 60 % of 10 runs pass" in page
+    assert "Recommended: candidate A</b>, chosen as the knee" in page
