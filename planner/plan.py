@@ -64,8 +64,8 @@ class PlanResult:
     ``success`` is False when no feasible path was found; ``message`` then names the constraints
     that no evaluated path ever satisfied (``never_satisfied``), else the pairs of constraints that
     no path satisfied together (``never_together``), and says whether the lattice search found a
-    route.  ``least_violating_X (n_var,)``/``_G (n_con,)``: the evaluated path with the smallest
-    sum of positive constraint values (feasible when ``success``).
+    route.  ``least_violating_X (n_var,)``/``_G (n_con,)``/``_samples (n_line, 3)``: the evaluated
+    path with the smallest sum of positive constraint values (feasible when ``success``).
     Initial seeds: ``seeds_X (k, n_var)`` with ``seed_kinds`` ("lattice" or "lifted") per row;
     ``lattice_found``: the lattice search found a route (None: not run).
     """
@@ -89,6 +89,7 @@ class PlanResult:
     never_together: tuple[tuple[str, str], ...]
     least_violating_X: np.ndarray
     least_violating_G: np.ndarray
+    least_violating_samples: np.ndarray
     seeds_X: np.ndarray
     seed_kinds: tuple[str, ...]
     lattice_found: bool | None
@@ -244,7 +245,8 @@ def plan(scenario: Scenario, *, callback: ProgressCallback | None = None,
         labels=candidate_labels(len(X)), X=X, control_points=_rows(enc.control_points, X, enc.n_ctrl),
         samples=_rows(enc.sample, X, enc.n_line), track=_track(enc, X, ls.F_end[ls.front]),
         F=ls.F_end[ls.front], G=ls.G_end[ls.front], never_satisfied=never, never_together=pairs,
-        least_violating_X=rec.best_X, least_violating_G=rec.best_G, seeds_X=seeds, seed_kinds=kinds,
+        least_violating_X=rec.best_X, least_violating_G=rec.best_G,
+        least_violating_samples=enc.sample(rec.best_X)[0], seeds_X=seeds, seed_kinds=kinds,
         lattice_found=found,
         n_evaluations_nsga2=ga.n_evaluations, n_evaluations_local_search=ls.n_evaluations,
         wall_time_nsga2_s=t1 - t0, wall_time_clustering_s=t2 - t1, wall_time_local_search_s=t3 - t2,

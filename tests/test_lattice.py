@@ -84,6 +84,7 @@ def test_no_lattice_route_is_reported_with_the_conflict():
     assert r.least_violating_G[r.constraint_names.index("clearance")] > 0
     ev = Evaluator(load_scenario(HERE / "walled.toml"))
     np.testing.assert_allclose(ev.evaluate(r.least_violating_X).G[0], r.least_violating_G)
+    np.testing.assert_allclose(r.least_violating_samples, ev.encoding.sample(r.least_violating_X)[0])
 
 
 def test_descent_limit_conflict_is_named(climb_then_glide):
