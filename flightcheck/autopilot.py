@@ -83,7 +83,7 @@ class AutopilotGains:
     l1_damping: float = 0.75         # ArduPlane's default
     roll_lead_s: float = 0.4         # curvature read ahead by the roll response time
     roll_zeta: float = 0.8
-    bank_guard_rad: float = math.radians(5.0)  # commands stop inside the limit: gusts roll 5-8 deg (light)
+    bank_guard_rad: float = math.radians(6.0)  # commands stop inside the limit: gusts roll 5-6 deg (light)
     roll_integral_gain: float = 0.3  # fraction of w_r^2 per rad s: trims the aileron in long turns
     roll_integral_max_rad_s: float = 0.2
     pitch_omega: float = 5.0         # rad/s, a quarter of the 20 rad/s servo bandwidth
