@@ -110,6 +110,15 @@ def test_index_links_only_scenarios_with_a_report(tmp_path):
     assert "href='fine/report.html'" in page and "broken/report.html" not in page
 
 
+def test_index_links_are_url_encoded(tmp_path):
+    # 'a#b c' as an unencoded href is the page 'a' with the fragment 'b c'.
+    (tmp_path / "a#b c").mkdir()
+    (tmp_path / "a#b c" / "report.html").write_text("<html></html>")
+    rows = [dict(output.error_row("a#b c", ""), status="ok")]
+    page = index.index_page(pd.DataFrame(rows, columns=list(index.INDEX_COLUMNS)), tmp_path)
+    assert "href='a%23b%20c/report.html'" in page and ">a#b c</a>" in page
+
+
 def test_a_different_seed_gives_a_different_front(tmp_path):
     for seed in ("7", "8"):
         assert main([str(HERE / "tiny.toml"), "--out", str(tmp_path / seed), "--workers", "1",

@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 from datetime import datetime, timezone
 from pathlib import Path
+from urllib.parse import quote
 
 import pandas as pd
 
@@ -71,11 +72,12 @@ def index_page(summary: pd.DataFrame, out_dir: Path | None = None, note: str = "
     rows = []
     for r in summary.to_dict("records"):
         name = esc(r["scenario"])
+        folder = esc(quote(r["scenario"]))      # a name like 'a#b c' is a path, not a fragment
         has_page = out_dir is not None and (Path(out_dir) / r["scenario"] / "report.html").is_file()
-        link = f"<a href='{name}/report.html'>{name}</a>" if has_page else name
+        link = f"<a href='{folder}/report.html'>{name}</a>" if has_page else name
         picture = next((p for p in ("thumb.png", "map.png")  # older reports have no thumb.png
                         if has_page and (Path(out_dir) / r["scenario"] / p).is_file()), None)
-        thumb = (f"<a href='{name}/report.html'><img src='{name}/{picture}' alt='map of {name}' "
+        thumb = (f"<a href='{folder}/report.html'><img src='{folder}/{picture}' alt='map of {name}' "
                  "class='thumb'></a>" if picture else "")
         cls = "ok" if r["status"] == "ok" else "bad"
         rec = esc(r["recommended"]) if isinstance(r["recommended"], str) else ""
