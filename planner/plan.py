@@ -25,6 +25,14 @@ z from the lowest terrain to the ceiling) random B-splines rarely satisfy cleara
 together: 0-2 of 1,000 random vectors are feasible on the built-in scenarios, and unseeded NSGA-II
 finds its first feasible path in generation 1-14 (paper-p4: 14 of 150). With seeds the search works
 on trade-offs from generation 1. Several lifts of the ladder are feasible on each built-in scenario.
+
+Lattice seeds (``optimizer.lattice_seeds``, default true): before them, up to six fits of routes of
+a graph search over a 3-D lattice of the flyable area (:mod:`planner.lattice_seeds`), which reach
+routes the lifted lines miss (climb hard, then glide within the descent limit). 2-6 of them are
+feasible on the built-in scenarios; none survives unchanged into the final front (measured with
+``benchmarks/bench_plan.py --seeds 3``), and the hypervolume with and without them is within the
+seed-to-seed spread. When the lattice has no route at all, the message says so and names the
+conflicting limits (:func:`planner.lattice_seeds.no_route_reason`).
 """
 
 from __future__ import annotations
