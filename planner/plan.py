@@ -28,7 +28,7 @@ on trade-offs from generation 1. Several lifts of the ladder are feasible on eac
 
 Lattice seeds (``optimizer.lattice_seeds``, default true): before them, up to six fits of routes of
 a graph search over a 3-D lattice of the flyable area (:mod:`planner.lattice_seeds`), which reach
-routes the lifted lines miss (climb hard, then glide within the descent limit). 2-6 of them are
+routes the lifted lines miss (climb hard, then glide within the descent limit). 2-4 of the 4-6 are
 feasible on the built-in scenarios; none survives unchanged into the final front (measured with
 ``benchmarks/bench_plan.py --seeds 3``), and the hypervolume with and without them is within the
 seed-to-seed spread. When the lattice has no route at all, the message says so and names the
