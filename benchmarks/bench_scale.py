@@ -6,10 +6,11 @@ Flies ``flights`` (default 8) Monte Carlo runs of a 2 km level leg over the Jack
 turbulence, wind drawn as the workflow draws it) as the batch does, one job each carrying the
 terrain: on the local pool (2 processes, the baseline), on ``--dask local`` with 1 and 2 workers,
 and with 2 workers and the terrain scattered once; every executor first flies one warm-up flight
-per worker (imports, JSBSim model) that is not timed.  Prints flights/s and the ratio to the pool,
+per worker (imports, JSBSim model) that is not timed, each held until all have started.  Prints flights/s and the ratio to the pool,
 checks that every executor flew the same flights (equal metrics), then the cost per task of the
-executor itself: ``noops`` (default 200) trivial jobs, without data, with the 1.1 MB terrain, and
-with the terrain scattered.
+executor itself: ``noops`` (default 200) trivial jobs, without data and with the 1.1 MB terrain
+(scattered in the last row).  Every executor runs twice, in the listed order and then reversed,
+and the means are printed, so that a drifting load on a shared machine favours none.
 """
 from __future__ import annotations
 
@@ -57,35 +58,52 @@ def flights(n: int):
                      for i, c in enumerate(conds)]
 
 
+def warm(deadline_s: float, *job):
+    """A warm-up job: one flight (imports, JSBSim model), then wait until ``deadline_s`` (wall
+    clock) so that no worker takes two warm-ups while another is still starting."""
+    mc_stage(*job)
+    time.sleep(max(0.0, deadline_s - time.time()))
+
+
 def per_task_s(pool, n: int, fn, *args) -> float:
     t0 = time.perf_counter()
     drive(pool, [pool.submit(fn, *args) for _ in range(n)])
     return (time.perf_counter() - t0) / n
 
 
-def main(n_flights: int = 8, n_noops: int = 200) -> None:
-    terrain, jobs = flights(n_flights)
-    print(f"{n_flights} Monte Carlo flights of a 2 km leg over Jacksboro ({terrain.z_m.shape} nodes), "
-          f"light turbulence; {n_noops} no-op tasks for the overhead")
-    print(f"{'executor':32s} {'start s':>7s} {'flights/s':>9s} {'x pool':>6s} {'noop ms':>8s} "
-          f"{'+terrain ms':>11s}")
-    base, reference = None, None
-    for name, workers, make in executors():
-        t0 = time.perf_counter()
-        pool = make()
-        drive(pool, [pool.submit(mc_stage, *jobs[i % len(jobs)]) for i in range(workers)])
-        start = time.perf_counter() - t0
+def measure(make, workers: int, jobs: list, terrain, n_noops: int) -> tuple:
+    """(flights/s, no-op s, no-op-with-terrain s, flight metrics) of one executor."""
+    pool = make()
+    try:
+        deadline = time.time() + 20.0
+        drive(pool, [pool.submit(warm, deadline, *jobs[i % len(jobs)]) for i in range(workers)])
         t0 = time.perf_counter()
         runs = drive(pool, [pool.submit(mc_stage, *job) for job in jobs])
         rate = len(jobs) / (time.perf_counter() - t0)
         noop = per_task_s(pool, n_noops, len, "x")
         heavy = per_task_s(pool, n_noops, getattr, terrain, "name")
+    finally:
         pool.shutdown()
-        metrics = [r.metrics for r in runs]
-        reference = reference or metrics
-        base = base or rate
-        same = "same flights" if metrics == reference else "DIFFERENT FLIGHTS"
-        print(f"{name:32s} {start:7.1f} {rate:9.3f} {rate / base:6.2f} {1e3 * noop:8.2f} "
+    return rate, noop, heavy, [r.metrics for r in runs]
+
+
+def main(n_flights: int = 8, n_noops: int = 200) -> None:
+    terrain, jobs = flights(n_flights)
+    print(f"{n_flights} Monte Carlo flights of a 2 km leg over Jacksboro ({terrain.z_m.shape} nodes), "
+          f"light turbulence; {n_noops} no-op tasks for the overhead; executors run in the order "
+          "listed, then reversed (a shared machine's load drifts), means of the two")
+    print(f"{'executor':32s} {'flights/s':>9s} {'x pool':>6s} {'noop ms':>8s} "
+          f"{'+terrain ms':>11s}")
+    order = list(executors())
+    results = {name: [] for name, _, _ in order}
+    for name, workers, make in order + order[::-1]:
+        results[name].append(measure(make, workers, jobs, terrain, n_noops))
+    reference = results[order[0][0]][0][3]
+    base = np.mean([r[0] for r in results[order[0][0]]])
+    for name, runs in results.items():
+        rate, noop, heavy = (float(np.mean([r[k] for r in runs])) for k in range(3))
+        same = "same flights" if all(r[3] == reference for r in runs) else "DIFFERENT FLIGHTS"
+        print(f"{name:32s} {rate:9.3f} {rate / base:6.2f} {1e3 * noop:8.2f} "
               f"{1e3 * heavy:11.2f}  {same}")
 
 
