@@ -158,10 +158,7 @@ class DaskPool:
         except Exception:  # noqa: BLE001 - a busy worker did not stop in time: killed below
             pass
         for pid in workers:
-            try:
-                os.kill(pid, signal.SIGKILL)
-            except (OSError, TypeError):  # already gone (or never started: pid None)
-                pass
+            _kill_own_child(pid)
 
     def _close(self, timeout_s) -> None:
         self.closed = True
@@ -174,6 +171,18 @@ class DaskPool:
         finally:
             if self.cluster is not None:
                 self.cluster.close(**({} if timeout_s is None else {"timeout": timeout_s}))
+
+
+def _kill_own_child(pid: int | None) -> None:
+    """SIGKILL ``pid`` if it is still a child of this process (then its pid cannot have been
+    reused by another process: a child holds it until this process reaps it)."""
+    import psutil  # a dependency of distributed
+
+    try:
+        if pid is not None and psutil.Process(pid).ppid() == os.getpid():
+            os.kill(pid, signal.SIGKILL)
+    except (psutil.Error, OSError):  # already gone
+        pass
 
 
 def connect(address: str, workers: int, scatter: bool = False, here=()) -> DaskPool:
