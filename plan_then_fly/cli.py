@@ -304,8 +304,8 @@ def run_all(scenarios: list, envelopes: dict, options: RunOptions, out_dir: Path
             pool.poll()  # rebuilds the pool if a worker died
             if pool.restarts > restarts:
                 restarts = pool.restarts
-                bars.write("plan-then-fly: a worker process died (killed or out of memory); "
-                           "pool restarted, its job retried once", err=True)
+                bars.write(getattr(pool, "died_note", "plan-then-fly: a worker process died (killed or "
+                                   "out of memory); pool restarted, its job retried once"), err=True)
             bars.drain(queue)
             for future in done:
                 run.finished(future)

@@ -87,7 +87,9 @@ class DaskPool:
     (otherwise every job carries its terrain).  ``progress`` and ``queue`` are what the batch's
     progress bars need; ``dashboard`` is the dashboard's address or None."""
 
-    restarts = 0  # the scheduler reruns a dead worker's tasks itself; nothing to rebuild here
+    #: what the batch says when :attr:`restarts` grows
+    died_note = ("plan-then-fly: a Dask worker died (killed or out of memory); the scheduler "
+                 "reruns its jobs elsewhere")
 
     def __init__(self, client, cluster=None, scatter: bool = False, numba_threads: int | None = None,
                  here: frozenset = frozenset()):
@@ -100,8 +102,19 @@ class DaskPool:
         self.queue: queue.Queue = queue.Queue()
         self.progress = EventProgress(f"plan-then-fly-progress-{client.id}")
         client.subscribe_topic(self.progress.topic, lambda event: self.queue.put(tuple(event[1])))
+        self.restarts = 0  # workers lost while running our jobs (the scheduler reruns them)
+        client.subscribe_topic("all", self._cluster_event)
         self.dashboard = _dashboard(client)
         self.closed = False
+
+    def _cluster_event(self, event) -> None:
+        """Runs on the client's event loop: count unexpected deaths of workers running our jobs."""
+        msg = event[1]
+        if not isinstance(msg, dict) or msg.get("action") != "remove-worker" or msg.get("expected"):
+            return
+        ours = {f.key for f in list(self.inner.values())}  # list(): one step, safe across threads
+        if ours & set(msg.get("processing-tasks") or ()):
+            self.restarts += 1
 
     def _ref(self, arg):
         from planner.terrain import Terrain
@@ -167,6 +180,7 @@ class DaskPool:
         self.threads.shutdown(wait=True, cancel_futures=True)
         try:
             self.client.unsubscribe_topic(self.progress.topic)
+            self.client.unsubscribe_topic("all")
             self.client.close(**({} if timeout_s is None else {"timeout": timeout_s}))
         finally:
             if self.cluster is not None:

@@ -119,7 +119,7 @@ def worker_pids(client) -> dict:
     return client.run(os.getpid)
 
 
-def test_a_worker_killed_mid_job_has_its_job_rerun(reference, cluster, tmp_path):
+def test_a_worker_killed_mid_job_has_its_job_rerun(reference, cluster, tmp_path, capsys):
     client = distributed.Client(cluster, set_as_default=False)
     try:
         before = worker_pids(client)
@@ -137,6 +137,7 @@ def test_a_worker_killed_mid_job_has_its_job_rerun(reference, cluster, tmp_path)
         os.kill(before[busy[0]], signal.SIGKILL)
         run.join(300)
         assert result.get("code") == 0
+        assert "a Dask worker died" in capsys.readouterr().err
         assert csvs(tmp_path, "tiny") == csvs(reference, "tiny")
         client.wait_for_workers(2, timeout=60)  # the nanny restarted the worker
         assert before[busy[0]] not in worker_pids(client).values()
