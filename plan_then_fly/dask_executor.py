@@ -24,6 +24,7 @@ from __future__ import annotations
 import os
 import queue
 import signal
+import asyncio
 import importlib.util
 from concurrent.futures import Future, ThreadPoolExecutor
 from importlib import metadata
@@ -213,6 +214,8 @@ def connect(address: str, workers: int, scatter: bool = False, here=()) -> DaskP
         raise DaskError(INSTALL_HINT) from None
     cluster = _local_cluster(workers) if address == "local" else None
     try:
+        if cluster is None:  # a failed Client() leaves an object whose __del__ hangs 10 s and prints
+            asyncio.run(_probe(address))
         with dask.config.set({"distributed.comm.timeouts.connect": f"{CONNECT_TIMEOUT_S}s"}):
             client = distributed.Client(cluster or address, timeout=CONNECT_TIMEOUT_S,
                                         set_as_default=False)
@@ -231,6 +234,14 @@ def connect(address: str, workers: int, scatter: bool = False, here=()) -> DaskP
     # a LocalCluster's workers share this machine's cores, as the local pool's do
     threads = max(1, _cores() // workers) if cluster is not None else None
     return DaskPool(client, cluster, scatter, threads, frozenset(here) if cluster is None else frozenset())
+
+
+async def _probe(address: str) -> None:
+    """Open and close one connection to the scheduler (raises when it cannot be reached)."""
+    from distributed.comm import connect as open_comm
+
+    comm = await open_comm(address, timeout=CONNECT_TIMEOUT_S)
+    await comm.close()
 
 
 def _local_cluster(workers: int):

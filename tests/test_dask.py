@@ -151,14 +151,16 @@ def free_port() -> int:
         return s.getsockname()[1]  # closed again: nothing listens there
 
 
-def test_an_unreachable_scheduler_is_one_line_exit_2_nothing_written(tmp_path, capsys):
+def test_an_unreachable_scheduler_is_one_line_exit_2_nothing_written(tmp_path):
+    # a whole process: a half-made Client once printed a traceback from __del__ at exit (10 s late)
     out = tmp_path / "out"
-    t0 = time.monotonic()
-    code = main([str(TINY), "--out", str(out), "--dask", f"tcp://127.0.0.1:{free_port()}"])
-    err = capsys.readouterr().err
-    assert code == 2 and time.monotonic() - t0 < 30
-    assert err.startswith("plan-then-fly: error: --dask: cannot reach a Dask scheduler at tcp://127.0.0.1:")
-    assert err.count("\n") == 1 and not out.exists()
+    for address in (f"tcp://127.0.0.1:{free_port()}", "no-port"):
+        t0 = time.monotonic()
+        done = subprocess.run([sys.executable, "-m", "plan_then_fly.cli", str(TINY), "--out", str(out),
+                               "--dask", address], capture_output=True, text=True, timeout=120)
+        assert done.returncode == 2 and time.monotonic() - t0 < 60
+        assert done.stderr.startswith(f"plan-then-fly: error: --dask: cannot reach a Dask scheduler at {address}")
+        assert done.stderr.count("\n") == 1 and done.stdout == "" and not out.exists()
 
 
 def test_without_dask_the_option_is_a_user_error_with_the_install_hint(tmp_path, capsys, monkeypatch):
