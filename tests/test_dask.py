@@ -163,6 +163,16 @@ def test_an_unreachable_scheduler_is_one_line_exit_2_nothing_written(tmp_path):
         assert done.stderr.count("\n") == 1 and done.stdout == "" and not out.exists()
 
 
+def test_a_scheduler_without_workers_is_one_line_exit_2(tmp_path, capsys):
+    with distributed.LocalCluster(n_workers=0, host="127.0.0.1", dashboard_address=None,
+                                  silence_logs=logging.ERROR) as empty:
+        code = main([str(TINY), "--out", str(tmp_path / "out"), "--dask", empty.scheduler_address])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and not (tmp_path / "out").exists()
+    assert err.startswith(f"plan-then-fly: error: --dask: the scheduler at {empty.scheduler_address} has no "
+                          f"worker (start one with: dask worker {empty.scheduler_address})")
+
+
 def test_without_dask_the_option_is_a_user_error_with_the_install_hint(tmp_path, capsys, monkeypatch):
     monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed -> ImportError
     out = tmp_path / "out"
