@@ -16,8 +16,9 @@ Constraints (feasible where ``G <= 0``), each scaled to be dimensionless and com
 * ``turn_angle``  (min allowed - min angle between successive segments) / (180 - min allowed).
 * ``ceiling``     (max altitude - (ceiling - allowance)) / L.  The tracking allowance keeps
   planned paths inside the limits by what the autopilot may deviate when flying them.
-* ``extent``      largest horizontal distance outside the flyable area / L (the curve can leave
-  it between control points, and Type II control points are solved, not bounded).
+* ``extent``      largest horizontal distance outside the flyable area less the flight corridor
+  (``Scenario.planned_extent_m``) / L (the curve can leave it between control points, and Type II
+  control points are solved, not bounded).
 * ``self_crossing`` number of crossings of the sampled ground track with itself (a loop), unless
   the scenario sets ``path.allow_loops``.
 * optional envelope: ``turn_radius`` (R_min * max ground-track curvature - 1),
@@ -78,7 +79,7 @@ class Evaluator:
         self.encoding = PathEncoding.from_scenario(scenario)
         rt = scenario.risk_terrain()
         self._risk_grid = (rt.x_m, rt.y_m, rt.z_m)
-        self.flyable_extent_m = scenario.flyable_extent_m
+        self.flyable_extent_m = scenario.planned_extent_m   # less the corridor: see Scenario
         self.max_slope = max_terrain_slope(self.terrain)
         self.length_scale_m = max(c.clearance_margin_m, 1.0)
         names = ["clearance", "turn_angle", "ceiling", "extent"]

@@ -152,10 +152,11 @@ class PathEncoding:
 
     @classmethod
     def from_scenario(cls, scenario, terrain=None) -> "PathEncoding":
-        """Bounds: x, y in the flyable area, z in [lowest terrain, planned ceiling] (paper 5.1.1)."""
+        """Bounds: x, y in the flyable area less the flight corridor, z in [lowest terrain,
+        planned ceiling] (paper 5.1.1)."""
         t = terrain if terrain is not None else scenario.terrain
         p, c = scenario.path, scenario.constraints
-        x0, x1, y0, y1 = scenario.flyable_extent_m
+        x0, x1, y0, y1 = scenario.planned_extent_m
         lo = np.tile([x0, y0, t.z_min_m], p.free_control_points)
         hi = np.tile([x1, y1, c.planned_ceiling_m], p.free_control_points)
         return cls(np.array(p.start_m, float), np.array(p.goal_m, float),

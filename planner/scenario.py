@@ -53,8 +53,16 @@ class Scenario:
 
     @property
     def flyable_extent_m(self) -> tuple[float, float, float, float]:
-        """``(x_min, x_max, y_min, y_max)`` (m) of the flyable area (see :func:`flyable_extent`)."""
+        """``(x_min, x_max, y_min, y_max)`` (m) of the flyable area (see :func:`flyable_extent`):
+        the flight check's ``left_map`` limit and the missions' geofence."""
         return flyable_extent(self.path, self.terrain)
+
+    @property
+    def planned_extent_m(self) -> tuple[float, float, float, float]:
+        """The flyable area inset by the flight corridor (``constraints.corridor_m``): the planner
+        keeps its paths in it, so a flight that stays in its corridor never leaves the flyable
+        area (as the tracking allowance does for the clearance margin and the ceiling)."""
+        return _inset(self.flyable_extent_m, self.constraints.corridor_m)
 
     def risk_terrain(self) -> Terrain:
         """The mesh whose nodes enter f2 (optionally decimated; clearance always uses all)."""
@@ -191,6 +199,11 @@ def _check_flyable(path: PathSpec, terrain: Terrain) -> tuple[float, float, floa
     return box
 
 
+def _inset(box, d: float) -> tuple[float, float, float, float]:
+    x0, x1, y0, y1 = box
+    return (x0 + d, x1 - d, y0 + d, y1 - d)
+
+
 def _check_geometry(path: PathSpec, con: ConstraintSpec, terrain: Terrain) -> None:
     """Cross-field checks that need the terrain: end and via points in the flyable area, above
     ground."""
@@ -199,11 +212,17 @@ def _check_geometry(path: PathSpec, con: ConstraintSpec, terrain: Terrain) -> No
     if con.ceiling_m <= terrain.z_min_m:
         raise ScenarioError("constraints.ceiling_m", f"{con.ceiling_m:g} m is below the lowest terrain "
                             f"({terrain.z_min_m:.1f} m)")
-    x0, x1, y0, y1 = _check_flyable(path, terrain)
+    box = _check_flyable(path, terrain)
+    corridor = con.corridor_m
+    x0, x1, y0, y1 = _inset(box, corridor)
+    if not (x0 < x1 and y0 < y1):
+        raise ScenarioError("constraints.corridor_half_width_m", f"{corridor:g} m leaves no room inside the "
+                            f"flyable area x [{box[0]:g}, {box[1]:g}], y [{box[2]:g}, {box[3]:g}] m")
     for where, (x, y, z) in points:
         if not (x0 <= x <= x1 and y0 <= y <= y1):
-            raise ScenarioError(where, f"({x:g}, {y:g}) is outside the flyable area x [{x0:g}, {x1:g}], "
-                                f"y [{y0:g}, {y1:g}] m (path.flyable_area)")
+            raise ScenarioError(where, f"({x:g}, {y:g}) is not {corridor:g} m (the flight corridor) inside the "
+                                f"flyable area x [{box[0]:g}, {box[1]:g}], y [{box[2]:g}, {box[3]:g}] m "
+                                "(path.flyable_area)")
         ground = float(terrain.height_m(x, y))
         if z < ground + con.planned_clearance_m:
             raise ScenarioError(where, f"altitude {z:g} m is below terrain + margin + tracking allowance "

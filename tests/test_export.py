@@ -162,7 +162,7 @@ def test_the_command_plans_a_geotiff_scenario_given_in_lat_lon(tmp_path):
     (tmp_path / "field.toml").write_text(
         'name = "field"\n[terrain]\nkind = "geotiff"\nfile = "dem.tif"\n'
         "bounds_latlon_deg = [36.603, -84.285, 36.646, -84.226]\n"
-        "[path]\nstart_lla = [36.64, -84.28, 1050.0]\ngoal_lla = [36.61, -84.23, 1050.0]\n"
+        "[path]\nstart_lla = [36.64, -84.28, 1050.0]\ngoal_lla = [36.61, -84.2305, 1050.0]\n"
         "free_control_points = 3\norder = 4\n"
         "[constraints]\nceiling_m = 1150.0\nmin_turn_radius_m = 95.0\nmax_climb_angle_deg = 9.3\n"
         "max_descent_angle_deg = 5.6\n"

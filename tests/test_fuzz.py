@@ -38,7 +38,7 @@ vertical_scale_m = 30.0
 vertical_offset_m = 200.0
 [path]
 start_m = [300.0, 1000.0, 300.0]
-goal_m = [1700.0, 1000.0, 300.0]
+goal_m = [1650.0, 1000.0, 300.0]
 free_control_points = 3
 order = 4
 n_line = 40

@@ -65,7 +65,7 @@ def test_padding_the_dem_beyond_the_buffer_leaves_f2_unchanged():
     xp = yp = np.arange(-pad * 100.0, 2001.0 + pad * 100.0, 100.0)
     zp = rng.uniform(0.0, 150.0, (yp.size, xp.size))
     zp[pad:-pad, pad:-pad] = z
-    path = {"start_m": [300.0, 250.0, 400.0], "goal_m": [1700.0, 1700.0, 400.0], "n_line": 40,
+    path = {"start_m": [300.0, 300.0, 400.0], "goal_m": [1700.0, 1700.0, 400.0], "n_line": 40,
             "risk_radius_m": 250.0, "flyable_area": [250.0, 1750.0, 250.0, 1750.0]}
     X = np.random.default_rng(6).uniform([250, 250, 300], [1750, 1750, 500], (5, 5, 3)).reshape(5, 15)
     f2 = {}
