@@ -24,11 +24,14 @@ from __future__ import annotations
 import os
 import queue
 import signal
+import time
 import asyncio
 import importlib.util
 from concurrent.futures import Future, ThreadPoolExecutor
 from importlib import metadata
 
+#: How often :meth:`DaskPool.poll` asks the scheduler how often our tasks lost their worker.
+POLL_PERIOD_S = 0.5
 #: How long to try to reach a scheduler before the run is refused (a typo should fail fast).
 CONNECT_TIMEOUT_S = 5.0
 INSTALL_HINT = "Dask is not installed: pip install 'uav-plan-then-fly[dask]'"
@@ -88,7 +91,7 @@ class DaskPool:
     (otherwise every job carries its terrain).  ``progress`` and ``queue`` are what the batch's
     progress bars need; ``dashboard`` is the dashboard's address or None."""
 
-    #: what the batch says when :attr:`restarts` grows
+    #: what the batch says when ``restarts`` grows
     died_note = ("plan-then-fly: a Dask worker died (killed or out of memory); the scheduler "
                  "reruns its jobs elsewhere")
 
@@ -104,18 +107,11 @@ class DaskPool:
         self.progress = EventProgress(f"plan-then-fly-progress-{client.id}")
         client.subscribe_topic(self.progress.topic, lambda event: self.queue.put(tuple(event[1])))
         self.restarts = 0  # workers lost while running our jobs (the scheduler reruns them)
-        client.subscribe_topic("all", self._cluster_event)
+        self.deaths: dict = {}  # task key -> times a worker died running it
+        self.recent: list = []  # Dask futures finished since the last look
+        self.next_look = 0.0
         self.dashboard = _dashboard(client)
         self.closed = False
-
-    def _cluster_event(self, event) -> None:
-        """Runs on the client's event loop: count unexpected deaths of workers running our jobs."""
-        msg = event[1]
-        if not isinstance(msg, dict) or msg.get("action") != "remove-worker" or msg.get("expected"):
-            return
-        ours = {f.key for f in list(self.inner.values())}  # list(): one step, safe across threads
-        if ours & set(msg.get("processing-tasks") or ()):
-            self.restarts += 1
 
     def _ref(self, arg):
         from planner.terrain import Terrain
@@ -139,6 +135,7 @@ class DaskPool:
     def _done(self, outer: Future, inner) -> None:
         """Runs on a Dask callback thread: hand the outcome to the outer future."""
         self.inner.pop(outer, None)
+        self.recent.append(inner)
         if inner.status == "finished":
             try:
                 outer.set_result(inner.result())
@@ -150,7 +147,28 @@ class DaskPool:
             outer.set_exception(inner.exception())
 
     def poll(self) -> None:
-        pass  # nothing to do: Dask reschedules by itself
+        """Count how often a worker died while running one of our jobs (the scheduler's
+        ``suspicious`` count of each task, read at most every :data:`POLL_PERIOD_S`); Dask reruns
+        those jobs by itself.  Jobs finished since the last look are looked at once more.  (Not
+        from the scheduler's event stream: some of its events cannot be serialised and break the
+        connection.)"""
+        if time.monotonic() < self.next_look:
+            return
+        self.next_look = time.monotonic() + POLL_PERIOD_S
+        futures, self.recent = list(self.inner.values()) + self.recent, []  # list(): one step
+        if not futures:
+            return
+
+        def suspicious(dask_scheduler, keys):  # runs on the scheduler (pickled by value)
+            return {k: dask_scheduler.tasks[k].suspicious for k in keys if k in dask_scheduler.tasks}
+
+        try:
+            counts = self.client.run_on_scheduler(suspicious, keys=[f.key for f in futures])
+        except Exception:  # noqa: BLE001 - a slow or closing scheduler: look again later
+            return
+        for key, n in counts.items():
+            self.deaths[key] = max(n, self.deaths.get(key, 0))
+        self.restarts = sum(self.deaths.values())
 
     def shutdown(self, wait: bool = True, cancel_futures: bool = False) -> None:
         """Close the client and any own cluster (again: nothing)."""
@@ -177,11 +195,11 @@ class DaskPool:
     def _close(self, timeout_s) -> None:
         self.closed = True
         self.inner.clear()
+        self.recent = []
         # a report being written finishes (atomically), the ones not started are dropped
         self.threads.shutdown(wait=True, cancel_futures=True)
         try:
             self.client.unsubscribe_topic(self.progress.topic)
-            self.client.unsubscribe_topic("all")
             self.client.close(**({} if timeout_s is None else {"timeout": timeout_s}))
         finally:
             if self.cluster is not None:
