@@ -21,14 +21,16 @@ it only inside :func:`connect`.
 
 from __future__ import annotations
 
+import asyncio
+import importlib.util
 import os
 import queue
 import signal
 import time
-import asyncio
-import importlib.util
 from concurrent.futures import Future, ThreadPoolExecutor
 from importlib import metadata
+
+from plan_then_fly.dask_worker import EventProgress, cores, run_job
 
 #: How often :meth:`DaskPool.poll` asks the scheduler how often our tasks lost their worker.
 POLL_PERIOD_S = 0.5
@@ -39,43 +41,6 @@ INSTALL_HINT = "Dask is not installed: pip install 'uav-plan-then-fly[dask]'"
 
 class DaskError(Exception):
     """``--dask`` cannot be used: Dask missing, scheduler unreachable, mismatched workers."""
-
-
-def _cores() -> int:
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # not on every platform
-        return os.cpu_count() or 1
-
-
-def _share_cores(threads: int | None) -> None:
-    """On a worker: numba threads for this task, ``threads`` or (None) an equal share of the
-    worker machine's cores per task thread of this worker (results do not depend on it)."""
-    import numba
-    from distributed import get_worker
-
-    if threads is None:
-        threads = max(1, _cores() // max(1, get_worker().state.nthreads))
-    numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))  # per calling thread
-
-
-def _run_job(threads, fn, *args):
-    """Runs on a worker: one job of the batch."""
-    _share_cores(threads)
-    return fn(*args)
-
-
-class EventProgress:
-    """A picklable ``progress(scenario, stage, done, total)`` for jobs on Dask workers: each call
-    is an event on ``topic``, which the client forwards to its queue."""
-
-    def __init__(self, topic: str):
-        self.topic = topic
-
-    def __call__(self, name: str, stage: str, done: int, total: int) -> None:
-        from distributed import get_worker
-
-        get_worker().log_event(self.topic, [name, stage, int(done), int(total)])
 
 
 def _package_version() -> str | None:
@@ -126,7 +91,7 @@ class DaskPool:
         if fn in self.here:
             return self.threads.submit(fn, *args)
         outer = Future()
-        inner = self.client.submit(_run_job, self.numba_threads, fn, *(self._ref(a) for a in args),
+        inner = self.client.submit(run_job, self.numba_threads, fn, *(self._ref(a) for a in args),
                                    pure=False)
         self.inner[outer] = inner
         inner.add_done_callback(lambda f: self._done(outer, f))
@@ -250,7 +215,7 @@ def connect(address: str, workers: int, scatter: bool = False, here=()) -> DaskP
             cluster.close()
         raise
     # a LocalCluster's workers share this machine's cores, as the local pool's do
-    threads = max(1, _cores() // workers) if cluster is not None else None
+    threads = max(1, cores() // workers) if cluster is not None else None
     return DaskPool(client, cluster, scatter, threads, frozenset(here) if cluster is None else frozenset())
 
 

@@ -164,7 +164,7 @@ def test_an_unreachable_scheduler_is_one_line_exit_2_nothing_written(tmp_path):
 
 
 def test_a_scheduler_without_workers_is_one_line_exit_2(tmp_path, capsys):
-    with distributed.LocalCluster(n_workers=0, host="127.0.0.1", dashboard_address=None,
+    with distributed.LocalCluster(n_workers=0, host="127.0.0.1", dashboard_address="127.0.0.1:0",
                                   silence_logs=logging.ERROR) as empty:
         code = main([str(TINY), "--out", str(tmp_path / "out"), "--dask", empty.scheduler_address])
     err = capsys.readouterr().err
