@@ -108,8 +108,12 @@ class DaskPool:
                 outer.set_exception(exc)
         elif inner.status == "cancelled":
             outer.cancel()
-        else:
-            outer.set_exception(inner.exception())
+        else:  # "error", or "lost" with the scheduler
+            try:
+                exc = inner.exception()
+            except Exception as lost:  # noqa: BLE001 - no exception to fetch: this one says why
+                exc = lost
+            outer.set_exception(exc or RuntimeError(f"Dask task {inner.key} ended {inner.status}"))
 
     def poll(self) -> None:
         """Count how often a worker died while running one of our jobs (the scheduler's

@@ -105,6 +105,8 @@ def test_scattered_terrain_flies_the_same_progress_reaches_the_client_reports_st
             except queue.Empty:
                 pass
         assert pool.submit(os.getpid).result() != os.getpid()  # on a worker
+        with pytest.raises(ValueError, match="invalid literal"):  # a job's exception, as raised
+            pool.submit(int, "x").result(timeout=60)
     finally:
         pool.shutdown()
     # the report writer of a remote cluster's run: in this process (--out is on this machine)
