@@ -179,7 +179,8 @@ def test_tracking_allowance_tightens_clearance_and_ceiling():
     start, goal = np.array([50.0, 400.0, 300.0]), np.array([950.0, 400.0, 300.0])
     X = np.linspace(start, goal, 5)[1:-1].ravel()[None]  # straight and level at 300 m
     for allowance in (0.0, 40.0, 100.0):
-        sc = _scenario(constraints={"tracking_allowance_m": allowance, "ceiling_m": 400.0})
+        sc = _scenario(constraints={"tracking_allowance_m": allowance, "ceiling_m": 400.0,
+                                    "corridor_half_width_m": 25.0})   # default 5 x allowance: 500 m
         e = Evaluator(sc).evaluate(X)
         # planned ceiling = 400 - allowance; planned clearance = margin 20 + allowance
         assert e.G[0, 2] == pytest.approx((300.0 - (400.0 - allowance)) / 20.0)
