@@ -21,3 +21,15 @@ def test_every_limit_and_value_is_on_the_page():
     assert "<td class='bad'>43.60</td>" in html and "<td class='ok'>35.00</td>" in html
     assert html.count("<td class='bad'>") == 1
     assert verdict_section([]) == ""
+
+
+def test_a_candidate_that_is_not_robust_in_wind_is_not_green():
+    import numpy as np
+
+    from plan_then_fly.report.html import _row_class
+
+    row = {"label": "H", "flown_feasible": True, "planner_feasible": True}
+    assert _row_class(row, None) == "ok"                                   # calm run only
+    assert _row_class(row | {"robust_feasible": None}, None) == "ok"
+    assert _row_class(row | {"robust_feasible": np.bool_(False)}, None) == "warn"
+    assert _row_class(row | {"robust_feasible": True}, "H") == "ok rec"

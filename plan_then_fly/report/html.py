@@ -77,7 +77,9 @@ def table(columns: list[str], rows: list[list[str]], classes: list[str] | None =
 
 def _row_class(row, recommended) -> str:
     flown, planned = row.get("flown_feasible"), bool(row.get("planner_feasible"))
-    cls = ("ok" if flown is True or (flown not in (True, False) and planned) else
+    robust = row.get("robust_feasible")          # absent or None without Monte Carlo runs
+    fragile = robust is not None and not pd.isna(robust) and not bool(robust)
+    cls = ("ok" if (flown is True and not fragile) or (flown not in (True, False) and planned) else
            "warn" if planned else "bad")
     return cls + (" rec" if row["label"] == recommended else "")
 
@@ -128,8 +130,8 @@ def metrics_html(candidates: pd.DataFrame) -> str:
     rows = [[cell(c, r[c]) for c in candidates.columns] for r in candidates.to_dict("records")]
     classes = [_row_class(r, rec) for r in candidates.to_dict("records")]
     return ("<details><summary>All metrics of every candidate (candidates.csv)</summary>"
-            "<p>Green: feasible as planned and as flown; yellow: feasible as planned, not as flown; "
-            "red: infeasible.</p>"
+            "<p>Green: feasible as planned and as flown (and robust in wind when it was flown in "
+            "wind); yellow: feasible as planned, not as flown or not robust; red: infeasible.</p>"
             + table([header(c) for c in candidates.columns], rows, classes) + "</details>")
 
 
