@@ -22,10 +22,12 @@ it only inside :func:`connect`.
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import importlib.util
 import os
 import queue
 import signal
+import threading
 import time
 from concurrent.futures import Future, ThreadPoolExecutor
 from importlib import metadata
@@ -187,7 +189,34 @@ def _kill_own_child(pid: int | None) -> None:
         pass
 
 
+@contextlib.contextmanager
+def _sigint_deferred():
+    """Hold Ctrl-C while a cluster and its client are being made: interrupted half-way, a
+    LocalCluster's close asserts on workers still starting and prints a traceback.  Yields a list
+    that holds the signal if one came (the caller then stops cleanly)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield []
+        return
+    hits: list[int] = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: hits.append(signum))
+    try:
+        yield hits
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 def connect(address: str, workers: int, scatter: bool = False, here=()) -> DaskPool:
+    """See :func:`_connect`; a Ctrl-C while the cluster starts stops once it has started (the
+    cluster closed again), as KeyboardInterrupt."""
+    with _sigint_deferred() as interrupted:
+        pool = _connect(address, workers, scatter, here)
+    if interrupted:
+        pool.terminate()
+        raise KeyboardInterrupt
+    return pool
+
+
+def _connect(address: str, workers: int, scatter: bool = False, here=()) -> DaskPool:
     """A :class:`DaskPool` on the scheduler at ``address`` (e.g. ``tcp://10.0.0.5:8786``), or on a
     new ``LocalCluster`` of ``workers`` processes on 127.0.0.1 for ``address == "local"`` (closed
     by :meth:`DaskPool.shutdown`); with a remote scheduler, jobs of the functions in ``here`` run
