@@ -207,7 +207,7 @@ def fly(path_xyz_m, terrain, config: FlightConfig, envelope: FlightEnvelope | No
                            max_climb, max_descent)
     autopilot = Autopilot(guide, gains, config.cruise_speed_mps)
     limits = config.limits(terrain)
-    wind_mps = float(getattr(wind, "speed_mps", 0.0) or 0.0)
+    wind_mps = wind.speed_mps if wind is not None else 0.0
     slowest = max(config.cruise_speed_mps - wind_mps, config.min_ground_speed_fraction * config.cruise_speed_mps)
     settings = LoopSettings(config.rate_hz, config.control_hz, config.output_hz,
                             config.timeout_factor * guide.length_m / slowest + 30.0, config.cruise_speed_mps,
