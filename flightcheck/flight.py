@@ -39,6 +39,9 @@ class FlightConfig:
     the 1 g stall speed at the local density x sqrt(n)), ``flyable_extent_m`` (None: the
     terrain's extent) and the goal capture cylinder (``capture_radius_m``, ``capture_height_m``).
     ``divergence_xtrack_m`` only abandons a flight that is lost (reason ``diverged``).
+    Guidance, not a limit: ``bank_guard_deg`` is the margin the autopilot's bank commands keep
+    inside ``bank_limit_deg`` (gusts roll the aircraft past its command); the verdict still
+    judges the full ``bank_limit_deg``, with no tolerance.
     The timeout is ``timeout_factor x length / slowest ground speed + 30 s``, the slowest ground
     speed being cruise minus the wind, at least ``min_ground_speed_fraction`` x cruise.
     """
@@ -46,6 +49,7 @@ class FlightConfig:
     aircraft: str = "aerosonde"
     cruise_speed_mps: float = 25.0
     bank_limit_deg: float = 40.0
+    bank_guard_deg: float = 6.0         # bank commands stop this far inside the limit: light gusts roll 5-6 deg
     clearance_margin_m: float = 20.0
     ceiling_m: float = math.inf
     corridor_half_width_m: float = 25.0
@@ -80,6 +84,10 @@ class FlightConfig:
             raise FlightCheckError(f"FlightConfig.waypoint_turn_radius_m must be >= 0, got {self.waypoint_turn_radius_m!r}")
         if not 5.0 <= self.bank_limit_deg <= 75.0:
             raise FlightCheckError(f"FlightConfig.bank_limit_deg must be within 5..75, got {self.bank_limit_deg}")
+        g = self.bank_guard_deg
+        if not (isinstance(g, (int, float)) and math.isfinite(g) and 0.0 <= g < self.bank_limit_deg - 1.0):
+            raise FlightCheckError(f"FlightConfig.bank_guard_deg must be >= 0 and < bank_limit_deg - 1 "
+                                   f"({self.bank_limit_deg - 1.0:g}), got {g!r}")
         if self.flyable_extent_m is not None:
             e = tuple(float(v) for v in self.flyable_extent_m)
             if len(e) != 4 or not (e[0] < e[1] and e[2] < e[3]):
@@ -204,7 +212,7 @@ def fly(path_xyz_m, terrain, config: FlightConfig, envelope: FlightEnvelope | No
         inject_wind(fdm, wind)
     gains = AutopilotGains(config.cruise_speed_mps, tp.alpha_rad, tp.theta_rad, tp.gamma_rad, tp.throttle,
                            tp.elevator, tp.aileron, tp.rudder, derivs, math.radians(config.bank_limit_deg),
-                           max_climb, max_descent)
+                           max_climb, max_descent, bank_guard_rad=math.radians(config.bank_guard_deg))
     autopilot = Autopilot(guide, gains, config.cruise_speed_mps)
     limits = config.limits(terrain)
     wind_mps = wind.speed_mps if wind is not None else 0.0

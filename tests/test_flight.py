@@ -167,3 +167,15 @@ def test_bad_input_raises_flightcheck_error(flat, envelope):
         fly(np.zeros((1, 3)), flat, CONFIG, envelope)
     with pytest.raises(FlightCheckError, match="bank_limit_deg"):
         FlightConfig(bank_limit_deg=89.0)
+    for guard in (-1.0, 39.0, math.nan):
+        with pytest.raises(FlightCheckError, match="bank_guard_deg"):
+            FlightConfig(bank_limit_deg=40.0, bank_guard_deg=guard)
+    assert FlightConfig(bank_limit_deg=40.0, bank_guard_deg=38.9).bank_guard_deg == 38.9
+
+
+def test_bank_guard_default_is_the_autopilots():
+    # The config's default must keep today's autopilot behaviour (its 6 deg guard).
+    from flightcheck.autopilot import AutopilotGains
+
+    default = {f.name: f.default for f in dataclasses.fields(AutopilotGains)}["bank_guard_rad"]
+    assert math.radians(FlightConfig().bank_guard_deg) == default
