@@ -144,7 +144,9 @@ class PathSpec:
     ``risk_model`` "radius" sums f2 over the nodes within ``risk_radius_m`` (horizontal distance)
     of each curve point, "paper" over every node (eq. 2).  ``flyable_area`` ``[x_min, x_max,
     y_min, y_max]`` (m) bounds the paths; empty = the terrain inset by ``risk_radius_m`` (radius
-    model) or the whole terrain (paper model).  ``allow_loops`` lets the ground track cross itself."""
+    model) or the whole terrain (paper model).  In the file it may instead be given as
+    ``flyable_area_lla = [[lat_min, lon_min], [lat_max, lon_max]]`` (deg, georeferenced terrain):
+    the largest local box inside it (:func:`planner.lla.flyable_box_m`).  ``allow_loops`` lets the ground track cross itself."""
 
     start_m: tuple[float, ...]
     goal_m: tuple[float, ...]

@@ -165,7 +165,14 @@ def scenario_from_dict(data: dict, source: Path | None = None) -> Scenario:
     check_ceiling(parts["constraints"].ceiling_m)
     # After the terrain: [lat, lon, alt] points need its CRS.
     parts["path"] = _build(_TABLES["path"], resolve_lla(data["path"], terrain), "path")
-    _check_geometry(parts["path"], parts["constraints"], terrain)
+    try:
+        _check_geometry(parts["path"], parts["constraints"], terrain)
+    except ScenarioError as exc:  # a box given in lat/lon is named as the user wrote it
+        if exc.field != "path.flyable_area" or "flyable_area_lla" not in data["path"]:
+            raise
+        x0, x1, y0, y1 = parts["path"].flyable_area
+        raise ScenarioError("path.flyable_area_lla", f"on the map x [{x0:.1f}, {x1:.1f}], y [{y0:.1f}, "
+                            f"{y1:.1f}] m: {exc.problem}") from None
     return Scenario(name=name, terrain_spec=parts.pop("terrain"), terrain=terrain,
                     description=_coerce(data.get("description", ""), "str", "description"),
                     source=source, **parts)

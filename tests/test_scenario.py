@@ -133,3 +133,86 @@ def test_end_points_must_leave_room_for_the_tracking_allowance(tmp_path):
         load_scenario(write(tmp_path, text=text))
     ok = text.replace("ceiling_m = 302.0", "ceiling_m = 302.0\ntracking_allowance_m = 0.0")
     assert load_scenario(write(tmp_path, text=ok)).constraints.planned_ceiling_m == 302.0
+
+
+# --- [path] flyable_area_lla --------------------------------------------------------------
+
+A_WGS84_M = 6378137.0
+
+
+def test_flyable_area_lla_on_an_equirectangular_map_is_the_exact_rectangle():
+    # EPSG:4087 (World Equidistant Cylindrical, WGS 84): x = a lon, y = a lat (radians), so the
+    # lat/lon box is a rectangle on the map, worked by hand.
+    from planner.geodesy import MapCRS
+    from planner.lla import flyable_box_m
+    from planner.terrain import terrain_from_grid
+
+    rad = np.pi / 180.0
+    crs = MapCRS("EPSG:4087", offset_x_m=A_WGS84_M * 8.0 * rad, offset_y_m=A_WGS84_M * 45.0 * rad)
+    t = terrain_from_grid(np.linspace(0, 5000, 11), np.linspace(0, 5000, 11), np.zeros((11, 11)), "flat", crs)
+    box = flyable_box_m([[45.01, 8.01], [45.03, 8.04]], t)
+    expected = (A_WGS84_M * 0.01 * rad, A_WGS84_M * 0.04 * rad, A_WGS84_M * 0.01 * rad, A_WGS84_M * 0.03 * rad)
+    assert box == pytest.approx(expected, abs=1e-6)  # 1113.2, 4452.8, 1113.2, 3339.6 m
+
+
+def test_flyable_area_lla_on_a_tangent_plane_is_bounded_by_the_innermost_edge_points():
+    # Tangent plane at the box's south-west corner: the west meridian is x = 0; meridians
+    # converge northwards, so the east edge is innermost at its north end; the south parallel
+    # curves north away from the origin (innermost at its east end); the north parallel is
+    # lowest on the central meridian (its west end).
+    from planner.geodesy import tangent_plane_crs
+    from planner.lla import flyable_box_m
+    from planner.terrain import terrain_from_grid
+
+    crs = tangent_plane_crs(60.0, 10.0)
+    t = terrain_from_grid(np.linspace(-1e4, 3e4, 11), np.linspace(-1e4, 3e4, 11), np.zeros((11, 11)), "flat", crs)
+    lat1, lon1 = 60.2, 10.3
+    box = flyable_box_m([[60.0, 10.0], [lat1, lon1]], t)
+    x_ne, _ = crs.from_latlon(lat1, lon1)
+    _, y_se = crs.from_latlon(60.0, lon1)
+    _, y_nw = crs.from_latlon(lat1, 10.0)
+    assert box == pytest.approx((0.0, float(x_ne), float(y_se), float(y_nw)), abs=1e-6)
+    assert float(y_se) > 10.0  # the south parallel really bends: the box is not the corners' span
+    # Every corner of the local box is inside the lat/lon box.
+    lat, lon = crs.to_latlon([box[0], box[1], box[0], box[1]], [box[2], box[2], box[3], box[3]])
+    assert np.all((lat >= 60.0 - 1e-12) & (lat <= lat1 + 1e-12) & (lon >= 10.0 - 1e-12) & (lon <= lon1 + 1e-12))
+
+
+JACKSBORO = """
+name = "j"
+[terrain]
+kind = "jacksboro"
+[path]
+start_m = [-5000.0, 0.0, 1100.0]
+goal_m = [5000.0, 0.0, 1100.0]
+{path_extra}
+[constraints]
+ceiling_m = 1300.0
+"""
+
+
+def test_flyable_area_lla_in_a_scenario(tmp_path):
+    f = write(tmp_path, text=JACKSBORO.format(path_extra="flyable_area_lla = [[36.5, -84.35], [36.7, -84.15]]"))
+    sc = load_scenario(f)
+    x0, x1, y0, y1 = sc.flyable_extent_m
+    lat, lon = sc.terrain.crs.to_latlon([x0, x1], [y0, y1])
+    assert 36.5 <= lat[0] < lat[1] <= 36.7 and -84.35 <= lon[0] < lon[1] <= -84.15
+    assert x1 - x0 == pytest.approx(17_870.0, rel=2e-3)  # 0.2 deg of longitude at 36.7 deg N
+
+
+@pytest.mark.parametrize("path_extra, problem", [
+    ("flyable_area_lla = [[36.5, -84.35], [36.7]]", "must be [[lat_min, lon_min], [lat_max, lon_max]]"),
+    ("flyable_area_lla = [[36.7, -84.35], [36.5, -84.15]]", "lat_min < lat_max"),
+    ("flyable_area_lla = [[36.5, -84.35], [36.7, -84.15]]\nflyable_area = [-9000.0, 9000.0, -9000.0, 9000.0]",
+     "not both"),
+    ("flyable_area_lla = [[36.0, -85.0], [37.0, -84.0]]", "inside the terrain inset"),
+])
+def test_flyable_area_lla_errors_name_the_field(tmp_path, path_extra, problem):
+    with pytest.raises(ScenarioError, match=r"path\.flyable_area_lla: .*" + __import__("re").escape(problem)):
+        load_scenario(write(tmp_path, text=JACKSBORO.format(path_extra=path_extra)))
+
+
+def test_flyable_area_lla_needs_a_georeferenced_terrain(tmp_path):
+    f = write(tmp_path, path_extra="flyable_area_lla = [[45.0, 8.0], [45.1, 8.1]]")
+    with pytest.raises(ScenarioError, match=r"path\.flyable_area_lla: the terrain has no CRS"):
+        load_scenario(f)
