@@ -30,12 +30,14 @@ from pathlib import Path
 
 import numpy as np
 from pymoo.algorithms.moo.nsga2 import NSGA2
+from pymoo.core.problem import Problem
 from pymoo.indicators.hv import HV
+from pymoo.operators.sampling.rnd import FloatRandomSampling
 from pymoo.optimize import minimize
 
 from plan_then_fly.pipeline import envelope, with_derived_limits
 from planner.objectives import Evaluator
-from planner.optimize import ArrayProblem, _PymooProblem, _SeededSampling, feasible_front
+from planner.optimize import feasible_front
 from planner.plan import feasible_seed_vectors, plan
 from planner.scenario import load_scenario
 from planner.selection import non_dominated
@@ -43,9 +45,35 @@ from planner.selection import non_dominated
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 
 
+class _PymooProblem(Problem):
+    """The evaluator as a pymoo problem, for the stock NSGA2 yardstick."""
+
+    def __init__(self, evaluator) -> None:
+        enc = evaluator.encoding
+        super().__init__(n_var=len(enc.xl), n_obj=2, n_ieq_constr=evaluator.n_con, xl=enc.xl,
+                         xu=enc.xu, elementwise=False)
+        self._f = evaluator
+
+    def _evaluate(self, X, out, *args, **kwargs):
+        out["F"], out["G"] = self._f(np.asarray(X, dtype=float))
+
+
+class _SeededSampling(FloatRandomSampling):
+    """Uniform random sampling with the given vectors replacing the first rows."""
+
+    def __init__(self, seeds: np.ndarray) -> None:
+        super().__init__()
+        self.seeds = seeds
+
+    def _do(self, problem, n_samples, *args, random_state=None, **kwargs):
+        X = random_state.uniform(problem.xl, problem.xu, size=(n_samples, problem.n_var))
+        k = min(len(self.seeds), n_samples)
+        X[:k] = self.seeds[:k]
+        return X
+
+
 def stock_front(scenario, evaluator, n_eval: int, seeded: bool) -> tuple[np.ndarray, float]:
-    problem = _PymooProblem(ArrayProblem(evaluator, evaluator.encoding.xl, evaluator.encoding.xu,
-                                         2, evaluator.n_con))
+    problem = _PymooProblem(evaluator)
     kwargs = {}
     if seeded:
         kwargs["sampling"] = _SeededSampling(feasible_seed_vectors(scenario, evaluator))

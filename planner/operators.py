@@ -1,16 +1,18 @@
-"""The paper's variation and selection operators as pure array functions, with thin pymoo wrappers.
+"""The variation and selection operators of NSGA-II as pure array functions.
 
+* :func:`sbx_crossover` -- simulated binary crossover (pymoo's ``cross_sbx``), per mating with
+  probability ``p_crossover``.
 * :func:`nonuniform_mutation` -- eq. (4) of the seed paper (Michalewicz's non-uniform mutation in the
   form of Deb's book): ``y = x + eta (x_U - x_L) (1 - r^((1 - t/T_max)^b))``, ``eta`` = +-1.
+* :func:`polynomial_mutation` -- Deb's polynomial mutation (pymoo's ``mut_pm``), pymoo's default.
 * :func:`constrained_tournament` -- binary tournament with Deb's three rules (paper section 5.1.2).
-* :class:`ClipRepair` -- the default repair hook: clip to the variable bounds.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from pymoo.core.mutation import Mutation
-from pymoo.core.repair import Repair
+from pymoo.operators.crossover.sbx import cross_sbx
+from pymoo.operators.mutation.pm import mut_pm
 
 
 def nonuniform_mutation(
@@ -44,35 +46,6 @@ def nonuniform_mutation(
     step = sign * (xu - xl) * (1.0 - r ** ((1.0 - progress) ** b))
     Y = np.where(mutate, X + step, X)
     return np.clip(Y, xl, xu)
-
-
-class NonUniformMutation(Mutation):
-    """pymoo wrapper of :func:`nonuniform_mutation` that reads the algorithm's generation counter.
-
-    pymoo numbers the initial population generation 1 and its counter ``algorithm.n_gen`` already reads
-    ``g + 1`` while the offspring of generation ``g + 1`` are made (2 at the first mating). We take
-    ``t = n_gen - 2`` (matings already done) and ``T_max = n_generations - 1`` (matings in the run), so
-    the first offspring get the full-range perturbation and the last ones ``1/T_max`` of it.
-    """
-
-    def __init__(self, n_generations: int, b: float, prob_var: float) -> None:
-        # prob=1.0: every offspring is offered to the operator; the per-variable probability
-        # prob_var (the paper's p_m) decides what changes. pymoo's PM default is prob=0.9.
-        super().__init__(prob=1.0)
-        if n_generations < 1:
-            raise ValueError(f"n_generations must be >= 1, got {n_generations}")
-        self.n_generations = int(n_generations)
-        self.b = float(b)
-        self.p_var = float(prob_var)
-
-    def _do(self, problem, X, *args, random_state=None, algorithm=None, **kwargs):
-        if algorithm is None:
-            raise ValueError("NonUniformMutation needs the algorithm to read the generation counter")
-        t = max(int(algorithm.n_gen) - 2, 0)
-        progress = min(t / max(self.n_generations - 1, 1), 1.0)
-        return nonuniform_mutation(
-            X, problem.xl, problem.xu, progress, self.b, self.p_var, random_state
-        )
 
 
 def constrained_tournament(
@@ -109,29 +82,46 @@ def constrained_tournament(
     return np.where(a_wins, a, np.where(b_wins, b, np.where(coin, a, b)))
 
 
-def pymoo_tournament(pop, P, random_state=None, **kwargs) -> np.ndarray:
-    """``func_comp`` for pymoo's ``TournamentSelection``: :func:`constrained_tournament` on a Population."""
-    n = len(pop)
-    cv = np.asarray(pop.get("CV"), dtype=float).reshape(n, -1)[:, 0]
-    rank = np.array([np.nan if r is None else r for r in pop.get("rank")], dtype=float)
-    crowding = np.array([np.nan if c is None else c for c in pop.get("crowding")], dtype=float)
-    winners = constrained_tournament(P, rank, crowding, cv, random_state)
-    return winners[:, None].astype(int)
+def tournament_pairs(n_pop: int, n_tournaments: int, rng: np.random.Generator) -> np.ndarray:
+    """(n_tournaments, 2) contestant indices from concatenated random permutations of the
+    population (as pymoo draws them), so every member enters about equally often."""
+    n_perm = -(-2 * n_tournaments // n_pop)
+    idx = np.concatenate([rng.permutation(n_pop) for _ in range(n_perm)])[: 2 * n_tournaments]
+    return idx.reshape(n_tournaments, 2)
 
 
-class ClipRepair(Repair):
-    """Default repair hook: clip every decision vector to the variable bounds."""
+def sbx_crossover(
+    P1: np.ndarray,
+    P2: np.ndarray,
+    xl: np.ndarray,
+    xu: np.ndarray,
+    eta: float,
+    p_crossover: float,
+    rng: np.random.Generator,
+) -> np.ndarray:
+    """Two children per mating of parents ``P1``, ``P2`` (m, n_var) -> (2 m, n_var), in bounds.
 
-    def _do(self, problem, X, **kwargs):
-        return np.clip(np.asarray(X, dtype=float), problem.xl, problem.xu)
+    A mating crosses with probability ``p_crossover`` (else the children are the parents); then
+    each variable with probability 0.5 and the children swap a variable with probability 0.5, as
+    in Deb's reference implementation.
+    """
+    m = len(P1)
+    X = np.stack([P1, P2]).astype(float)
+    cross = rng.random(m) < p_crossover
+    Q = X.copy()
+    if np.any(cross):
+        k = int(cross.sum())
+        Q[:, cross] = cross_sbx(X[:, cross], xl, xu, np.full((k, 1), float(eta)),
+                                np.full((k, 1), 0.5), np.full((k, 1), 0.5), random_state=rng)
+    return np.concatenate([Q[0], Q[1]])
 
 
-class FunctionRepair(Repair):
-    """Repair hook from a pure array function ``X (n, n_var) -> X (n, n_var)``, then clip to bounds."""
-
-    def __init__(self, func) -> None:
-        super().__init__()
-        self.func = func
-
-    def _do(self, problem, X, **kwargs):
-        return np.clip(self.func(np.asarray(X, dtype=float)), problem.xl, problem.xu)
+def polynomial_mutation(
+    X: np.ndarray, xl: np.ndarray, xu: np.ndarray, eta: float, prob_var: float,
+    rng: np.random.Generator,
+) -> np.ndarray:
+    """Polynomial mutation of each variable with probability ``prob_var``; returns a new array."""
+    X = np.asarray(X, dtype=float)
+    n = len(X)
+    return mut_pm(X, xl, xu, np.full(n, float(eta)), np.full(n, float(prob_var)),
+                  at_least_once=False, random_state=rng)

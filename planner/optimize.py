@@ -1,12 +1,19 @@
-"""Step 1 of the hybrid planner: NSGA-II (pymoo 0.6.2) with the seed paper's operators.
+"""Step 1 of the hybrid planner: NSGA-II (Deb et al. 2002) on plain arrays.
 
 Against a generic array problem ``evaluate(X (n, n_var)) -> (F (n, n_obj), G (n, n_con))`` and
 bounds, so the same code runs the UAV problem and the ZDT/TNK/BNH/OSY test problems.
 
-pymoo options set explicitly where pymoo's NSGA2 defaults differ from the paper (section 5.1):
+Each generation: binary tournaments with Deb's rules (:func:`planner.operators.constrained_tournament`)
+on the population's constrained-domination rank and crowding, SBX, mutation, repair; then the
+elitist (mu + lambda) survival of :mod:`planner.survival`. The loop works on arrays, not on
+pymoo's Population objects: with pymoo's NSGA2 the per-individual bookkeeping cost three times the
+evaluations on paper-p1 (cProfile: 2.7 of 3.5 s); pymoo's array utilities (non-dominated sorting,
+crowding distance, ``cross_sbx``, ``mut_pm``) do the numerical work.
+
+Operators (``operators``), against pymoo's NSGA2 defaults:
 
 ========================  =====================================  ====================================
-option                    pymoo NSGA2 default                    here (paper)
+option                    pymoo NSGA2 default                    "paper" (section 5.1)
 ========================  =====================================  ====================================
 selection                 dominance, then crowding               rank, then crowding (Deb's 3 rules)
 crossover                 SBX eta=15, prob=0.9 per mating        SBX eta_c=10, p_c=0.8 per mating
@@ -14,10 +21,9 @@ mutation                  polynomial, eta=20, prob 0.9 / 1/n     non-uniform eq.
 duplicate elimination     on (re-mates up to 100 times)          off: every offspring is evaluated
 ========================  =====================================  ====================================
 
-``eliminate_duplicates=True`` is available (duplicates are then removed before evaluation, so the
-budget is unchanged). Its effect on the UAV problem is within the seed-to-seed noise: NSGA-II front
-hypervolume over seeds 0-3, 15,000 evaluations, medians on/off: paper-p1 0.93/0.95, paper-p2
-1.07/1.03 (the spread between seeds is 0.1-0.2), so the paper's choice is the default.
+``"sbx-pm"`` replaces eq. (4) by polynomial mutation (``eta_mutation``, per variable ``p_m``).
+``eliminate_duplicates=True`` removes offspring equal to a population member or to each other and
+mates again (up to 100 times, as pymoo), so the budget is unchanged.
 
 SBX's per-variable probability (0.5) and child exchange (0.5) are pymoo's and match Deb's reference
 implementation. ``generations`` counts evaluated populations including the initial one (pymoo's
@@ -31,17 +37,16 @@ from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
-from pymoo.algorithms.moo.nsga2 import NSGA2
-from pymoo.core.population import Population
-from pymoo.core.problem import Problem
-from pymoo.core.repair import Repair
-from pymoo.core.termination import NoTermination
-from pymoo.operators.crossover.sbx import SBX
-from pymoo.operators.sampling.rnd import FloatRandomSampling
-from pymoo.operators.selection.tournament import TournamentSelection
+from pymoo.util.misc import find_duplicates
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
-from planner.operators import ClipRepair, NonUniformMutation, pymoo_tournament
+from planner.operators import (
+    constrained_tournament, nonuniform_mutation, polynomial_mutation, sbx_crossover,
+    tournament_pairs,
+)
+from planner.survival import constrained_ranks, crowding_distances, survive
+
+OPERATORS = ("paper", "sbx-pm")
 
 #: ``callback(generation, n_generations, n_evaluations, n_feasible)``; raise StopIteration to stop.
 ProgressCallback = Callable[[int, int, int, int], None]
@@ -58,6 +63,8 @@ class NSGA2Settings:
     mutation_b: float = 1.0
     p_mutation: float | None = None  # None -> 1 / n_var
     eliminate_duplicates: bool = False  # the paper's NSGA-II evaluates every offspring
+    operators: str = "paper"  # "paper": SBX + eq. (4); "sbx-pm": SBX + polynomial mutation
+    eta_mutation: float = 20.0  # polynomial mutation's index ("sbx-pm" only; pymoo's default)
 
     def __post_init__(self) -> None:
         if self.pop_size < 4 or self.pop_size % 2:
@@ -72,6 +79,10 @@ class NSGA2Settings:
             raise ValueError(f"mutation_b must be > 0, got {self.mutation_b}")
         if self.p_mutation is not None and not 0.0 <= self.p_mutation <= 1.0:
             raise ValueError(f"p_mutation must be in [0, 1] or None, got {self.p_mutation}")
+        if self.operators not in OPERATORS:
+            raise ValueError(f"operators must be one of {', '.join(OPERATORS)}, got {self.operators!r}")
+        if self.eta_mutation < 0.0:
+            raise ValueError(f"eta_mutation must be >= 0, got {self.eta_mutation}")
 
     def mutation_probability(self, n_var: int) -> float:
         return 1.0 / n_var if self.p_mutation is None else self.p_mutation
@@ -119,38 +130,6 @@ class OptimizationResult:
     stopped_early: bool
 
 
-class _PymooProblem(Problem):
-    def __init__(self, problem: ArrayProblem) -> None:
-        super().__init__(
-            n_var=problem.n_var, n_obj=problem.n_obj, n_ieq_constr=problem.n_con,
-            xl=problem.xl, xu=problem.xu, elementwise=False,
-        )
-        self._f = problem.evaluate
-        self.n_evaluations = 0
-
-    def _evaluate(self, X, out, *args, **kwargs):
-        F, G = self._f(np.asarray(X, dtype=float))
-        self.n_evaluations += len(X)
-        out["F"] = np.asarray(F, dtype=float)
-        if self.n_ieq_constr > 0:
-            out["G"] = np.asarray(G, dtype=float)
-
-
-class _SeededSampling(FloatRandomSampling):
-    """Uniform random sampling in the bounds, with optional given vectors replacing the first rows."""
-
-    def __init__(self, seeds: np.ndarray | None) -> None:
-        super().__init__()
-        self.seeds = seeds
-
-    def _do(self, problem, n_samples, *args, random_state=None, **kwargs):
-        X = random_state.uniform(problem.xl, problem.xu, size=(n_samples, problem.n_var))
-        if self.seeds is not None:
-            k = min(len(self.seeds), n_samples)
-            X[:k] = self.seeds[:k]
-        return X
-
-
 def constraint_violation(G: np.ndarray) -> np.ndarray:
     """Overall violation per row: the sum of the positive constraint values (0 when feasible)."""
     G = np.asarray(G, dtype=float)
@@ -168,34 +147,51 @@ def feasible_front(F: np.ndarray, G: np.ndarray) -> np.ndarray:
     return np.sort(feasible[first])
 
 
-class _PaperNSGA2(NSGA2):
-    """pymoo's NSGA2 without per-generation bookkeeping we never read (``opt``), which costs about
-    as much as the survival step on a fast evaluator; run_nsga2 reads the population directly."""
-
-    def _set_optimum(self, **kwargs):
-        self.opt = None
+Repair = Callable[[np.ndarray], np.ndarray]
 
 
-def make_nsga2(
-    settings: NSGA2Settings,
-    n_var: int,
-    repair: Repair | None = None,
-    seeds: np.ndarray | None = None,
-) -> NSGA2:
-    """The pymoo NSGA2 object with the paper's operators (see the module table)."""
-    algorithm = _PaperNSGA2(
-        pop_size=settings.pop_size,
-        sampling=_SeededSampling(seeds),
-        selection=TournamentSelection(func_comp=pymoo_tournament),
-        crossover=SBX(prob=settings.p_crossover, eta=settings.eta_crossover),
-        mutation=NonUniformMutation(
-            settings.generations, settings.mutation_b, settings.mutation_probability(n_var)
-        ),
-        eliminate_duplicates=settings.eliminate_duplicates,
-        repair=repair if repair is not None else ClipRepair(),
-    )
-    algorithm.tournament_type = "comp_by_rank_and_crowding"  # unused by our func_comp; for clarity
-    return algorithm
+def _initial_population(problem: ArrayProblem, n: int, seeds, rng: np.random.Generator):
+    """Uniform random vectors in the bounds, the given seeds replacing the first rows."""
+    X = rng.uniform(problem.xl, problem.xu, size=(n, problem.n_var))
+    if seeds is not None:
+        k = min(len(seeds), n)
+        X[:k] = seeds[:k]
+    return X
+
+
+def _mutate(X, problem: ArrayProblem, settings: NSGA2Settings, progress: float, rng):
+    p_var = settings.mutation_probability(problem.n_var)
+    if settings.operators == "paper":
+        return nonuniform_mutation(X, problem.xl, problem.xu, progress, settings.mutation_b,
+                                   p_var, rng)
+    return polynomial_mutation(X, problem.xl, problem.xu, settings.eta_mutation, p_var, rng)
+
+
+def _offspring(X, rank, crowd, cv, problem, settings, progress, repair, rng) -> np.ndarray:
+    """``len(X)`` children: tournament, SBX, mutation, repair (then clip to the bounds)."""
+    n = len(X)
+    winners = constrained_tournament(tournament_pairs(n, n, rng), rank, crowd, cv, rng)
+    half = n // 2
+    children = sbx_crossover(X[winners[:half]], X[winners[half:2 * half]], problem.xl, problem.xu,
+                             settings.eta_crossover, settings.p_crossover, rng)
+    children = _mutate(children, problem, settings, progress, rng)
+    if repair is not None:
+        children = repair(children)
+    return np.clip(children, problem.xl, problem.xu)
+
+
+def _unique_offspring(X, rank, crowd, cv, problem, settings, progress, repair, rng):
+    """Offspring that copy no population member nor each other, re-mated up to 100 times (as
+    pymoo does); the remainder, if any, is filled with duplicates so the budget stays fixed."""
+    n, kept = len(X), np.zeros((0, problem.n_var))
+    for _ in range(100):
+        Q = _offspring(X, rank, crowd, cv, problem, settings, progress, repair, rng)
+        both = np.vstack([X, kept, Q])
+        new = ~find_duplicates(both, epsilon=1e-16)[len(X) + len(kept):]
+        kept = np.vstack([kept, Q[new]])[:n]
+        if len(kept) == n:
+            return kept
+    return np.vstack([kept, Q[: n - len(kept)]])
 
 
 def run_nsga2(
@@ -210,33 +206,50 @@ def run_nsga2(
     """Run NSGA-II for ``settings.generations`` generations; all randomness comes from ``rng``.
 
     ``seeds`` (k, n_var), optional, replace the first k random initial members (feasible seeds).
-    ``repair`` is applied to every new solution (default: clip to bounds). ``callback`` is called
-    after each generation; raising ``StopIteration`` in it ends the run early.
+    ``repair`` (pure array function) is applied to every new solution, then clipped to the bounds.
+    ``callback`` is called after each generation; raising ``StopIteration`` in it ends the run.
     """
     start = time.perf_counter()
-    pproblem = _PymooProblem(problem)
     if seeds is not None:
         seeds = np.clip(np.atleast_2d(np.asarray(seeds, float)), problem.xl, problem.xu)
-    algorithm = make_nsga2(settings, problem.n_var, repair, seeds)
-    # run_nsga2 counts generations itself; pymoo's default multi-objective termination would
-    # compute convergence statistics every generation only to be ignored.
-    algorithm.setup(pproblem, termination=NoTermination(), verbose=False, progress=False)
-    algorithm.random_state = rng  # pymoo draws every random number from this generator
-    stopped = False
-    for generation in range(1, settings.generations + 1):
-        algorithm.next()
+    n = settings.pop_size
+    X = _initial_population(problem, n, seeds, rng)
+    if repair is not None:
+        X = np.clip(repair(X), problem.xl, problem.xu)
+    F, G = _evaluate(problem, X)
+    cv = constraint_violation(G)
+    rank = constrained_ranks(F, cv)
+    crowd = crowding_distances(F, rank, cv)
+    n_eval, generation, stopped = n, 1, False
+    make = _unique_offspring if settings.eliminate_duplicates else _offspring
+    while True:
         if callback is not None:
-            n_feasible = int(np.sum(algorithm.pop.get("CV")[:, 0] <= 0.0))
             try:
-                callback(generation, settings.generations, pproblem.n_evaluations, n_feasible)
+                callback(generation, settings.generations, n_eval, int(np.sum(cv <= 0.0)))
             except StopIteration:
                 stopped = generation < settings.generations
                 break
-    pop: Population = algorithm.pop
-    X, F = pop.get("X").astype(float), pop.get("F").astype(float)
-    G = pop.get("G").astype(float) if problem.n_con > 0 else np.zeros((len(X), 0))
+        if generation == settings.generations:
+            break
+        # t / T_max: matings done over matings in the run (the first offspring get full steps)
+        progress = (generation - 1) / max(settings.generations - 1, 1)
+        args = (rank, crowd, cv, problem, settings, progress, repair, rng)
+        Q = make(X, *args)
+        FQ, GQ = _evaluate(problem, Q)
+        n_eval += len(Q)
+        X, F, G = np.vstack([X, Q]), np.vstack([F, FQ]), np.vstack([G, GQ])
+        keep, rank, crowd = survive(F, constraint_violation(G), n)
+        X, F, G = X[keep], F[keep], G[keep]
+        cv = constraint_violation(G)
+        generation += 1
     return OptimizationResult(
-        X=X, F=F, G=G, cv=constraint_violation(G), front=feasible_front(F, G),
-        n_evaluations=pproblem.n_evaluations, n_generations=int(algorithm.n_gen) - 1,
-        wall_time_s=time.perf_counter() - start, stopped_early=stopped,
+        X=X, F=F, G=G, cv=cv, front=feasible_front(F, G), n_evaluations=n_eval,
+        n_generations=generation, wall_time_s=time.perf_counter() - start, stopped_early=stopped,
     )
+
+
+def _evaluate(problem: ArrayProblem, X: np.ndarray):
+    F, G = problem.evaluate(X)
+    F = np.asarray(F, dtype=float).reshape(len(X), problem.n_obj)
+    G = np.asarray(G, dtype=float).reshape(len(X), -1) if problem.n_con else np.zeros((len(X), 0))
+    return F, G

@@ -6,7 +6,7 @@ from pymoo.operators.survival.rank_and_crowding.metrics import calc_crowding_dis
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
 from fronts import PROBLEMS, hypervolume_ratio, zdt1
-from planner.operators import FunctionRepair, constrained_tournament, nonuniform_mutation
+from planner.operators import constrained_tournament, nonuniform_mutation
 from planner.optimize import (
     ArrayProblem, NSGA2Settings, constraint_violation, feasible_front, run_nsga2,
 )
@@ -137,7 +137,7 @@ def test_feasible_seed_survives_and_repair_applies():
         X[:, 0] = 0.25
         return X
 
-    pinned = run_nsga2(_zdt1_problem(), settings, np.random.default_rng(0), repair=FunctionRepair(pin))
+    pinned = run_nsga2(_zdt1_problem(), settings, np.random.default_rng(0), repair=pin)
     assert np.all(pinned.X[:, 0] == 0.25)
 
 
@@ -176,18 +176,3 @@ def test_hypervolume_against_analytic_front(name, b, threshold):
     assert np.median(ratios) >= threshold, ratios
     # a wrong (too weak) analytic front would be beaten: ratios above 1
     assert max(ratios) <= 1.0 + 1e-6, ratios
-
-
-def test_pymoo_tournament_on_a_population():
-    # the wrapper pymoo calls: CV from the population, rank/crowding unset (None) when infeasible
-    from pymoo.core.population import Population
-    from planner.operators import pymoo_tournament
-
-    pop = Population.new("X", np.zeros((3, 1)))
-    pop.set("CV", np.array([[0.0], [0.2], [0.0]]))
-    pop[0].set("rank", 1)
-    pop[0].set("crowding", 5.0)
-    pop[2].set("rank", 0)
-    pop[2].set("crowding", 0.1)
-    S = pymoo_tournament(pop, np.array([[0, 1], [1, 2], [0, 2]]), random_state=np.random.default_rng(0))
-    assert S.shape == (3, 1) and S[:, 0].tolist() == [0, 2, 2]
