@@ -21,10 +21,11 @@ from flightcheck.geodesy import map_frame
 from flightcheck.legs import turn_path
 from flightcheck.model import TrimPoint, control_derivatives, prepare, trim
 from flightcheck.simulate import SERIES, LoopSettings, run_loop
+from flightcheck.start import TrimmedStart, restore
 from flightcheck.terrain_lookup import TerrainLookup
 from flightcheck.verdict import Check, Extrema, FlightLimits, judge
 
-__all__ = ["SERIES", "FlightConfig", "FlightResult", "TerrainLookup", "fly"]
+__all__ = ["SERIES", "FlightConfig", "FlightResult", "TerrainLookup", "TrimmedStart", "fly", "prepare_start"]
 
 
 @dataclass(frozen=True)
@@ -147,6 +148,7 @@ class FlightResult:
     trim: TrimPoint
     limits: FlightLimits
     checks: tuple[Check, ...]
+    start: TrimmedStart = field(repr=False)   # hand it to more flights of this path (fly(start=...))
     t_s: np.ndarray = field(repr=False)
     x_m: np.ndarray = field(repr=False)
     y_m: np.ndarray = field(repr=False)
@@ -170,49 +172,42 @@ class FlightResult:
 
     def metrics(self) -> dict:
         """The scalar columns of candidates.csv."""
-        skip = set(SERIES) | {"trim", "crash_xyz_m", "aircraft", "termination", "limits", "checks"}
+        skip = set(SERIES) | {"trim", "start", "crash_xyz_m", "aircraft", "termination", "limits", "checks"}
         return {f.name: getattr(self, f.name) for f in fields(self) if f.name not in skip}
 
 
 def fly(path_xyz_m, terrain, config: FlightConfig, envelope: FlightEnvelope | None = None, *,
-        reference_xyz_m=None, wind=None) -> FlightResult:
+        reference_xyz_m=None, wind=None, start: TrimmedStart | None = None) -> FlightResult:
     """Fly `path_xyz_m` (n, 3; x east, y north, z ASL, m) over `terrain` with `config`.
 
     The autopilot follows `path_xyz_m` (with ``config.waypoint_turn_radius_m`` > 0: a mission's
     waypoints, flown as legs and turns); tracking errors are measured against `reference_xyz_m`
     (the planned curve; default the path itself).  `envelope` (from
     `flight_envelope`, same aircraft and speed) is measured if not given; `wind` is a
-    :class:`flightcheck.wind.WindCondition` or None for calm air.  Raises FlightCheckError only
-    for set-up errors; what happens in flight is in the result's verdict.
+    :class:`flightcheck.wind.WindCondition` or None for calm air.  `start`: the trimmed start
+    of this path and config (:func:`prepare_start`, or ``result.start`` of an earlier flight of
+    it, in any process); None trims here.  The result is the same either way.  Raises
+    FlightCheckError only for set-up errors; what happens in flight is in the result's verdict.
     """
-    try:
-        path = np.asarray(path_xyz_m, dtype=float)
-        if config.waypoint_turn_radius_m > 0 and path.ndim == 2 and path.shape[1:] == (3,):
-            path = turn_path(path, config.waypoint_turn_radius_m)
-        guide = PathTrack(path)
-        reference = guide if reference_xyz_m is None else PathTrack(reference_xyz_m)
-    except ValueError as exc:
-        raise FlightCheckError(str(exc)) from None
+    guide, reference = _tracks(path_xyz_m, config, reference_xyz_m)
     if envelope is None:
         envelope = flight_envelope(config.aircraft, config.cruise_speed_mps, config.bank_limit_deg)
-    # The terrain's own map (its CRS), so the aircraft is over the terrain and path it is given.
-    frame = map_frame(terrain, config.default_origin_lat_deg, config.default_origin_lon_deg)
-    ground = TerrainLookup(terrain)
-    x0, y0, z0 = (float(v) for v in guide.xyz[0])
-    lat, lon = frame.to_geodetic(x0, y0)
-    fdm = prepare(config.aircraft, config.rate_hz, lat, lon, z0, ground(x0, y0))
-    max_climb, max_descent = envelope.max_climb_rad, envelope.max_descent_rad
-    gamma0 = min(max(guide.start_gamma_rad(), 0.8 * max_descent), 0.8 * max_climb)
-    tp = _start_trim(fdm, config.cruise_speed_mps, gamma0,
-                     frame.true_heading_rad(lat, lon, guide.start_heading_rad()))
-    derivs = control_derivatives(fdm, tp)
+    frame, ground, key = _place(guide, terrain, config, envelope)
+    if start is None:
+        start = _trimmed_start(config, key)
+    elif not isinstance(start, TrimmedStart) or start.key != key:
+        raise FlightCheckError("start: not the trimmed start of this path, aircraft and flight settings "
+                               "(make it with prepare_start for the same path, terrain and config)")
+    fdm = restore(start)
     if wind is not None:
         from flightcheck.wind import inject_wind
 
         inject_wind(fdm, wind)
+    tp = start.trim
     gains = AutopilotGains(config.cruise_speed_mps, tp.alpha_rad, tp.theta_rad, tp.gamma_rad, tp.throttle,
-                           tp.elevator, tp.aileron, tp.rudder, derivs, math.radians(config.bank_limit_deg),
-                           max_climb, max_descent, bank_guard_rad=math.radians(config.bank_guard_deg))
+                           tp.elevator, tp.aileron, tp.rudder, start.derivs, math.radians(config.bank_limit_deg),
+                           envelope.max_climb_rad, envelope.max_descent_rad,
+                           bank_guard_rad=math.radians(config.bank_guard_deg))
     autopilot = Autopilot(guide, gains, config.cruise_speed_mps)
     limits = config.limits(terrain)
     wind_mps = wind.speed_mps if wind is not None else 0.0
@@ -223,7 +218,49 @@ def fly(path_xyz_m, terrain, config: FlightConfig, envelope: FlightEnvelope | No
                             limits.flyable_extent_m, envelope.stall_speed_mps)
     loop = run_loop(fdm, frame, ground, guide, reference, autopilot, settings)
     planned_clear = float(np.min(reference.xyz[:, 2] - terrain.height_m(reference.xyz[:, 0], reference.xyz[:, 1])))
-    return _result(config, limits, tp, loop, planned_clear)
+    return _result(config, limits, start, loop, planned_clear)
+
+
+def prepare_start(path_xyz_m, terrain, config: FlightConfig, envelope: FlightEnvelope | None = None) -> TrimmedStart:
+    """The trimmed start of `path_xyz_m` over `terrain` with `config` (what :func:`fly` would
+    trim), to hand to any number of flights of it (``fly(..., start=...)``), e.g. Monte Carlo
+    runs in other processes: it is a plain picklable value."""
+    guide, _ = _tracks(path_xyz_m, config, None)
+    if envelope is None:
+        envelope = flight_envelope(config.aircraft, config.cruise_speed_mps, config.bank_limit_deg)
+    return _trimmed_start(config, _place(guide, terrain, config, envelope)[2])
+
+
+def _tracks(path_xyz_m, config, reference_xyz_m):
+    """(the track the autopilot follows, the one the errors are measured against)."""
+    try:
+        path = np.asarray(path_xyz_m, dtype=float)
+        if config.waypoint_turn_radius_m > 0 and path.ndim == 2 and path.shape[1:] == (3,):
+            path = turn_path(path, config.waypoint_turn_radius_m)
+        guide = PathTrack(path)
+        return guide, (guide if reference_xyz_m is None else PathTrack(reference_xyz_m))
+    except ValueError as exc:
+        raise FlightCheckError(str(exc)) from None
+
+
+def _place(guide, terrain, config, envelope):
+    """(map frame, terrain lookup, TrimmedStart.key of the path's start)."""
+    # The terrain's own map (its CRS), so the aircraft is over the terrain and path it is given.
+    frame = map_frame(terrain, config.default_origin_lat_deg, config.default_origin_lon_deg)
+    ground = TerrainLookup(terrain)
+    x0, y0, z0 = (float(v) for v in guide.xyz[0])
+    lat, lon = frame.to_geodetic(x0, y0)
+    gamma0 = min(max(guide.start_gamma_rad(), 0.8 * envelope.max_descent_rad), 0.8 * envelope.max_climb_rad)
+    heading = frame.true_heading_rad(lat, lon, guide.start_heading_rad())
+    return frame, ground, (config.aircraft, config.rate_hz, config.cruise_speed_mps, lat, lon, z0, ground(x0, y0),
+                           heading, gamma0)
+
+
+def _trimmed_start(config, key) -> TrimmedStart:
+    aircraft, rate_hz, speed, lat, lon, z0, terrain_m, heading, gamma0 = key
+    fdm = prepare(aircraft, rate_hz, lat, lon, z0, terrain_m)
+    tp = _start_trim(fdm, speed, gamma0, heading)
+    return TrimmedStart(*key, tp, control_derivatives(fdm, tp))
 
 
 def _start_trim(fdm, speed_mps: float, gamma0: float, heading_rad: float) -> TrimPoint:
@@ -241,7 +278,8 @@ def _start_trim(fdm, speed_mps: float, gamma0: float, heading_rad: float) -> Tri
     return trim(fdm, speed_mps, lo * gamma0, 0.0, heading_rad=heading_rad)   # leaves the FDM trimmed there
 
 
-def _result(config, limits, tp, loop, planned_clear) -> FlightResult:
+def _result(config, limits, start, loop, planned_clear) -> FlightResult:
+    tp = start.trim
     numeric = np.array([r[:-1] for r in loop.rows], dtype=float)
     series = {name: numeric[:, i].copy() for i, name in enumerate(SERIES[:-1])}
     series["event"] = np.array([r[-1] for r in loop.rows], dtype=object)
@@ -272,4 +310,4 @@ def _result(config, limits, tp, loop, planned_clear) -> FlightResult:
         max_outside_map_m=ex["max_outside"], flight_time_s=float(series["t_s"][-1]),
         energy_used_j=float(loop.energy_used_j), flown_feasible=verdict.feasible,
         flown_reasons=list(verdict.reasons), crash_xyz_m=tuple(float(v) for v in loop.crash_xyz_m), trim=tp,
-        limits=limits, checks=verdict.checks, **series)
+        limits=limits, checks=verdict.checks, start=start, **series)
