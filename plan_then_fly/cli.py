@@ -212,6 +212,7 @@ class _Run:
         self.info = versions()
         self.rows, self.plans, self.flights, self.pending = {}, {}, {}, {}
         self.mc = {}    # scenario -> its finished Monte Carlo runs
+        self.mc_jobs = {}   # scenario -> label -> arguments of its Monte Carlo runs, until it is flown
 
     def submit(self, kind: str, name: str, label, fn, *args) -> None:
         self.pending[self.pool.submit(fn, *args)] = (kind, name, label)
@@ -238,15 +239,19 @@ class _Run:
         for label, xyz, wp in zip(labels, stage.plan.track, stage.waypoints):  # the mission's legs
             self.submit("fly", name, label, fly_stage, label, wp.xyz_m, stage.scenario.terrain, config,
                         self.envelopes[envelope_key(stage.scenario)], xyz)
-        self.mc[name] = []      # Monte Carlo flights in sampled wind: one job each
-        legs = dict(zip(labels, (wp.xyz_m for wp in stage.waypoints)))  # fly the mission, like above
+        # Monte Carlo flights in sampled wind, one job each, flown (like the calm flight) along the
+        # mission's legs; they start from the calm flight's trim, so they are queued when it is done.
+        self.mc[name], self.mc_jobs[name] = [], {label: [] for label in labels}
+        legs = dict(zip(labels, (wp.xyz_m for wp in stage.waypoints)))
         curves = dict(zip(labels, stage.plan.track))
         for label, run, cond, xyz in montecarlo.jobs(stage.scenario, legs):
-            self.submit("mc", name, label, montecarlo.mc_stage, label, run, cond, xyz, stage.scenario.terrain,
-                        config, self.envelopes[envelope_key(stage.scenario)], curves[label])
+            self.mc_jobs[name][label].append((label, run, cond, xyz, stage.scenario.terrain, config,
+                                              self.envelopes[envelope_key(stage.scenario)], curves[label]))
 
     def _after_fly(self, name, label, flight) -> None:
         self.flights[name][label] = flight
+        for args in self.mc_jobs[name].pop(label):     # one trim per candidate for all its runs
+            self.submit("mc", name, label, montecarlo.mc_stage, *args, flight.flight.start)
         self._flown(name)
 
     def _after_mc(self, name, label, run) -> None:

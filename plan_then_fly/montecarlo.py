@@ -4,7 +4,8 @@ and the robust verdict made from them.
 Run r of candidate i draws its mean wind (speed in ``speed_mps``'s range, direction uniform when
 ``from_deg = "any"``) and its turbulence seed from ``SeedSequence(scenario seed, spawn_key=(i, r))``,
 so every run is the same whatever the worker count or the order jobs finish in.  Each run is a
-job of its own (:func:`mc_stage`); :func:`summary` turns a candidate's runs into the ``mc_*``
+job of its own (:func:`mc_stage`), started from the candidate's trimmed start (one trim per
+candidate: its calm flight's); :func:`summary` turns a candidate's runs into the ``mc_*``
 columns of candidates.csv, :func:`runs_table` into montecarlo.csv (one row per run), from which
 every ``mc_*`` value can be recomputed (tested).
 """
@@ -72,12 +73,14 @@ class MonteCarloRun:
 
 
 def mc_stage(label: str, run: int, condition, path_xyz_m, terrain, config, env=None,
-             reference_xyz_m=None) -> MonteCarloRun:
-    """Fly one candidate in one sampled weather (a pool job)."""
+             reference_xyz_m=None, start=None) -> MonteCarloRun:
+    """Fly one candidate in one sampled weather (a pool job).  ``start``: the candidate's
+    trimmed start (its calm flight's ``FlightResult.start``, shared by all its runs); None trims
+    here.  The run is the same either way (flightcheck.start)."""
     from flightcheck import fly
 
     t0 = time.perf_counter()
-    r = fly(np.asarray(path_xyz_m, float), terrain, config, env, wind=condition,
+    r = fly(np.asarray(path_xyz_m, float), terrain, config, env, wind=condition, start=start,
             reference_xyz_m=None if reference_xyz_m is None else np.asarray(reference_xyz_m, float))
     keep = slice(None, None, TRACK_EVERY)
     xyz = np.c_[r.x_m, r.y_m, r.z_m]

@@ -81,6 +81,37 @@ def test_same_run_reproduces_its_flight(runs):
     assert a.metrics == b0.metrics and np.array_equal(a.track_xyz_m, b0.track_xyz_m)
 
 
+def _start_in_this_process(path, terrain, config, env):
+    from flightcheck.flight import prepare_start
+
+    return prepare_start(path, terrain, config, env)
+
+
+def test_runs_from_a_start_made_in_another_process_are_the_runs_trimmed_here(runs):
+    # One trim per candidate: its runs start from a TrimmedStart made (and pickled) elsewhere.
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    from flightcheck import FlightConfig, flight_envelope
+    from planner.terrain import flat_terrain
+
+    s = np.linspace(0.0, 800.0, 60)
+    path = np.c_[s, 0.3 * s, 300.0 + 0.02 * s]
+    env = flight_envelope("aerosonde", 25.0, 40.0)
+    config, terrain = FlightConfig(clearance_margin_m=20.0, ceiling_m=318.0), flat_terrain(0.0, 5_000.0, 11)
+    conds = conditions(WindSpec(speed_mps=5.0, turbulence="moderate", runs=4), 1, 0)
+    with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as pool:
+        remote = pool.submit(_start_in_this_process, path, terrain, config, env).result()
+    here = _start_in_this_process(path, terrain, config, env)
+    assert remote == here
+    for i in (0, 3):
+        trimmed_in_run = [r for r in runs if r.label == "B" and r.run == i][0]
+        for start in (remote, here):
+            r = mc_stage("B", i, conds[i], path, terrain, config, env, None, start)
+            assert r.metrics == trimmed_in_run.metrics and r.flown_reasons == trimmed_in_run.flown_reasons
+            assert np.array_equal(r.track_xyz_m, trimmed_in_run.track_xyz_m)
+
+
 def test_altitude_band_is_the_percentiles_over_the_runs():
     from plan_then_fly.montecarlo import MonteCarloRun
     from plan_then_fly.report.dispersion import altitude_band
