@@ -13,6 +13,7 @@ import pandas as pd
 
 from plan_then_fly.export import missions_html
 from plan_then_fly.report import decision as dec
+from plan_then_fly.report.diagnosis_html import diagnosis_section
 from plan_then_fly.report.verdict_html import verdict_section
 from plan_then_fly.report.fmt import cell, esc, header, number
 
@@ -55,6 +56,19 @@ CAPTIONS = {
     "dispersion.png": "The Monte Carlo flights in wind: the fan of flown tracks over the terrain and, "
                       "per candidate, the 5-95 % band of flown altitude relative to the plan against "
                       "terrain + margin and the ceiling, with the number of runs that passed.",
+}
+#: the captions of a scenario without a feasible path (nothing flown; one path: the least-violating)
+INFEASIBLE_CAPTIONS = {
+    "pareto.png": "NSGA-II's final population, coloured by its constraint violation.",
+    "map.png": "Terrain from above (contours; hatched: terrain above ceiling - margin; dash-dot: the "
+               "flyable area) with the least-violating path evaluated; over it, in each limit's "
+               "colour, the stretches that break it, and a ringed dot where each violated limit is "
+               "worst.",
+    "paths3d.png": "The least-violating path in 3-D over the terrain (vertical exaggeration stated).",
+    "profiles.png": "Altitude of the least-violating path against along-track distance: terrain, "
+                    "terrain + margin (+ allowance), ceiling (- allowance); filled: where it is "
+                    "below the clearance limit or above the ceiling limit; ringed dots: the worst "
+                    "value of each violated limit.",
 }
 
 
@@ -135,10 +149,10 @@ def metrics_html(candidates: pd.DataFrame) -> str:
             + table([header(c) for c in candidates.columns], rows, classes) + "</details>")
 
 
-def _figure(name: str) -> str:
+def _figure(name: str, captions: dict = CAPTIONS) -> str:
     # click to enlarge: the image links to itself at full size
     return (f"<figure><a href='{esc(name)}'><img src='{esc(name)}' alt='{esc(name)}'>"
-            f"</a><figcaption><b>{esc(name)}</b>: {esc(CAPTIONS.get(name, ''))}</figcaption></figure>")
+            f"</a><figcaption><b>{esc(name)}</b>: {esc(captions.get(name, ''))}</figcaption></figure>")
 
 
 ANALYTIC_ONLY = ("constants", "u_range", "v_range", "extent_x_m", "extent_y_m", "nx", "ny",
@@ -185,8 +199,10 @@ def _facts(outcome, meta: dict, folder: Path | None) -> str:
             f"{wall['plan']:.1f} s{flights}.</p><p><small>Versions: {esc(versions)}</small></p>")
 
 
-def scenario_page(outcome, candidates: pd.DataFrame, meta: dict, folder: Path | None = None) -> str:
-    """The HTML text of one scenario's report written into ``folder`` (None: not linked)."""
+def scenario_page(outcome, candidates: pd.DataFrame, meta: dict, folder: Path | None = None,
+                  violations=None) -> str:
+    """The HTML text of one scenario's report written into ``folder`` (None: not linked);
+    ``violations`` (:mod:`.violations`) explains a plan without a feasible path."""
     s, o = outcome.scenario, outcome.options
     body = ["<p><a href='../index.html'>&larr; all scenarios (index)</a></p>",
             f"<h1>plan-then-fly: {esc(s.name)}</h1><p>{esc(s.description)}</p>"]
@@ -197,21 +213,25 @@ def scenario_page(outcome, candidates: pd.DataFrame, meta: dict, folder: Path | 
     if o.plan_only:
         body.append("<p class='note'><b>plan only</b>: no flights were flown.</p>")
     body += ["<h2>Decision</h2>", decision_html(candidates, dec.Limits.of(s), s.selection.weights), _facts(outcome, meta, folder)]
-    files = ["candidates.csv", "front.csv", "paths/"] + (["flights/", "verdict.csv"] if outcome.flights else []) + [
-        "run.json"]
+    if violations is not None:
+        body.append(diagnosis_section(outcome.plan, violations, s))
+    files = ["candidates.csv", "front.csv", "paths/"] + (["flights/", "verdict.csv"] if outcome.flights else []) + (
+        ["violations.csv"] if violations is not None else []) + ["run.json"]
     body.append("<h2>Candidates</h2><p>Files: "
                 + ", ".join(f"<a href='{f}'>{f}</a>" for f in files) + ".</p>")
     body.append(missions_html(meta.get("missions")))  # plan_then_fly.export
     body.append(metrics_html(candidates) if len(candidates) else "<p>No candidates.</p>")
     body.append(verdict_section(outcome.flights))  # every limit beside every flight's value
     body.append("<h2>Plots</h2><p>Click a plot to open it at full size.</p>"
-                + "".join(_figure(n) for n in meta["images"]))
+                + "".join(_figure(n, CAPTIONS if outcome.plan.success else INFEASIBLE_CAPTIONS)
+                          for n in meta["images"]))
     settings = json.dumps(settings_for_page(meta["settings"]), indent=2)
     body.append("<details><summary>Scenario settings (as run)</summary>"
                 f"<pre>{esc(settings)}</pre></details>")
     return page(f"plan-then-fly: {s.name}", body)
 
 
-def write_scenario_page(outcome, candidates: pd.DataFrame, meta: dict, folder: Path) -> None:
-    (Path(folder) / "report.html").write_text(scenario_page(outcome, candidates, meta, folder),
+def write_scenario_page(outcome, candidates: pd.DataFrame, meta: dict, folder: Path,
+                        violations=None) -> None:
+    (Path(folder) / "report.html").write_text(scenario_page(outcome, candidates, meta, folder, violations),
                                               encoding="utf-8")

@@ -3,8 +3,9 @@ map.png, paths3d.png here; profiles.png and tracking.png in :mod:`.profiles`.
 
 Every function takes the data it draws and the output path and keeps no state.  A candidate has
 the same colour in every figure (:func:`figures.colours`); the recommended one is drawn thicker.
-A scenario without a feasible path gets the same figures of what the planner attempted: the
-least-violating paths of NSGA-II's final population, titled as such.
+A scenario without a feasible path gets NSGA-II's final population on pareto.png and the
+least-violating path evaluated on the others, with where it breaks which limit on map.png and
+profiles.png (:mod:`.infeasible`).
 """
 
 from __future__ import annotations
@@ -118,19 +119,6 @@ def _no_fly(ax, scenario) -> list:
         ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, ec="k", lw=1.2, ls="-."))
         handles.append(Line2D([], [], color="k", ls="-.", label="flyable area"))
     return handles
-
-
-def attempted(outcome, n: int = 3) -> tuple[list[str], np.ndarray]:
-    """What to draw: the candidates, or without a feasible path the ``n`` least-violating
-    members of NSGA-II's final population (labelled ``try1`` ...) as curve samples."""
-    p = outcome.plan
-    if p.success:
-        return list(p.labels), p.samples
-    from planner.objectives import Evaluator
-
-    ga = p.nsga2
-    order = np.argsort(ga.cv)[:n]
-    return [f"try{i + 1}" for i in range(len(order))], Evaluator(outcome.scenario).encoding.sample(ga.X[order])
 
 
 def _ends(ax, scenario) -> None:
@@ -262,26 +250,46 @@ def _closest(candidates) -> dict:
     return out
 
 
-def write_plots(outcome, tables: dict, folder: Path, candidates=None) -> list[str]:
+LEAST = "least-violating"
+
+
+def write_plots(outcome, tables: dict, folder: Path, candidates=None, violations=None) -> list[str]:
     """All figures of one report into ``folder``; returns the file names written.  ``candidates``
-    (candidates.csv as a DataFrame) gives the recommended candidate and the closest approaches."""
+    (candidates.csv as a DataFrame) gives the recommended candidate and the closest approaches;
+    ``violations`` (:class:`.violations.Violations` of the least-violating path) is drawn when
+    the plan has no feasible path."""
     from plan_then_fly.report.decision import recommended_label
 
     folder = Path(folder)
     s, p = outcome.scenario, outcome.plan
-    labels, samples = attempted(outcome)
+    if not p.success:
+        return _infeasible_plots(s, p, violations, folder)
+    labels, samples = list(p.labels), p.samples
     colour_of = colours(labels)
     rec = recommended_label(candidates) if candidates is not None else None
-    tried = "" if p.success else f"{s.name}: no feasible path - the {len(labels)} least-violating attempts"
     pareto_plot(p, folder / "pareto.png", colour_of, rec)
-    map_plot(s, labels, samples, tables, folder / "map.png", colour_of, rec, _closest(candidates),
-             title=tried)
+    map_plot(s, labels, samples, tables, folder / "map.png", colour_of, rec, _closest(candidates))
     thumbnail(folder / "map.png", folder / "thumb.png")  # the index page's picture of it
-    paths3d_plot(s, labels, samples, tables, folder / "paths3d.png", colour_of, rec, title=tried)
+    paths3d_plot(s, labels, samples, tables, folder / "paths3d.png", colour_of, rec)
     profiles.profiles_plot(s, labels, samples, tables, folder / "profiles.png", colour_of, rec,
-                           _closest(candidates), title=tried)
+                           _closest(candidates))
     names = ["pareto.png", "map.png", "paths3d.png", "profiles.png"]
     if tables:
         profiles.tracking_plot(s, labels, tables, folder / "tracking.png", colour_of, rec)
         names.append("tracking.png")
     return names
+
+
+def _infeasible_plots(scenario, plan, violations, folder: Path) -> list[str]:
+    """The figures of a plan without a feasible path (nothing was flown)."""
+    from plan_then_fly.report import infeasible
+
+    colour_of = {LEAST: infeasible.PATH_COLOUR}
+    title = f"{scenario.name}: no feasible path - the least-violating path evaluated"
+    pareto_plot(plan, folder / "pareto.png", colour_of)
+    infeasible.violation_map(scenario, violations, folder / "map.png", title)
+    thumbnail(folder / "map.png", folder / "thumb.png")
+    paths3d_plot(scenario, [LEAST], violations.xyz_m[None], {}, folder / "paths3d.png", colour_of,
+                 title=title)
+    infeasible.violation_profile(scenario, violations, folder / "profiles.png", title)
+    return ["pareto.png", "map.png", "paths3d.png", "profiles.png"]

@@ -36,7 +36,7 @@ def _panels(n: int, w_in: float, h_in: float, sharey: bool = True):
 def _panel_title(ax, label, colour, recommended, extra: str = "", size: float = 10,
                  noun: bool = True) -> None:
     star = " (recommended)" if label == recommended else ""
-    word = ("attempt " if label.startswith("try") else "candidate ") if noun else ""  # plots.attempted
+    word = "candidate " if noun else ""
     ax.set_title(f"{word}{label}{star}{extra}", color=colour, fontsize=size, weight="bold")
 
 

@@ -245,7 +245,7 @@ def write_report(outcome: ScenarioOutcome, folder: Path) -> dict:
     """Write every file of one scenario's report into ``folder`` (which must exist); returns the
     run metadata.  Nothing is written outside ``folder``."""
     from plan_then_fly import export
-    from plan_then_fly.report import dispersion, html, plots
+    from plan_then_fly.report import dispersion, html, plots, violations
 
     folder = Path(folder)
     candidates = candidates_table(outcome)
@@ -264,7 +264,11 @@ def write_report(outcome: ScenarioOutcome, folder: Path) -> dict:
         write_csv(verdict_table(outcome), folder / "verdict.csv")
     if outcome.montecarlo:
         write_csv(montecarlo.runs_table(outcome.montecarlo, outcome.plan.labels), folder / "montecarlo.csv")
-    images = plots.write_plots(outcome, tables, folder, candidates)
+    found = None
+    if not outcome.plan.success:  # where the least-violating path breaks which limit
+        found = violations.find_violations(outcome.scenario, outcome.plan.least_violating_X)
+        write_csv(violations.violations_table(found), folder / "violations.csv")
+    images = plots.write_plots(outcome, tables, folder, candidates, found)
     if outcome.montecarlo:  # the fan of tracks and the altitude band of the runs in wind
         images.append(dispersion.write(outcome, folder))
     meta = run_metadata(outcome)
@@ -275,5 +279,5 @@ def write_report(outcome: ScenarioOutcome, folder: Path) -> dict:
     if source is not None and Path(source).is_file():
         # a fixed name: a scenario file called run.json must not shadow the report's own
         shutil.copyfile(source, folder / "scenario.toml")
-    html.write_scenario_page(outcome, candidates, meta, folder)
+    html.write_scenario_page(outcome, candidates, meta, folder, found)
     return meta

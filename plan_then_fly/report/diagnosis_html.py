@@ -1,0 +1,72 @@
+"""Why a scenario has no feasible path, on its page: the planner's diagnosis (constraints no
+evaluated path met, pairs no path met together) and the least-violating path's table -- each
+constraint's worst value, its limit, how far beyond it, where along the path and over how much of
+it (the numbers of ``violations.csv``)."""
+
+from __future__ import annotations
+
+import math
+from html import escape as esc
+
+from plan_then_fly.report.fmt import number
+
+#: planner constraint -> what its worst value is, in words
+MEANING = {
+    "clearance": "least height above the terrain",
+    "turn_angle": "least angle between successive path segments (180 = straight)",
+    "ceiling": "highest altitude",
+    "extent": "greatest distance outside the flyable area less the flight corridor",
+    "self_crossing": "crossings of the ground track with itself",
+    "turn_radius": "least ground-track turn radius",
+    "climb_angle": "steepest climb",
+    "descent_angle": "steepest descent",
+}
+
+
+def _names(names) -> str:
+    return ", ".join(f"<code>{esc(n)}</code>" for n in names)
+
+
+def conflict_text(plan) -> str:
+    """The diagnosis in words: never met at all, else never met together."""
+    parts = []
+    if plan.never_satisfied:
+        parts.append(f"no evaluated path met {_names(plan.never_satisfied)}")
+    if plan.never_together:
+        pairs = "; ".join(f"{_names(pair)}" for pair in plan.never_together)
+        parts.append(f"no evaluated path met these pairs together: {pairs}")
+    if not parts:
+        parts.append("every constraint and every pair was met by some path, never all together")
+    return "; ".join(parts)
+
+
+def _row(check) -> str:
+    sign = "&ge; " if check.kind == "min" else "&le; "
+    bad = check.violated
+    where = "" if not math.isfinite(check.along_m) else number(check.along_m / 1000.0, 3, 2)
+    share = "" if not (bad and math.isfinite(check.fraction)) else f"{100.0 * check.fraction:.0f} %"
+    return (f"<tr class='{'bad' if bad else 'ok'}'><td class='l'><code>{esc(check.name)}</code><br>"
+            f"<small>{esc(MEANING.get(check.name, ''))}</small></td>"
+            f"<td class='{'bad' if bad else ''}'>{number(check.worst)}</td>"
+            f"<td>{sign}{number(check.limit)}</td><td>{esc(check.unit)}</td>"
+            f"<td>{number(check.beyond_m) if bad else ''}</td><td>{where}</td><td>{share}</td></tr>")
+
+
+def diagnosis_section(plan, violations, scenario) -> str:
+    """HTML of the section; ``violations``: :class:`.violations.Violations` of the plan's
+    least-violating path."""
+    c = scenario.constraints
+    head = ("<tr><th>constraint</th><th>worst value</th><th>limit</th><th>unit</th>"
+            "<th>beyond the limit by</th><th>where<br><small>(km along)</small></th>"
+            "<th>share of the path<br><small>beyond the limit</small></th></tr>")
+    rows = "".join(_row(check) for check in violations.checks)
+    broken = [check.name for check in violations.checks if check.violated]
+    return ("<h2>Why there is no feasible path</h2>"
+            f"<p class='note'><b>Conflicting constraints</b>: {conflict_text(plan)}.</p>"
+            "<p>The least-violating path the planner evaluated (the smallest sum of positive "
+            f"constraint values) breaks {_names(broken) or 'no constraint'}. "
+            f"Limits as the planner applies them: clearance = margin {c.clearance_margin_m:g} m + "
+            f"tracking allowance {c.tracking_allowance_m:g} m; ceiling {c.ceiling_m:g} m - allowance. "
+            "Where: the worst value's horizontal distance from the start; its stretches are drawn on "
+            "map.png and profiles.png. Also in <a href='violations.csv'>violations.csv</a>.</p>"
+            f"<div class='scroll'><table>{head}{rows}</table></div>")

@@ -1,0 +1,169 @@
+"""Where the least-violating path of an infeasible scenario breaks which limit, and by how much.
+
+The worst value of each constraint is the planner's own (:class:`planner.objectives.Evaluator`
+on the path's decision vector); the stretches that break a limit are found on the same dense
+polyline the evaluator checks (``PathEncoding.sample_dense``), so the page shows where the
+planner's numbers come from.  ``along`` is horizontal distance from the start (m), as in the
+other report tables.  Self-crossings are counted by the planner's kernel, which does not say
+where; they get no place.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from plan_then_fly.report.figures import along_of, horizontal_distance_m
+from planner import kernels
+from planner.objectives import Evaluator
+from planner.path import horizontal_curvature, turn_angles_deg
+
+VIOLATION_COLUMNS = ("constraint", "kind", "worst", "limit", "unit", "beyond_limit", "along_m",
+                     "violating_fraction", "g")
+
+
+@dataclass(frozen=True)
+class ConstraintCheck:
+    """One constraint of one path: ``worst`` against ``limit`` (``kind`` "min": must be >= the
+    limit; "max": <=), ``g`` the planner's scaled value (> 0: violated), ``along_m`` where the
+    worst value is (NaN: not violated, or no place), ``fraction`` of the horizontal length breaking the limit."""
+
+    name: str
+    kind: str
+    worst: float
+    limit: float
+    unit: str
+    g: float
+    along_m: float
+    fraction: float
+
+    @property
+    def violated(self) -> bool:
+        return self.g > 0.0
+
+    @property
+    def beyond_m(self) -> float:
+        """How far the worst value is beyond the limit, in ``unit`` (negative: inside it)."""
+        return self.worst - self.limit if self.kind == "max" else self.limit - self.worst
+
+
+@dataclass(frozen=True, eq=False)
+class Violations:
+    """The dense path ``xyz_m (n, 3)``, ``along_m (n,)``, terrain under it ``ground_m (n,)``;
+    ``bad``: constraint name -> ``(n,)`` mask of the dense points breaking it (clearance,
+    ceiling, extent, turn_radius, climb_angle, descent_angle as the scenario has them);
+    ``sharp_m (k, 3)`` / ``sharp_along_m (k,)``: the curve samples whose segment angle is below
+    the limit; ``checks``: one per planner constraint, in the planner's order."""
+
+    xyz_m: np.ndarray
+    along_m: np.ndarray
+    ground_m: np.ndarray
+    bad: dict
+    sharp_m: np.ndarray
+    sharp_along_m: np.ndarray
+    checks: tuple[ConstraintCheck, ...]
+
+    def check(self, name: str) -> ConstraintCheck | None:
+        return next((c for c in self.checks if c.name == name), None)
+
+
+def _per_point(segment_bad: np.ndarray) -> np.ndarray:
+    """A segment mask ``(n - 1,)`` -> the points at either end of a bad segment ``(n,)``."""
+    out = np.zeros(len(segment_bad) + 1, bool)
+    out[:-1] |= segment_bad
+    out[1:] |= segment_bad
+    return out
+
+
+def _fraction(mask: np.ndarray, along: np.ndarray) -> float:
+    """Share of the horizontal length on segments with both ends in ``mask``."""
+    total = along[-1] - along[0]
+    if total <= 0.0:
+        return float(mask.all())
+    return float(np.sum(np.diff(along)[mask[:-1] & mask[1:]]) / total)
+
+
+def _clearance(terrain, xyz: np.ndarray, along: np.ndarray, limit_m: float):
+    """Exact least clearance of every dense segment (the planner's kernel): mask, where."""
+    segments = np.ascontiguousarray(np.stack([xyz[:-1], xyz[1:]], axis=1))
+    per_segment = kernels.min_clearance(segments, terrain.x_m, terrain.y_m, terrain.z_m)
+    k = int(np.argmin(per_segment))
+    return _per_point(per_segment < limit_m), 0.5 * (along[k] + along[k + 1])
+
+
+def _ground_curvature(xyz: np.ndarray, d1: np.ndarray, d2: np.ndarray) -> np.ndarray:
+    """Ground-track curvature per dense point as the evaluator bounds it: the larger of the
+    analytic value and the turning angle per unit length (which sees cusps)."""
+    kappa = horizontal_curvature(d1, d2)
+    a, b = np.diff(xyz[:-1, :2], axis=0), np.diff(xyz[1:, :2], axis=0)
+    la, lb = np.hypot(*a.T), np.hypot(*b.T)
+    turn = np.arctan2(np.abs(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]), np.sum(a * b, axis=1))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        discrete = np.where((la > 0) & (lb > 0), 2.0 * turn / (la + lb), 0.0)
+    kappa[1:-1] = np.maximum(kappa[1:-1], discrete)
+    return kappa
+
+
+def _flight_path_angles_deg(d1: np.ndarray) -> np.ndarray:
+    """Flight-path angle per dense point (deg, positive climbing)."""
+    return np.degrees(np.arctan2(d1[:, 2], np.hypot(d1[:, 0], d1[:, 1])))
+
+
+def find_violations(scenario, X: np.ndarray) -> Violations:
+    """Every constraint of the path ``X (n_var,)`` of ``scenario``: see the module doc."""
+    ev = Evaluator(scenario)
+    e = ev.evaluate(np.asarray(X, float)[None])
+    G = dict(zip(ev.constraint_names, e.G[0]))
+    xyz, d1, d2 = (a[0] for a in ev.encoding.sample_dense(X))
+    along = horizontal_distance_m(xyz)
+    c, t = scenario.constraints, scenario.terrain
+    x0, x1, y0, y1 = ev.flyable_extent_m
+    outside = np.max([x0 - xyz[:, 0], xyz[:, 0] - x1, y0 - xyz[:, 1], xyz[:, 1] - y1], axis=0)
+    angle = _flight_path_angles_deg(d1)
+    with np.errstate(divide="ignore"):
+        radius = 1.0 / _ground_curvature(xyz, d1, d2)
+    clear_bad, clear_at = _clearance(t, xyz, along, c.planned_clearance_m)
+    line = ev.encoding.sample(X)[0]
+    angles = turn_angles_deg(line)
+    sharp = line[1:-1][angles < c.min_segment_angle_deg]
+    sharp_along = np.array([along_of(xyz, p) for p in sharp])
+    at = lambda values, pick: float(along[pick(values)])  # noqa: E731 - where the extreme is
+    # name -> (kind, worst, limit, unit, mask per dense point, where)
+    spec = {
+        "clearance": ("min", e.min_clearance_m[0], c.planned_clearance_m, "m", clear_bad, clear_at),
+        "turn_angle": ("min", e.min_turn_angle_deg[0], c.min_segment_angle_deg, "deg", None,
+                       along_of(xyz, line[1 + np.argmin(angles)]) if len(angles) else math.nan),
+        "ceiling": ("max", e.max_altitude_m[0], c.planned_ceiling_m, "m ASL",
+                    xyz[:, 2] > c.planned_ceiling_m, at(xyz[:, 2], np.argmax)),
+        "extent": ("max", G["extent"] * ev.length_scale_m, 0.0, "m", outside > 0.0,
+                   at(outside, np.argmax)),
+        "self_crossing": ("max", G.get("self_crossing", 0.0), 0.0, "crossings", None, math.nan),
+        "turn_radius": ("min", e.min_turn_radius_m[0], c.min_turn_radius_m or 0.0, "m",
+                        radius < (c.min_turn_radius_m or 0.0), at(radius, np.argmin)),
+        "climb_angle": ("max", e.max_climb_angle_deg[0], c.max_climb_angle_deg or 0.0, "deg",
+                        angle > (c.max_climb_angle_deg or 0.0), at(angle, np.argmax)),
+        "descent_angle": ("max", e.max_descent_angle_deg[0], c.max_descent_angle_deg or 0.0, "deg",
+                          -angle > (c.max_descent_angle_deg or 0.0), at(-angle, np.argmax)),
+    }
+    checks, bad = [], {}
+    for name in ev.constraint_names:
+        kind, worst, limit, unit, mask, where = spec[name]
+        if mask is not None:
+            bad[name] = mask
+        g = float(G[name])
+        checks.append(ConstraintCheck(name, kind, float(worst), float(limit), unit, g,
+                                      float(where) if g > 0.0 else math.nan,
+                                      _fraction(mask, along) if mask is not None else math.nan))
+    return Violations(xyz, along, t.height_m(xyz[:, 0], xyz[:, 1]), bad, sharp,
+                      sharp_along, tuple(checks))
+
+
+def violations_table(v: Violations) -> pd.DataFrame:
+    """violations.csv: one row per constraint, :data:`VIOLATION_COLUMNS`."""
+    rows = [{"constraint": c.name, "kind": c.kind, "worst": c.worst, "limit": c.limit, "unit": c.unit,
+             "beyond_limit": c.beyond_m, "along_m": c.along_m, "violating_fraction": c.fraction,
+             "g": c.g} for c in v.checks]
+    return pd.DataFrame(rows, columns=list(VIOLATION_COLUMNS))
