@@ -177,3 +177,50 @@ def test_the_walled_ridge_report_marks_the_clearance_stretch(tmp_path):
     assert csv.loc["clearance", "g"] > 0 and csv.loc["clearance", "violating_fraction"] > 0.5
     assert 0.0 < csv.loc["clearance", "along_m"] < 1500.0
     assert _has_colour(tmp_path / "profiles.png", "red")
+
+
+def test_ground_crossings_of_a_hand_drawn_bow_tie():
+    from planner import kernels
+    from plan_then_fly.report.violations import ground_crossings
+
+    bow = np.array([[0.0, 0.0, 0.0], [2.0, 2.0, 0.0], [2.0, 0.0, 0.0], [0.0, 2.0, 0.0]])
+    np.testing.assert_allclose(ground_crossings(bow), [[1.0, 1.0]])
+    assert kernels.self_crossings(bow[None])[0] == 1
+    # touching at a vertex is not a proper crossing, for the kernel nor here
+    vee = np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 0.0], [2.0, 0.0, 0.0], [1.0, 1.0, 0.0], [1.0, 3.0, 0.0]])
+    assert len(ground_crossings(vee)) == kernels.self_crossings(vee[None])[0] == 0
+
+
+def test_a_loop_is_placed_where_the_track_crosses_itself():
+    # order 2: the curve is its control polygon.  Start (100, 500) -> (600, 500) -> (600, 700)
+    # -> (400, 700) -> (400, 300) -> goal (900, 500): the leg down x = 400 crosses the first leg at
+    # (400, 500), 300 m from the start
+    s = flat_conflict()
+    s = dataclasses.replace(s, path=dataclasses.replace(s.path, order=2, free_control_points=4, n_line=200))
+    X = np.array([600.0, 500.0, 115.0, 600.0, 700.0, 115.0, 400.0, 700.0, 115.0, 400.0, 300.0, 115.0])
+    v = find_violations(s, X)
+    loop = v.check("self_crossing")
+    assert loop.violated and loop.worst == 1.0
+    np.testing.assert_allclose(v.crossings_m, [[400.0, 500.0]], atol=1e-9)
+    spacing = np.diff(v.along_m).max()
+    assert loop.along_m == pytest.approx(300.0, abs=spacing)
+
+
+def test_envelope_limits_are_located_where_the_dense_path_breaks_them(tmp_path):
+    s = flat_conflict()
+    s = dataclasses.replace(s, constraints=dataclasses.replace(
+        s.constraints, min_turn_radius_m=2000.0, max_climb_angle_deg=3.0, max_descent_angle_deg=3.0))
+    X = np.array([300.0, 450.0, 115.0, 500.0, 600.0, 160.0, 700.0, 450.0, 115.0])  # a hump and a bend
+    ev = Evaluator(s)
+    e, v = ev.evaluate(X[None]), find_violations(s, X)
+    for name, worst in (("turn_radius", e.min_turn_radius_m[0]), ("climb_angle", e.max_climb_angle_deg[0]),
+                        ("descent_angle", e.max_descent_angle_deg[0])):
+        c = v.check(name)
+        assert c.violated and c.worst == worst and v.bad[name].any() and 0.0 < c.fraction < 1.0
+        assert 0.0 <= c.along_m <= v.along_m[-1]
+    # the hump is symmetric: the steepest climb comes before the middle, the steepest descent after
+    assert v.check("climb_angle").along_m < v.along_m[-1] / 2 < v.check("descent_angle").along_m
+    infeasible.violation_map(s, v, tmp_path / "map.png", "t")
+    infeasible.violation_profile(s, v, tmp_path / "profiles.png", "t")
+    for name, colour in (("map.png", "magenta"), ("profiles.png", "deepskyblue")):
+        assert _has_colour(tmp_path / name, colour)

@@ -26,6 +26,7 @@ STRETCH = {
     "descent_angle": ("teal", "descent steeper than the limit"),
 }
 SHARP = ("black", "segment angle below the limit")
+CROSSING = ("black", "ground track crosses itself")
 KEEP = (PATH_COLOUR, "darkviolet", "darkorange", "magenta", "deepskyblue", "teal")
 
 
@@ -68,8 +69,13 @@ def violation_map(scenario, v, path: Path, title: str) -> None:
         ax.plot(v.sharp_m[:, 0] / KM, v.sharp_m[:, 1] / KM, "X", color=SHARP[0], mec="white", ms=9,
                 zorder=5)
         handles.append(Line2D([], [], ls="", marker="X", color=SHARP[0], mec="white", label=SHARP[1]))
+    if len(v.crossings_m):
+        ax.plot(v.crossings_m[:, 0] / KM, v.crossings_m[:, 1] / KM, "P", color=CROSSING[0],
+                mec="white", ms=10, zorder=5)
+        handles.append(Line2D([], [], ls="", marker="P", color=CROSSING[0], mec="white",
+                              label=CROSSING[1]))
     for check in v.checks:
-        if check.violated and np.isfinite(check.along_m):
+        if check.violated and np.isfinite(check.along_m) and check.name != "self_crossing":
             q = point_at(v.xyz_m, check.along_m)
             colour = STRETCH.get(check.name, SHARP)[0]
             ax.plot(q[0] / KM, q[1] / KM, "o", color=colour, mec="k", ms=9, mew=1.5, zorder=6)
@@ -86,7 +92,7 @@ def violation_map(scenario, v, path: Path, title: str) -> None:
 
 def _limit_lines(ax, scenario, s_km, ground) -> None:
     c = scenario.constraints
-    a = c.tracking_allowance_m
+    a = c.planned_clearance_m - c.clearance_margin_m  # the tracking allowance
     ax.fill_between(s_km, ground.min() - 1e3, ground, color="tan", alpha=0.8, lw=0, label="terrain")
     ax.plot(s_km, ground + c.clearance_margin_m, "--", color="saddlebrown", lw=1,
             label=f"terrain + margin ({c.clearance_margin_m:g} m)")
@@ -124,8 +130,11 @@ def violation_profile(scenario, v, path: Path, title: str) -> None:
     for via in scenario.path.via_points_m:
         ax.plot(along_of(v.xyz_m, via) / KM, via[2], "D", color="yellow", mec="k", ms=7, zorder=6,
                 label="via point")
+    if len(v.crossings_m):
+        ax.plot(v.crossings_along_m / KM, np.interp(v.crossings_along_m, v.along_m, z), "P",
+                color=CROSSING[0], mec="white", ms=10, zorder=6, label=CROSSING[1])
     for check in v.checks:
-        if check.violated and np.isfinite(check.along_m):
+        if check.violated and np.isfinite(check.along_m) and check.name != "self_crossing":
             ax.plot(check.along_m / KM, np.interp(check.along_m, v.along_m, z), "o",
                     color=STRETCH.get(check.name, SHARP)[0], mec="k", ms=8, mew=1.5, zorder=7,
                     label=_worst_text(check))

@@ -5,7 +5,8 @@ on the path's decision vector); the stretches that break a limit are found on th
 polyline the evaluator checks (``PathEncoding.sample_dense``), so the page shows where the
 planner's numbers come from.  ``along`` is horizontal distance from the start (m), as in the
 other report tables.  Self-crossings are counted by the planner's kernel, which does not say
-where; they get no place.
+where; :func:`ground_crossings` finds the same crossings (proper ones, of non-adjacent segments
+of the sampled ground track) and where they are.
 """
 
 from __future__ import annotations
@@ -56,7 +57,9 @@ class Violations:
     ``bad``: constraint name -> ``(n,)`` mask of the dense points breaking it (clearance,
     ceiling, extent, turn_radius, climb_angle, descent_angle as the scenario has them);
     ``sharp_m (k, 3)`` / ``sharp_along_m (k,)``: the curve samples whose segment angle is below
-    the limit; ``checks``: one per planner constraint, in the planner's order."""
+    the limit; ``crossings_m (j, 2)`` / ``crossings_along_m (j,)``: where the ground track crosses
+    itself (its first pass; empty when the scenario allows loops); ``checks``: one per planner
+    constraint, in the planner's order."""
 
     xyz_m: np.ndarray
     along_m: np.ndarray
@@ -64,6 +67,8 @@ class Violations:
     bad: dict
     sharp_m: np.ndarray
     sharp_along_m: np.ndarray
+    crossings_m: np.ndarray
+    crossings_along_m: np.ndarray
     checks: tuple[ConstraintCheck, ...]
 
     def check(self, name: str) -> ConstraintCheck | None:
@@ -112,6 +117,24 @@ def _flight_path_angles_deg(d1: np.ndarray) -> np.ndarray:
     return np.degrees(np.arctan2(d1[:, 2], np.hypot(d1[:, 0], d1[:, 1])))
 
 
+def ground_crossings(points: np.ndarray) -> np.ndarray:
+    """Points ``(k, 2)`` where the ground track of the polyline ``(m, 2+)`` crosses itself: pairs of
+    non-adjacent segments whose ends lie strictly on both sides of each other, as the planner's
+    ``kernels.self_crossings`` counts them; in order of the earlier segment."""
+    p = np.asarray(points, float)[:, :2]
+    a, b = p[:-1], p[1:]
+    i, j = np.triu_indices(len(a), k=2)
+
+    def orient(o, q, r):
+        return (q[..., 0] - o[..., 0]) * (r[..., 1] - o[..., 1]) - (q[..., 1] - o[..., 1]) * (r[..., 0] - o[..., 0])
+
+    d1, d2 = orient(a[i], b[i], a[j]), orient(a[i], b[i], b[j])
+    d3, d4 = orient(a[j], b[j], a[i]), orient(a[j], b[j], b[i])
+    hit = (d1 * d2 < 0.0) & (d3 * d4 < 0.0)
+    t = d3[hit] / (d3[hit] - d4[hit])  # where along segment i the other one is met
+    return a[i[hit]] + t[:, None] * (b[i[hit]] - a[i[hit]])
+
+
 def find_violations(scenario, X: np.ndarray) -> Violations:
     """Every constraint of the path ``X (n_var,)`` of ``scenario``: see the module doc."""
     ev = Evaluator(scenario)
@@ -130,6 +153,9 @@ def find_violations(scenario, X: np.ndarray) -> Violations:
     angles = turn_angles_deg(line)
     sharp = line[1:-1][angles < c.min_segment_angle_deg]
     sharp_along = np.array([along_of(xyz, p) for p in sharp])
+    loops = "self_crossing" in ev.constraint_names
+    crossings = ground_crossings(line) if loops else np.zeros((0, 2))
+    crossings_along = np.array([along_of(xyz, q) for q in crossings])
     at = lambda values, pick: float(along[pick(values)])  # noqa: E731 - where the extreme is
     # name -> (kind, worst, limit, unit, mask per dense point, where)
     spec = {
@@ -140,7 +166,8 @@ def find_violations(scenario, X: np.ndarray) -> Violations:
                     xyz[:, 2] > c.planned_ceiling_m, at(xyz[:, 2], np.argmax)),
         "extent": ("max", G["extent"] * ev.length_scale_m, 0.0, "m", outside > 0.0,
                    at(outside, np.argmax)),
-        "self_crossing": ("max", G.get("self_crossing", 0.0), 0.0, "crossings", None, math.nan),
+        "self_crossing": ("max", G.get("self_crossing", 0.0), 0.0, "crossings", None,
+                          float(crossings_along[0]) if len(crossings) else math.nan),
         "turn_radius": ("min", e.min_turn_radius_m[0], c.min_turn_radius_m or 0.0, "m",
                         radius < (c.min_turn_radius_m or 0.0), at(radius, np.argmin)),
         "climb_angle": ("max", e.max_climb_angle_deg[0], c.max_climb_angle_deg or 0.0, "deg",
@@ -157,8 +184,8 @@ def find_violations(scenario, X: np.ndarray) -> Violations:
         checks.append(ConstraintCheck(name, kind, float(worst), float(limit), unit, g,
                                       float(where) if g > 0.0 else math.nan,
                                       _fraction(mask, along) if mask is not None else math.nan))
-    return Violations(xyz, along, t.height_m(xyz[:, 0], xyz[:, 1]), bad, sharp,
-                      sharp_along, tuple(checks))
+    return Violations(xyz, along, t.height_m(xyz[:, 0], xyz[:, 1]), bad, sharp, sharp_along,
+                      crossings, crossings_along, tuple(checks))
 
 
 def violations_table(v: Violations) -> pd.DataFrame:
