@@ -36,6 +36,12 @@ TURBULENCE = {
     "moderate": (15.24, 4),
     "severe": (22.86, 6),
 }
+#: level -> the bank guard (deg): how far inside the bank limit the autopilot's bank commands
+#: stop (FlightConfig.bank_guard_deg), so that a gust rolling the aircraft past its command
+#: stays inside the limit.  Calm and light keep the autopilot's 6 deg (light gusts roll 5-6 deg
+#: past the command); moderate and severe are measured by benchmarks/bench_dispersion.py (the
+#: largest bank flown over the command limit, rounded up).
+BANK_GUARD_DEG = {"none": 6.0, "light": 6.0, "moderate": 8.0, "severe": 10.0}
 MAX_SEED = 2**31 - 1          # JSBSim's seed is a C int
 MAX_WIND_MPS = 60.0           # beyond any small UAV's cruise speed; a typo rather than weather
 
@@ -115,3 +121,17 @@ def limits_in_wind(limits: dict, airspeed_mps: float, wind_mps: float) -> dict:
         gamma = math.radians(limits[name])
         out[name] = math.degrees(math.atan2(math.sin(gamma), math.cos(gamma) + ratio))
     return out
+
+
+def bank_guard_deg(turbulence: str, bank_limit_deg: float) -> float:
+    """The bank guard for ``turbulence`` (:data:`BANK_GUARD_DEG`), at most half the bank limit
+    (the autopilot must still be able to turn)."""
+    return min(BANK_GUARD_DEG[turbulence], 0.5 * bank_limit_deg)
+
+
+def commanded_turn_radius_m(airspeed_mps: float, bank_deg: float, keep_fraction: float) -> float:
+    """Calm-air radius of a coordinated turn at airspeed V that needs only ``keep_fraction`` of
+    tan(``bank_deg``), the bank the autopilot commands at most (limit - guard): V^2 / (g k tan phi).
+    The rest of the commanded bank is left for the guidance's corrections; ``limits_in_wind``
+    then scales it to the worst-case ground speed."""
+    return airspeed_mps ** 2 / (P.G0_MPS2 * keep_fraction * math.tan(math.radians(bank_deg)))

@@ -145,10 +145,13 @@ def _empty_evaluation(evaluator: Evaluator) -> Evaluation:
 def flight_config(scenario: Scenario):
     """The flight check's settings (every limit of its verdict) from the scenario's tables."""
     from flightcheck.flight import FlightConfig
+    from flightcheck.wind import bank_guard_deg
 
     a, c = scenario.aircraft, scenario.constraints
     return FlightConfig(aircraft=a.name, cruise_speed_mps=a.cruise_speed_mps,
-                        bank_limit_deg=a.bank_limit_deg, clearance_margin_m=c.clearance_margin_m,
+                        bank_limit_deg=a.bank_limit_deg,
+                        bank_guard_deg=bank_guard_deg(scenario.wind.turbulence, a.bank_limit_deg),
+                        clearance_margin_m=c.clearance_margin_m,
                         ceiling_m=c.ceiling_m, corridor_half_width_m=c.corridor_m,
                         flyable_extent_m=scenario.flyable_extent_m,
                         waypoint_turn_radius_m=c.min_turn_radius_m or 0.0)
@@ -170,11 +173,18 @@ def envelope(scenario: Scenario):
 def with_derived_limits(scenario: Scenario, env) -> Scenario:
     """The scenario with the envelope limits it leaves out taken from the aircraft's measured
     envelope ``env``, keeping ``constraints.envelope_keep_fraction`` for the autopilot, and made
-    to hold in the declared ``[wind]`` (strongest mean wind, any direction: ``limits_in_wind``)."""
-    from flightcheck.wind import limits_in_wind
+    to hold in the declared ``[wind]`` (strongest mean wind, any direction: ``limits_in_wind``).
+    The turn radius is the one the autopilot can fly: for the bank it commands at most (the
+    trimmed bank, at most the limit minus the turbulence's bank guard, as ``flight_config``),
+    so that a planned turn at the worst-case ground speed leaves the guard to the gusts
+    (a radius for the full limit had 5 of 340 light-turbulence runs overbank at fillets)."""
+    from flightcheck.wind import bank_guard_deg, commanded_turn_radius_m, limits_in_wind
 
-    limits = env.planner_limits(scenario.constraints.envelope_keep_fraction)
-    limits = limits_in_wind(limits, scenario.aircraft.cruise_speed_mps, scenario.wind.speed_range_mps[1])
+    a, keep = scenario.aircraft, scenario.constraints.envelope_keep_fraction
+    limits = env.planner_limits(keep)
+    bank = min(env.max_bank_trimmed_deg, a.bank_limit_deg - bank_guard_deg(scenario.wind.turbulence, a.bank_limit_deg))
+    limits["min_turn_radius_m"] = commanded_turn_radius_m(a.cruise_speed_mps, bank, keep)
+    limits = limits_in_wind(limits, a.cruise_speed_mps, scenario.wind.speed_range_mps[1])
     return scenario.with_envelope(limits)
 
 

@@ -26,8 +26,12 @@ def test_builtins_leave_the_envelope_to_the_aircraft_and_get_it(aerosonde_limits
     for f, s in zip(SCENARIOS, scenarios):
         assert load_scenario(f).constraints.envelope_derived == LIMITS, f.name
         expected = limits_in_wind(aerosonde_limits, 25.0, s.wind.speed_range_mps[1])   # calm: unchanged
-        for name in LIMITS:
+        for name in LIMITS[1:]:
             assert getattr(s.constraints, name) == pytest.approx(expected[name], rel=1e-12), f.name
+        # The radius is for the bank the autopilot commands, 40 - 6 deg guard, keeping 80 % of
+        # its tangent: 25^2 / (9.81 x 0.8 x tan 34) = 118.1 m calm, x (30 / 25)^2 in 5 m/s.
+        w = s.wind.speed_range_mps[1]
+        assert s.constraints.min_turn_radius_m == pytest.approx(118.11 * ((25.0 + w) / 25.0) ** 2, abs=0.01), f.name
     # The measured Aerosonde at 25 m/s and 40 deg: 76 m, 11.7 deg, 7.0 deg, of which 80 % is kept.
     assert aerosonde_limits["min_turn_radius_m"] == pytest.approx(75.95 / 0.8, abs=0.5)
     assert aerosonde_limits["max_climb_angle_deg"] == pytest.approx(0.8 * 11.66, abs=0.1)

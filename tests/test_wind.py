@@ -131,3 +131,34 @@ def test_planner_limits_hold_in_the_declared_wind():
     assert w["min_turn_radius_m"] == pytest.approx(136.8)
     assert w["max_climb_angle_deg"] == pytest.approx(7.754, abs=1e-3)
     assert w["max_descent_angle_deg"] == pytest.approx(4.667, abs=1e-3)
+
+
+def test_turn_radius_is_for_the_commanded_bank_and_the_guard_follows_the_turbulence():
+    from flightcheck.wind import BANK_GUARD_DEG, bank_guard_deg, commanded_turn_radius_m
+
+    # Hand-worked: 25^2 / (9.80665 x 0.8 x tan 34 deg) = 625 / 5.2918 = 118.11 m.
+    assert commanded_turn_radius_m(25.0, 34.0, 0.8) == pytest.approx(118.11, abs=0.01)
+    # A 118 m turn flown at 30 m/s of ground speed (5 m/s tailwind) after scaling by (30/25)^2
+    # needs atan(30^2 / (9.81 x 170.0)) = 28.4 deg: 80 % of tan 34 deg, inside the command.
+    r = commanded_turn_radius_m(25.0, 34.0, 0.8) * (30.0 / 25.0) ** 2
+    assert math.degrees(math.atan(30.0 ** 2 / (9.80665 * r))) == pytest.approx(28.35, abs=0.02)
+    assert bank_guard_deg("light", 40.0) == BANK_GUARD_DEG["light"]
+    assert BANK_GUARD_DEG["none"] <= BANK_GUARD_DEG["light"] <= BANK_GUARD_DEG["moderate"] <= BANK_GUARD_DEG["severe"]
+    assert bank_guard_deg("severe", 10.0) == 5.0    # at most half the limit: it must still turn
+
+
+def test_planned_turns_need_no_more_than_the_commanded_bank():
+    # The built-ins' derived radius, flown at the worst-case ground speed (cruise + wind), needs
+    # envelope_keep_fraction of tan(bank limit - the guard the flight check's autopilot uses).
+    from pathlib import Path
+
+    from plan_then_fly.pipeline import envelope, flight_config, with_derived_limits
+    from planner.scenario import load_scenario
+
+    s = load_scenario(Path(__file__).parent.parent / "scenarios" / "paper-p1.toml")
+    d = with_derived_limits(s, envelope(s))
+    cfg = flight_config(d)
+    vg = s.aircraft.cruise_speed_mps + s.wind.speed_range_mps[1]
+    needed = vg ** 2 / (P.G0_MPS2 * d.constraints.min_turn_radius_m)
+    commanded = math.tan(math.radians(cfg.bank_limit_deg - cfg.bank_guard_deg))
+    assert cfg.bank_guard_deg == 6.0 and needed == pytest.approx(0.8 * commanded, rel=1e-9)
