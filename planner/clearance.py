@@ -2,8 +2,9 @@
 
 A straight segment is cut where it crosses grid lines; inside one cell the terrain along it is
 quadratic in the segment parameter, so its least clearance is at a cut or at the stationary point
-of that quadratic (:func:`min_clearance`).  :func:`min_clearance_bounded` gives the same value and
-cuts only the segments that can hold the minimum.
+of that quadratic (:func:`min_clearance`, every segment).  :func:`path_clearance` gives the same
+value by branch and bound: per-cell highest nodes and slopes (:func:`cell_bounds`) rule out most
+segments unexamined, and only the segments that can hold the minimum are cut.
 """
 
 from __future__ import annotations
@@ -105,31 +106,96 @@ def _height(xg, yg, z, x, y):
 
 
 @nb.njit(cache=True)
-def _bounded_path_clearance(path, xg, yg, z, slope, cuts, c):
-    """Exact least clearance of one polyline ``(m, 3)``; see :func:`min_clearance_bounded`."""
+def _walk_index(grid, i, v):
+    """:func:`_cell_index` of ``v`` found by stepping from cell ``i``: O(1) for successive
+    samples of a curve, which lie within a cell or two of each other (no bisection)."""
+    last = grid.shape[0] - 2
+    while i < last and v >= grid[i + 1]:
+        i += 1
+    while i > 0 and v < grid[i]:
+        i -= 1
+    return i
+
+
+def cell_bounds(xg: np.ndarray, yg: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per cell ``(ny - 1, nx - 1)``: the highest of its four nodes (the bilinear surface lies
+    below it) and a bound on its gradient's magnitude (dimensionless, m/m): dz/dx is linear between
+    its values on the cell's south and north edges, dz/dy between the west and east edges, so the
+    largest of each bounds the gradient there."""
+    z_max = np.maximum(np.maximum(z[:-1, :-1], z[:-1, 1:]), np.maximum(z[1:, :-1], z[1:, 1:]))
+    gx = np.abs(np.diff(z, axis=1)) / np.diff(xg)[None, :]  # (ny, nx-1): along x edges
+    gy = np.abs(np.diff(z, axis=0)) / np.diff(yg)[:, None]  # (ny-1, nx): along y edges
+    slope = np.hypot(np.maximum(gx[:-1], gx[1:]), np.maximum(gy[:, :-1], gy[:, 1:]))
+    return np.ascontiguousarray(z_max), np.ascontiguousarray(slope)
+
+
+@nb.njit(cache=True)
+def segment_lower_bound(c0, c1, rise_m):
+    """Least clearance a straight segment can have, given its end clearances ``c0``, ``c1`` and
+    ``rise_m`` = terrain slope bound x horizontal length.
+
+    The path height is linear along the segment; the terrain h is Lipschitz (constant L per
+    horizontal metre), so h(s) exceeds its chord by at most 2 L l s (1 - s) and the clearance is at
+    least g(s) = (1 - s) c0 + s c1 - k s (1 - s) with k = 2 L l.  Its minimum over [0, 1] is at the
+    ends, or at s* = (k - (c1 - c0)) / 2k inside, where g = c0 - (k - (c1 - c0))^2 / 4k (= min(c0, c1)
+    - L l / 2 for equal ends)."""
+    k = 2.0 * rise_m
+    d = c1 - c0
+    if k > abs(d):
+        return c0 - (k - d) * (k - d) / (4.0 * k)
+    return min(c0, c1)
+
+
+@nb.njit(cache=True)
+def path_clearance(path, ci, cj, xg, yg, z, cell_z_max, cell_slope, cuts):
+    """Exact least clearance of the polyline ``path (m, 3)`` whose points lie in cells
+    ``(ci, cj)`` (:func:`_cell_index`): branch and bound, the value the same as
+    :func:`min_clearance`'s.
+
+    The exact clearance at the sample that looks lowest is a first upper bound ``best``.  A
+    segment lies in the cells spanned by its end points' cells; under the highest node of those it
+    cannot be lower than min(end heights) - that node's height, and if that is not below ``best``
+    nothing in it is examined.  Otherwise its end clearances and the cells' slope bound give
+    :func:`segment_lower_bound`, and only a segment whose bound is below ``best`` is cut at the
+    grid lines and solved exactly.  ``cuts`` is scratch of size nx + ny + 2."""
     m = path.shape[0]
-    best = np.inf
+    s0, low = 0, np.inf
     for s in range(m):
-        c[s] = path[s, 2] - _height(xg, yg, z, path[s, 0], path[s, 1])
-        best = min(best, c[s])
+        v = path[s, 2] - cell_z_max[cj[s], ci[s]]
+        if v < low:
+            s0, low = s, v
+    best = path[s0, 2] - _bilinear_in_cell(xg, yg, z, ci[s0], cj[s0], path[s0, 0], path[s0, 1])
     for s in range(m - 1):
+        i0, i1 = min(ci[s], ci[s + 1]), max(ci[s], ci[s + 1])
+        j0, j1 = min(cj[s], cj[s + 1]), max(cj[s], cj[s + 1])
+        top, slope = -np.inf, 0.0
+        for j in range(j0, j1 + 1):
+            for i in range(i0, i1 + 1):
+                top, slope = max(top, cell_z_max[j, i]), max(slope, cell_slope[j, i])
+        h0, h1 = path[s, 2], path[s + 1, 2]
+        if min(h0, h1) - top >= best:  # (a NaN path is never skipped)
+            continue
+        c0 = h0 - _bilinear_in_cell(xg, yg, z, ci[s], cj[s], path[s, 0], path[s, 1])
+        c1 = h1 - _bilinear_in_cell(xg, yg, z, ci[s + 1], cj[s + 1], path[s + 1, 0], path[s + 1, 1])
+        best = min(best, c0, c1)
         dx, dy = path[s + 1, 0] - path[s, 0], path[s + 1, 1] - path[s, 1]
-        if min(c[s], c[s + 1]) - slope * np.sqrt(dx * dx + dy * dy) < best:
+        if not segment_lower_bound(c0, c1, slope * np.sqrt(dx * dx + dy * dy)) >= best:
             best = min(best, _segment_min_clearance(xg, yg, z, path[s], path[s + 1], cuts))
     return best
 
 
 @nb.njit(parallel=True, cache=True)
-def min_clearance_bounded(paths, xg, yg, z, slope):
-    """:func:`min_clearance`, the same exact value, cutting only the segments that can hold it.
-
-    The sampled clearances c_i bound the minimum from above (u = min c_i).  Along a segment of
-    horizontal length l the bilinear terrain rises at most ``slope`` (its steepest gradient) per
-    metre, so the segment's clearance is at least min(c_i, c_i+1) - slope * l; a segment whose
-    bound is not below u cannot hold a smaller value and is not cut at the grid lines."""
+def min_clearance_bounded(paths, xg, yg, z, cell_z_max, cell_slope):
+    """:func:`min_clearance`, the same exact value, by :func:`path_clearance` (``cell_z_max``,
+    ``cell_slope`` from :func:`cell_bounds`)."""
     n, m = paths.shape[0], paths.shape[1]
     out = np.empty(n)
     for p in nb.prange(n):
         cuts = np.empty(xg.shape[0] + yg.shape[0] + 2)
-        out[p] = _bounded_path_clearance(paths[p], xg, yg, z, slope, cuts, np.empty(m))
+        ci, cj = np.empty(m, np.int64), np.empty(m, np.int64)
+        i, j = _cell_index(xg, paths[p, 0, 0]), _cell_index(yg, paths[p, 0, 1])
+        for s in range(m):
+            i, j = _walk_index(xg, i, paths[p, s, 0]), _walk_index(yg, j, paths[p, s, 1])
+            ci[s], cj[s] = i, j
+        out[p] = path_clearance(paths[p], ci, cj, xg, yg, z, cell_z_max, cell_slope, cuts)
     return out

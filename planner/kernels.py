@@ -21,7 +21,7 @@ import numpy as np  # noqa: E402
 
 # re-exported: the clearance kernels live in planner.clearance
 from planner.clearance import (  # noqa: E402, F401
-    _bounded_path_clearance, min_clearance, min_clearance_bounded,
+    _cell_index, _walk_index, cell_bounds, min_clearance, min_clearance_bounded, path_clearance,
 )
 
 
@@ -175,76 +175,86 @@ def line_metrics(line):
 
 
 @nb.njit(cache=True)
-def _dense_path(dense, d1, d2, x_lo, x_hi, y_lo, y_hi):
-    """:func:`dense_metrics` of one path: dense samples and derivatives ``(m, 3)`` each."""
-    m = dense.shape[0]
+def _dense_path(P, first, W, xg, yg, z, cell_z_max, cell_slope, box, pts, ci, cj, cuts):
+    """:func:`dense_evaluate` of one path of control points ``P (c, 3)``: one pass over the dense
+    samples makes each point and its derivatives from the few non-zero basis weights, finds its
+    terrain cell (stepping from the last one) and updates the running metrics; then
+    :func:`path_clearance` finds the exact least clearance.  ``pts (m, 3)``, ``ci``, ``cj (m,)``
+    and ``cuts`` are scratch."""
+    x_lo, x_hi, y_lo, y_hi = box
+    m, w = first.shape[0], W.shape[2]
     z_max, outside, kappa, climb, descent = -np.inf, 0.0, 0.0, -np.inf, -np.inf
-    for i in range(m):
-        x, y = dense[i, 0], dense[i, 1]
-        z_max = max(z_max, dense[i, 2])
+    la, ux, uy = 0.0, 0.0, 0.0
+    i = j = 0
+    for s in range(m):
+        x = y = h = vx = vy = vz = wx = wy = 0.0
+        k0 = first[s]
+        for k in range(w):
+            px, py, pz = P[k0 + k, 0], P[k0 + k, 1], P[k0 + k, 2]
+            b, b1, b2 = W[s, 0, k], W[s, 1, k], W[s, 2, k]
+            x += b * px
+            y += b * py
+            h += b * pz
+            vx += b1 * px
+            vy += b1 * py
+            vz += b1 * pz
+            wx += b2 * px
+            wy += b2 * py
+        pts[s, 0], pts[s, 1], pts[s, 2] = x, y, h
+        if s == 0:
+            i, j = _cell_index(xg, x), _cell_index(yg, y)
+        i, j = _walk_index(xg, i, x), _walk_index(yg, j, y)
+        ci[s], cj[s] = i, j
+        z_max = max(z_max, h)
         outside = max(outside, x_lo - x, x - x_hi, y_lo - y, y - y_hi)
-        vx, vy, vz = d1[i, 0], d1[i, 1], d1[i, 2]
         h2 = vx * vx + vy * vy
-        # the steepest angle is that of the steepest slope: one arctan per path, not per sample
+        # the maxima of ratios are updated only where the ratio exceeds them (a multiply and a
+        # compare instead of a division per sample); the steepest angle is that of the steepest
+        # slope, so one arctan per path
         if h2 > 0.0:
-            kappa = max(kappa, abs(vx * d2[i, 1] - vy * d2[i, 0]) / h2**1.5)
-            slope = vz / np.sqrt(h2)
-            climb, descent = max(climb, slope), max(descent, -slope)
+            speed = np.sqrt(h2)
+            cross = abs(vx * wy - vy * wx)
+            if cross > kappa * (h2 * speed):
+                kappa = cross / (h2 * speed)
+            if vz > climb * speed:
+                climb = vz / speed
+            if -vz > descent * speed:
+                descent = -vz / speed
         elif vz != 0.0:
             climb, descent = max(climb, np.inf * vz), max(descent, -np.inf * vz)
-        if 0 < i < m - 1:
-            ax, ay = x - dense[i - 1, 0], y - dense[i - 1, 1]
-            bx, by = dense[i + 1, 0] - x, dense[i + 1, 1] - y
-            la, lb = np.sqrt(ax * ax + ay * ay), np.sqrt(bx * bx + by * by)
-            if la > 0.0 and lb > 0.0:
-                turn = np.arctan2(abs(ax * by - ay * bx), ax * bx + ay * by)
-                kappa = max(kappa, 2.0 * turn / (la + lb))
-    return z_max, outside, kappa, np.arctan(climb), np.arctan(descent)
+        if s > 0:  # turning angle of the sampled track at sample s - 1, per unit length
+            bx, by = x - pts[s - 1, 0], y - pts[s - 1, 1]
+            lb = np.sqrt(bx * bx + by * by)
+            if s > 1 and la > 0.0 and lb > 0.0:
+                cross, dot = abs(ux * by - uy * bx), ux * bx + uy * by
+                # atan2(cross, dot) <= cross / dot for dot > 0: skip the arctan where even that
+                # bound cannot raise kappa
+                if dot <= 0.0 or 2.0 * cross > kappa * dot * (la + lb):
+                    kappa = max(kappa, 2.0 * np.arctan2(cross, dot) / (la + lb))
+            ux, uy, la = bx, by, lb
+    best = path_clearance(pts, ci, cj, xg, yg, z, cell_z_max, cell_slope, cuts)
+    return best, z_max, outside, kappa, np.arctan(climb), np.arctan(descent)
 
 
 @nb.njit(parallel=True, cache=True)
-def dense_metrics(dense, d1, d2, x_lo, x_hi, y_lo, y_hi):
-    """Per path ``(n, m, 3)``: max altitude, max distance outside the x/y box, max ground-track
-    curvature, steepest climb and descent angles (rad).
+def dense_evaluate(P, first, W, xg, yg, z, cell_z_max, cell_slope, x_lo, x_hi, y_lo, y_hi):
+    """Per path of control points ``P (n, c, 3)``, over its dense samples (``first``, ``W``: the
+    sparse basis of :attr:`planner.path.PathEncoding.dense_first`): the exact least clearance
+    above the bilinear terrain (:func:`planner.clearance.path_clearance`; ``cell_z_max``,
+    ``cell_slope`` from :func:`planner.clearance.cell_bounds`), max altitude, max distance outside
+    the x/y box, max ground-track curvature, steepest climb and descent angles (rad) -> ``(n, 6)``.
 
     The curvature is the larger of the analytic |x'y'' - y'x''| / (x'^2 + y'^2)^1.5 at the samples
     and the turning angle of the sampled ground track per unit length.  The second catches what
     the first cannot: where the curve's speed passes through zero (control points doubling back)
     the track reverses in a cusp that the analytic formula, evaluated between samples, sees as 0.
+    The samples are made, used and dropped path by path (a few hundred kB that stay in cache).
     """
-    n = dense.shape[0]
-    out = np.empty((n, 5))
-    for p in nb.prange(n):
-        out[p] = _dense_path(dense[p], d1[p], d2[p], x_lo, x_hi, y_lo, y_hi)
-    return out
-
-
-@nb.njit(cache=True)
-def _curve_into(basis, P, out):
-    for i in range(basis.shape[0]):
-        x = y = z = 0.0
-        for k in range(P.shape[0]):
-            b = basis[i, k]
-            x += b * P[k, 0]
-            y += b * P[k, 1]
-            z += b * P[k, 2]
-        out[i, 0], out[i, 1], out[i, 2] = x, y, z
-
-
-@nb.njit(parallel=True, cache=True)
-def dense_evaluate(P, b_dense, d1_dense, d2_dense, xg, yg, z, slope, x_lo, x_hi, y_lo, y_hi):
-    """Per path of control points ``P (n, c, 3)``: :func:`min_clearance_bounded` and
-    :func:`dense_metrics` of its dense samples, which are made, used and dropped path by path
-    (a few hundred kB that stay in cache, instead of three ``(n, m, 3)`` arrays).  Returns
-    ``(n, 6)``: min clearance (m), then the five dense metrics."""
-    n, m = P.shape[0], b_dense.shape[0]
+    n, m = P.shape[0], first.shape[0]
     out = np.empty((n, 6))
+    box = (x_lo, x_hi, y_lo, y_hi)
     for p in nb.prange(n):
-        pts, v1, v2 = np.empty((m, 3)), np.empty((m, 3)), np.empty((m, 3))
-        _curve_into(b_dense, P[p], pts)
-        _curve_into(d1_dense, P[p], v1)
-        _curve_into(d2_dense, P[p], v2)
+        pts, ci, cj = np.empty((m, 3)), np.empty(m, np.int64), np.empty(m, np.int64)
         cuts = np.empty(xg.shape[0] + yg.shape[0] + 2)
-        out[p, 0] = _bounded_path_clearance(pts, xg, yg, z, slope, cuts, np.empty(m))
-        out[p, 1:] = _dense_path(pts, v1, v2, x_lo, x_hi, y_lo, y_hi)
+        out[p] = _dense_path(P[p], first, W, xg, yg, z, cell_z_max, cell_slope, box, pts, ci, cj, cuts)
     return out

@@ -32,6 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner import kernels
+from planner.clearance import cell_bounds
 from planner.path import PathEncoding
 from planner.scenario import Scenario
 
@@ -57,15 +58,9 @@ class Evaluation:
 
 
 def max_terrain_slope(terrain) -> float:
-    """Steepest gradient of the bilinear terrain (dimensionless, m/m): in each cell dz/dx is
-    linear between its values on the cell's south and north edges, dz/dy between the west and
-    east edges, so the largest of each bounds the gradient's magnitude there."""
-    z = terrain.z_m
-    gx = np.abs(np.diff(z, axis=1)) / np.diff(terrain.x_m)[None, :]  # (ny, nx-1): along x edges
-    gy = np.abs(np.diff(z, axis=0)) / np.diff(terrain.y_m)[:, None]  # (ny-1, nx): along y edges
-    cell_gx = np.maximum(gx[:-1], gx[1:])
-    cell_gy = np.maximum(gy[:, :-1], gy[:, 1:])
-    return float(np.sqrt(cell_gx**2 + cell_gy**2).max())
+    """Bound on the bilinear terrain's steepest gradient (dimensionless, m/m): the largest of
+    the per-cell bounds of :func:`planner.clearance.cell_bounds`."""
+    return float(cell_bounds(terrain.x_m, terrain.y_m, terrain.z_m)[1].max())
 
 
 class Evaluator:
@@ -81,6 +76,8 @@ class Evaluator:
         self._risk_grid = (rt.x_m, rt.y_m, rt.z_m)
         self.flyable_extent_m = scenario.planned_extent_m   # less the corridor: see Scenario
         self.max_slope = max_terrain_slope(self.terrain)
+        # per-cell highest node and slope bound: the clearance check's branch and bound
+        self._cell_bounds = cell_bounds(self.terrain.x_m, self.terrain.y_m, self.terrain.z_m)
         self.length_scale_m = max(c.clearance_margin_m, 1.0)
         names = ["clearance", "turn_angle", "ceiling", "extent"]
         if not scenario.path.allow_loops:
@@ -128,7 +125,7 @@ class Evaluator:
         f2 = self.risk(line)
         box = self.flyable_extent_m
         clearance, max_alt, outside, kappa, climb, descent = kernels.dense_evaluate(
-            P, enc.b_dense, enc.d1_dense, enc.d2_dense, t.x_m, t.y_m, t.z_m, self.max_slope, *box).T
+            P, enc.dense_first, enc.dense_weights, t.x_m, t.y_m, t.z_m, *self._cell_bounds, *box).T
         max_alt = np.maximum(line[..., 2].max(axis=1), max_alt)
         climb, descent = np.degrees(climb), np.degrees(descent)
         L = self.length_scale_m

@@ -94,6 +94,22 @@ def turn_angles_deg(points: np.ndarray) -> np.ndarray:
     return 180.0 - np.degrees(turn)
 
 
+def sparse_basis(*bases: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Basis matrices ``(m, c)`` of one set of parameters (value, derivatives) as the window of
+    columns holding their non-zeros: ``first (m,)`` and weights ``(m, len(bases), w)``, with
+    ``sum_k W[i, d, k] P[first[i] + k] == (bases[d] @ P)[i]`` exactly (only zeros are dropped).
+    A B-spline of order K has at most K non-zero basis functions at any parameter, so w <= K."""
+    nz = np.any(np.stack(bases) != 0.0, axis=0)  # (m, c)
+    c = nz.shape[1]
+    lo = np.where(nz.any(axis=1), nz.argmax(axis=1), 0)
+    hi = np.where(nz.any(axis=1), c - 1 - nz[:, ::-1].argmax(axis=1), 0)
+    w = int((hi - lo).max()) + 1
+    first = np.minimum(lo, c - w).astype(np.int64)
+    cols = first[:, None] + np.arange(w)[None, :]
+    W = np.stack([np.take_along_axis(b, cols, axis=1) for b in bases], axis=1)
+    return first, np.ascontiguousarray(W)
+
+
 def _apply(basis: np.ndarray, P: np.ndarray) -> np.ndarray:
     """``basis (s, c)`` times control points ``P (n, c, 3)`` -> ``(n, s, 3)``."""
     return basis_apply(basis, np.ascontiguousarray(P))
@@ -147,6 +163,9 @@ class PathEncoding:
             "d1_dense": basis_matrix(n_ctrl, self.order, t_dense, 1),
             "d2_dense": basis_matrix(n_ctrl, self.order, t_dense, 2),
         }
+        # the dense samples' non-zero weights, for the fused kernel (planner.kernels.dense_evaluate)
+        derived["dense_first"], derived["dense_weights"] = sparse_basis(
+            derived["b_dense"], derived["d1_dense"], derived["d2_dense"])
         for k, v in derived.items():
             object.__setattr__(self, k, v)
 

@@ -265,8 +265,10 @@ def test_envelope_limits_left_to_the_workflow_count_as_off():
 
 
 def test_bounded_clearance_is_the_exact_minimum():
-    # The slope bound only decides which segments are cut at the grid lines; the minimum is the
-    # same number as the exact kernel's, on rough terrain and on paths that graze it.
+    # The bounds only decide which segments are examined; the minimum is the exact kernel's, on
+    # rough terrain and on paths that graze it (to rounding: a sample on a grid line may be
+    # evaluated in either neighbouring cell).
+    from planner.clearance import cell_bounds
     from planner.objectives import max_terrain_slope
     rng = np.random.default_rng(7)
     x, y = np.linspace(0, 900, 10), np.linspace(0, 700, 8)
@@ -278,11 +280,27 @@ def test_bounded_clearance_is_the_exact_minimum():
     a, b = rng.uniform([0, 0, 150], [900, 700, 260], (2, 40, 1, 3))
     paths = a + s * (b - a)  # straight lines, many through the terrain
     exact = kernels.min_clearance(paths, t.x_m, t.y_m, t.z_m)
-    np.testing.assert_array_equal(kernels.min_clearance_bounded(paths, t.x_m, t.y_m, t.z_m, slope), exact)
+    got = kernels.min_clearance_bounded(paths, t.x_m, t.y_m, t.z_m, *cell_bounds(t.x_m, t.y_m, t.z_m))
+    np.testing.assert_allclose(got, exact, rtol=0, atol=1e-9)
     # a ridge between two samples is still found
     r = _ridge_terrain()
     path = np.array([[[450.0, 500.0, 50.0], [550.0, 500.0, 50.0]]])
-    assert kernels.min_clearance_bounded(path, r.x_m, r.y_m, r.z_m, max_terrain_slope(r))[0] == pytest.approx(-50.0)
+    got = kernels.min_clearance_bounded(path, r.x_m, r.y_m, r.z_m, *cell_bounds(r.x_m, r.y_m, r.z_m))
+    assert got[0] == pytest.approx(-50.0)
+
+
+def test_evaluation_matches_the_reference_evaluation():
+    # the fused kernels against the previous implementation, kept in planner.kernels_reference
+    from planner.kernels_reference import evaluate_reference
+    sc = _scenario(constraints={"min_turn_radius_m": 100.0, "max_climb_angle_deg": 10.0,
+                                "max_descent_angle_deg": 10.0})
+    ev = Evaluator(sc)
+    X = np.random.default_rng(9).uniform(ev.encoding.xl, ev.encoding.xu, (60, ev.n_var))
+    got, ref = ev.evaluate(X), evaluate_reference(ev, X)
+    for field in ("F", "G", "min_clearance_m", "min_turn_angle_deg", "max_altitude_m",
+                  "min_turn_radius_m", "max_climb_angle_deg", "max_descent_angle_deg"):
+        np.testing.assert_allclose(getattr(got, field), getattr(ref, field), rtol=1e-9, atol=1e-9,
+                                   err_msg=field)
 
 
 def test_line_metrics_match_numpy():

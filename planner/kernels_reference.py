@@ -1,0 +1,117 @@
+"""The previous evaluation kernels, kept unchanged as the baseline that tests compare the fast
+kernels with and that ``benchmarks/bench_objectives.py`` times in the same run.
+
+:func:`dense_evaluate_reference` makes the dense samples by full basis products, finds each
+sample's cell by bisection and cuts every segment within ``slope x length`` of the sampled
+minimum; :func:`evaluate_reference` is the whole evaluation as it was.  Not used by the planner.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from planner import kernels
+from planner.clearance import _height, _segment_min_clearance
+
+
+@nb.njit(cache=True)
+def _bounded_path_clearance_reference(path, xg, yg, z, slope, cuts, c):
+    m = path.shape[0]
+    best = np.inf
+    for s in range(m):
+        c[s] = path[s, 2] - _height(xg, yg, z, path[s, 0], path[s, 1])
+        best = min(best, c[s])
+    for s in range(m - 1):
+        dx, dy = path[s + 1, 0] - path[s, 0], path[s + 1, 1] - path[s, 1]
+        if min(c[s], c[s + 1]) - slope * np.sqrt(dx * dx + dy * dy) < best:
+            best = min(best, _segment_min_clearance(xg, yg, z, path[s], path[s + 1], cuts))
+    return best
+
+
+@nb.njit(cache=True)
+def _dense_path_reference(dense, d1, d2, x_lo, x_hi, y_lo, y_hi):
+    m = dense.shape[0]
+    z_max, outside, kappa, climb, descent = -np.inf, 0.0, 0.0, -np.inf, -np.inf
+    for i in range(m):
+        x, y = dense[i, 0], dense[i, 1]
+        z_max = max(z_max, dense[i, 2])
+        outside = max(outside, x_lo - x, x - x_hi, y_lo - y, y - y_hi)
+        vx, vy, vz = d1[i, 0], d1[i, 1], d1[i, 2]
+        h2 = vx * vx + vy * vy
+        if h2 > 0.0:
+            kappa = max(kappa, abs(vx * d2[i, 1] - vy * d2[i, 0]) / h2**1.5)
+            slope = vz / np.sqrt(h2)
+            climb, descent = max(climb, slope), max(descent, -slope)
+        elif vz != 0.0:
+            climb, descent = max(climb, np.inf * vz), max(descent, -np.inf * vz)
+        if 0 < i < m - 1:
+            ax, ay = x - dense[i - 1, 0], y - dense[i - 1, 1]
+            bx, by = dense[i + 1, 0] - x, dense[i + 1, 1] - y
+            la, lb = np.sqrt(ax * ax + ay * ay), np.sqrt(bx * bx + by * by)
+            if la > 0.0 and lb > 0.0:
+                turn = np.arctan2(abs(ax * by - ay * bx), ax * bx + ay * by)
+                kappa = max(kappa, 2.0 * turn / (la + lb))
+    return z_max, outside, kappa, np.arctan(climb), np.arctan(descent)
+
+
+@nb.njit(cache=True)
+def _curve_into(basis, P, out):
+    for i in range(basis.shape[0]):
+        x = y = z = 0.0
+        for k in range(P.shape[0]):
+            b = basis[i, k]
+            x += b * P[k, 0]
+            y += b * P[k, 1]
+            z += b * P[k, 2]
+        out[i, 0], out[i, 1], out[i, 2] = x, y, z
+
+
+@nb.njit(parallel=True, cache=True)
+def dense_evaluate_reference(P, b_dense, d1_dense, d2_dense, xg, yg, z, slope, x_lo, x_hi, y_lo, y_hi):
+    """The previous :func:`planner.kernels.dense_evaluate` (full basis matrices ``(m, c)``)."""
+    n, m = P.shape[0], b_dense.shape[0]
+    out = np.empty((n, 6))
+    for p in nb.prange(n):
+        pts, v1, v2 = np.empty((m, 3)), np.empty((m, 3)), np.empty((m, 3))
+        _curve_into(b_dense, P[p], pts)
+        _curve_into(d1_dense, P[p], v1)
+        _curve_into(d2_dense, P[p], v2)
+        cuts = np.empty(xg.shape[0] + yg.shape[0] + 2)
+        out[p, 0] = _bounded_path_clearance_reference(pts, xg, yg, z, slope, cuts, np.empty(m))
+        out[p, 1:] = _dense_path_reference(pts, v1, v2, x_lo, x_hi, y_lo, y_hi)
+    return out
+
+
+def evaluate_reference(ev, X: np.ndarray):
+    """The previous ``Evaluator.evaluate`` of ``ev`` (a :class:`planner.objectives.Evaluator`)."""
+    from planner.objectives import Evaluation
+
+    X = np.atleast_2d(np.asarray(X, float))
+    enc, t, c = ev.encoding, ev.terrain, ev.scenario.constraints
+    P = np.ascontiguousarray(enc.control_points(X))
+    line = kernels.basis_apply(enc.b_line, P)
+    f1, angle = kernels.line_metrics(line).T
+    f2 = ev.risk(line)
+    clearance, max_alt, outside, kappa, climb, descent = dense_evaluate_reference(
+        P, enc.b_dense, enc.d1_dense, enc.d2_dense, t.x_m, t.y_m, t.z_m, ev.max_slope,
+        *ev.flyable_extent_m).T
+    max_alt = np.maximum(line[..., 2].max(axis=1), max_alt)
+    climb, descent = np.degrees(climb), np.degrees(descent)
+    L = ev.length_scale_m
+    cols = [(c.planned_clearance_m - clearance) / L,
+            (c.min_segment_angle_deg - angle) / (180.0 - c.min_segment_angle_deg),
+            (max_alt - c.planned_ceiling_m) / L, outside / L]
+    on = ev.constraint_names
+    if "self_crossing" in on:
+        cols.append(kernels.self_crossings(line))
+    if "turn_radius" in on:
+        cols.append(c.min_turn_radius_m * kappa - 1.0)
+    if "climb_angle" in on:
+        cols.append(climb / c.max_climb_angle_deg - 1.0)
+    if "descent_angle" in on:
+        cols.append(descent / c.max_descent_angle_deg - 1.0)
+    with np.errstate(divide="ignore"):
+        radius = np.where(kappa > 0, 1.0 / kappa, np.inf)
+    return Evaluation(np.column_stack([f1, f2]), np.column_stack(cols), clearance, angle,
+                      max_alt, radius, climb, descent)

@@ -1,0 +1,143 @@
+"""The fast evaluation kernels against the slow exact references (planner.kernels_reference, and
+planner.clearance.min_clearance cutting every segment) on hand-made terrain with ridges between
+the samples."""
+
+import numpy as np
+import pytest
+
+from planner import kernels
+from planner.clearance import cell_bounds, min_clearance, min_clearance_bounded, segment_lower_bound
+from planner.kernels_reference import dense_evaluate_reference
+from planner.path import PathEncoding, sparse_basis
+from planner.terrain import terrain_from_grid
+
+
+def _ridged_terrain(rng):
+    """Rolling ground, 0-60 m, with one-node-wide ridges 150-250 m high along three grid columns
+    and one row: a 100 m grid, so a ridge sits between samples spaced more than 100 m apart."""
+    x, y = np.arange(0.0, 2001.0, 100.0), np.arange(0.0, 1501.0, 100.0)
+    z = rng.uniform(0.0, 60.0, (y.size, x.size))
+    z[:, [4, 9, 15]] += rng.uniform(150.0, 250.0, (y.size, 3))
+    z[7, :] += 200.0
+    return terrain_from_grid(x, y, z)
+
+
+def _paths(rng, n, m, x1=2000.0, y1=1500.0):
+    """Random polylines (straight lines with wiggles) that cross the ridges, graze the terrain
+    or fly through it, some leaving the grid (the terrain is clamped beyond its edge)."""
+    s = np.linspace(0.0, 1.0, m)[None, :, None]
+    a = rng.uniform([-200.0, -200.0, 0.0], [x1 + 200.0, y1 + 200.0, 400.0], (n, 1, 3))
+    b = rng.uniform([-200.0, -200.0, 0.0], [x1 + 200.0, y1 + 200.0, 400.0], (n, 1, 3))
+    wiggle = rng.normal(0.0, 30.0, (n, m, 3))
+    return np.ascontiguousarray(a + s * (b - a) + wiggle)
+
+
+def test_cell_bounds_of_a_hand_worked_cell():
+    # one 10 m x 20 m cell, z = x (0..10 m) plus 5 m on the north-east node: dz/dx is 1 on the
+    # south edge and 1.5 on the north edge, dz/dy 0 on the west and 0.25 on the east
+    t = terrain_from_grid([0.0, 10.0], [0.0, 20.0], [[0.0, 10.0], [0.0, 15.0]])
+    top, slope = cell_bounds(t.x_m, t.y_m, t.z_m)
+    assert top.shape == slope.shape == (1, 1)
+    assert top[0, 0] == 15.0
+    assert slope[0, 0] == pytest.approx(np.hypot(1.5, 0.25), rel=1e-15)
+
+
+def test_segment_lower_bound_hand_worked():
+    # equal ends: min - L l / 2 (the chord of a Lipschitz function sags by at most L l / 2)
+    assert segment_lower_bound(10.0, 10.0, 4.0) == pytest.approx(8.0, rel=1e-15)
+    # ends far apart relative to the rise: the lower end
+    assert segment_lower_bound(10.0, 30.0, 4.0) == 10.0
+    # flat terrain: the ends decide
+    assert segment_lower_bound(7.0, 5.0, 0.0) == 5.0
+
+
+def test_segment_lower_bound_is_below_every_exact_segment_minimum():
+    rng = np.random.default_rng(11)
+    t = _ridged_terrain(rng)
+    top, slope = cell_bounds(t.x_m, t.y_m, t.z_m)
+    seg = _paths(rng, 2000, 2)
+    seg[1000:, 1] = seg[1000:, 0] + rng.uniform(-40.0, 40.0, (1000, 3))  # short ones too
+    exact = min_clearance(seg, t.x_m, t.y_m, t.z_m)
+    c0 = seg[:, 0, 2] - t.height_m(seg[:, 0, 0], seg[:, 0, 1])
+    c1 = seg[:, 1, 2] - t.height_m(seg[:, 1, 0], seg[:, 1, 1])
+    rise = slope.max() * np.hypot(*(seg[:, 1, :2] - seg[:, 0, :2]).T)
+    bound = np.array([segment_lower_bound(a, b, r) for a, b, r in zip(c0, c1, rise)])
+    assert np.all(bound <= exact + 1e-9)
+
+
+@pytest.mark.parametrize("m", [2, 7, 40, 300])
+def test_branch_and_bound_clearance_is_the_exact_minimum(m):
+    # m = 7: samples ~300 m apart, ridges between them; m = 300: a few metres apart, most
+    # segments ruled out by the bound
+    rng = np.random.default_rng(m)
+    t = _ridged_terrain(rng)
+    paths = _paths(rng, 300, m)
+    exact = min_clearance(paths, t.x_m, t.y_m, t.z_m)
+    got = min_clearance_bounded(paths, t.x_m, t.y_m, t.z_m, *cell_bounds(t.x_m, t.y_m, t.z_m))
+    np.testing.assert_allclose(got, exact, rtol=0, atol=1e-9)
+    assert np.any(exact < 0) and np.any(exact > 0)
+
+
+def test_branch_and_bound_finds_a_ridge_between_two_samples_high_above_the_ground():
+    # flat 0 m ground, one 100 m ridge along x = 500 m; both samples 50 m up, the ridge between
+    x = y = np.arange(0.0, 1001.0, 100.0)
+    z = np.zeros((y.size, x.size))
+    z[:, 5] = 100.0
+    top, slope = cell_bounds(x, y, z)
+    path = np.array([[[450.0, 500.0, 50.0], [550.0, 500.0, 50.0]]])
+    assert min_clearance_bounded(path, x, y, z, top, slope)[0] == pytest.approx(-50.0, abs=1e-12)
+
+
+def _encoding(n_free, order, n_dense, rng):
+    start, goal = np.array([100.0, 100.0, 200.0]), np.array([1900.0, 1400.0, 250.0])
+    lo, hi = np.tile([-100.0, -100.0, 0.0], n_free), np.tile([2100.0, 1600.0, 700.0], n_free)
+    return PathEncoding(start, goal, np.zeros((0, 3)), n_free, order, 20, n_dense, lo, hi)
+
+
+@pytest.mark.parametrize("n_free, order, n_dense", [(5, 5, 261), (7, 5, 60), (3, 2, 25), (6, 4, 500)])
+def test_dense_evaluate_matches_the_reference_kernel(n_free, order, n_dense):
+    rng = np.random.default_rng(n_free * 100 + n_dense)
+    t = _ridged_terrain(rng)
+    enc = _encoding(n_free, order, n_dense, rng)
+    X = rng.uniform(enc.xl, enc.xu, (200, enc.n_var))
+    X[0] = np.linspace(enc.start_m, enc.goal_m, n_free + 2)[1:-1].ravel()  # straight
+    X[1, 3:6] = X[1, 0:3]  # a doubled control point
+    X[2, 0:3] = X[2, 6:9] = X[2, 3:6] + [300.0, 0.0, 0.0]  # doubling back: a cusp
+    P = np.ascontiguousarray(enc.control_points(X))
+    box = (0.0, 2000.0, 0.0, 1500.0)
+    slope = cell_bounds(t.x_m, t.y_m, t.z_m)[1].max()
+    ref = dense_evaluate_reference(P, enc.b_dense, enc.d1_dense, enc.d2_dense, t.x_m, t.y_m, t.z_m,
+                                   slope, *box)
+    got = kernels.dense_evaluate(P, enc.dense_first, enc.dense_weights, t.x_m, t.y_m, t.z_m,
+                                 *cell_bounds(t.x_m, t.y_m, t.z_m), *box)
+    np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-9)
+    dense = enc.sample_dense(X)[0]
+    np.testing.assert_allclose(got[:, 0], min_clearance(dense, t.x_m, t.y_m, t.z_m), rtol=0, atol=1e-9)
+    assert np.any(got[:, 0] < 0) and np.any(got[:, 0] > 0) and np.any(got[:, 2] > 0)
+
+
+def test_dense_evaluate_is_deterministic_and_independent_of_the_batch():
+    rng = np.random.default_rng(3)
+    t = _ridged_terrain(rng)
+    enc = _encoding(5, 5, 200, rng)
+    X = rng.uniform(enc.xl, enc.xu, (50, enc.n_var))
+    P = np.ascontiguousarray(enc.control_points(X))
+    args = (enc.dense_first, enc.dense_weights, t.x_m, t.y_m, t.z_m,
+            *cell_bounds(t.x_m, t.y_m, t.z_m), 0.0, 2000.0, 0.0, 1500.0)
+    whole = kernels.dense_evaluate(P, *args)
+    np.testing.assert_array_equal(kernels.dense_evaluate(P, *args), whole)
+    for k in (0, 17, 49):
+        np.testing.assert_array_equal(kernels.dense_evaluate(P[k:k + 1], *args)[0], whole[k])
+
+
+def test_sparse_basis_reproduces_the_full_products_exactly():
+    rng = np.random.default_rng(4)
+    enc = _encoding(7, 5, 333, rng)
+    assert enc.dense_weights.shape == (333, 3, 5)  # order 5: five non-zero weights per sample
+    P = enc.control_points(rng.uniform(enc.xl, enc.xu, (3, enc.n_var)))
+    for d, full in enumerate((enc.b_dense, enc.d1_dense, enc.d2_dense)):
+        cols = enc.dense_first[:, None] + np.arange(5)
+        sparse = np.einsum("mk,nmkd->nmd", enc.dense_weights[:, d], P[:, cols])
+        np.testing.assert_allclose(sparse, np.einsum("mc,ncd->nmd", full, P), rtol=1e-13, atol=1e-9)
+    first, W = sparse_basis(np.eye(3), np.zeros((3, 3)))
+    assert W.shape == (3, 2, 1) and first.tolist() == [0, 1, 2]
