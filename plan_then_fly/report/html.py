@@ -59,7 +59,8 @@ CAPTIONS = {
 }
 #: the captions of a scenario without a feasible path (nothing flown; one path: the least-violating)
 INFEASIBLE_CAPTIONS = {
-    "pareto.png": "NSGA-II's final population, coloured by its constraint violation.",
+    "pareto.png": "NSGA-II's final population, coloured by its constraint violation; the star is "
+                  "the least-violating path evaluated (the one drawn on the other plots).",
     "map.png": "Terrain from above (contours; hatched: terrain above ceiling - margin; dash-dot: the "
                "flyable area) with the least-violating path evaluated; over it, in each limit's "
                "colour, the stretches that break it, and a ringed dot where each violated limit is "

@@ -27,16 +27,21 @@ from plan_then_fly.report.figures import (
 TERRAIN_CMAP = "gist_earth"
 
 
-def pareto_plot(plan, path: Path, colour_of: dict, recommended=None) -> None:
+def pareto_plot(plan, path: Path, colour_of: dict, recommended=None, least_F=None) -> None:
     """NSGA-II front (circles), clustered (boxes), local-search moves (arrows) to the final
     candidates (triangles in their colours), final front dashed; without a feasible path, the
-    final population coloured by its constraint violation."""
+    final population coloured by its constraint violation and ``least_F`` (2,), the objectives
+    of the least-violating path evaluated, as a star."""
     fig = figure(7.5, 5.0)
     ax = fig.add_subplot()
     ga, ls = plan.nsga2, plan.local
     if not plan.success:
         sc = ax.scatter(ga.F[:, 0], ga.F[:, 1], c=ga.cv, cmap="viridis", s=18)
         fig.colorbar(sc, ax=ax, label="constraint violation (sum of positive G)")
+        if least_F is not None:
+            ax.plot(*least_F, "*", color=next(iter(colour_of.values())), mec="k", ms=16, zorder=5,
+                    label="least-violating path evaluated")
+            ax.legend(loc="best", fontsize=8)
         ax.set_title(f"{plan.scenario_name}: no feasible path - NSGA-II's final population\n"
                      + "\n".join(_wrap(plan.message, 90)), fontsize=9)
     else:
@@ -286,7 +291,7 @@ def _infeasible_plots(scenario, plan, violations, folder: Path) -> list[str]:
 
     colour_of = {LEAST: infeasible.PATH_COLOUR}
     title = f"{scenario.name}: no feasible path - the least-violating path evaluated"
-    pareto_plot(plan, folder / "pareto.png", colour_of)
+    pareto_plot(plan, folder / "pareto.png", colour_of, least_F=violations.F)
     infeasible.violation_map(scenario, violations, folder / "map.png", title)
     thumbnail(folder / "map.png", folder / "thumb.png")
     paths3d_plot(scenario, [LEAST], violations.xyz_m[None], {}, folder / "paths3d.png", colour_of,

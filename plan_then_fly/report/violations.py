@@ -58,8 +58,8 @@ class Violations:
     ceiling, extent, turn_radius, climb_angle, descent_angle as the scenario has them);
     ``sharp_m (k, 3)`` / ``sharp_along_m (k,)``: the curve samples whose segment angle is below
     the limit; ``crossings_m (j, 2)`` / ``crossings_along_m (j,)``: where the ground track crosses
-    itself (its first pass; empty when the scenario allows loops); ``checks``: one per planner
-    constraint, in the planner's order."""
+    itself (its first pass; empty when the scenario allows loops); ``F (2,)`` its objectives;
+    ``checks``: one per planner constraint, in the planner's order."""
 
     xyz_m: np.ndarray
     along_m: np.ndarray
@@ -69,6 +69,7 @@ class Violations:
     sharp_along_m: np.ndarray
     crossings_m: np.ndarray
     crossings_along_m: np.ndarray
+    F: np.ndarray
     checks: tuple[ConstraintCheck, ...]
 
     def check(self, name: str) -> ConstraintCheck | None:
@@ -83,20 +84,21 @@ def _per_point(segment_bad: np.ndarray) -> np.ndarray:
     return out
 
 
-def _fraction(mask: np.ndarray, along: np.ndarray) -> float:
-    """Share of the horizontal length on segments with both ends in ``mask``."""
+def _fraction(segment_bad: np.ndarray, along: np.ndarray) -> float:
+    """Share of the horizontal length on the segments ``segment_bad (n - 1,)``."""
     total = along[-1] - along[0]
     if total <= 0.0:
-        return float(mask.all())
-    return float(np.sum(np.diff(along)[mask[:-1] & mask[1:]]) / total)
+        return float(segment_bad.all())
+    return float(np.sum(np.diff(along)[segment_bad]) / total)
 
 
 def _clearance(terrain, xyz: np.ndarray, along: np.ndarray, limit_m: float):
-    """Exact least clearance of every dense segment (the planner's kernel): mask, where."""
+    """Exact least clearance of every dense segment (the planner's kernel): the segments below
+    ``limit_m`` and where the least one is."""
     segments = np.ascontiguousarray(np.stack([xyz[:-1], xyz[1:]], axis=1))
     per_segment = kernels.min_clearance(segments, terrain.x_m, terrain.y_m, terrain.z_m)
     k = int(np.argmin(per_segment))
-    return _per_point(per_segment < limit_m), 0.5 * (along[k] + along[k + 1])
+    return per_segment < limit_m, 0.5 * (along[k] + along[k + 1])
 
 
 def _ground_curvature(xyz: np.ndarray, d1: np.ndarray, d2: np.ndarray) -> np.ndarray:
@@ -135,57 +137,71 @@ def ground_crossings(points: np.ndarray) -> np.ndarray:
     return a[i[hit]] + t[:, None] * (b[i[hit]] - a[i[hit]])
 
 
-def find_violations(scenario, X: np.ndarray) -> Violations:
-    """Every constraint of the path ``X (n_var,)`` of ``scenario``: see the module doc."""
-    ev = Evaluator(scenario)
-    e = ev.evaluate(np.asarray(X, float)[None])
-    G = dict(zip(ev.constraint_names, e.G[0]))
-    xyz, d1, d2 = (a[0] for a in ev.encoding.sample_dense(X))
-    along = horizontal_distance_m(xyz)
-    c, t = scenario.constraints, scenario.terrain
+def _dense_limits(scenario, ev, xyz, d1, d2, along) -> dict:
+    """name -> (mask of the dense points breaking it, segments breaking it, where it is worst) for
+    the limits checked on the dense polyline."""
+    c = scenario.constraints
     x0, x1, y0, y1 = ev.flyable_extent_m
     outside = np.max([x0 - xyz[:, 0], xyz[:, 0] - x1, y0 - xyz[:, 1], xyz[:, 1] - y1], axis=0)
     angle = _flight_path_angles_deg(d1)
     with np.errstate(divide="ignore"):
         radius = 1.0 / _ground_curvature(xyz, d1, d2)
-    clear_bad, clear_at = _clearance(t, xyz, along, c.planned_clearance_m)
-    line = ev.encoding.sample(X)[0]
+    clear_segments, clear_at = _clearance(scenario.terrain, xyz, along, c.planned_clearance_m)
+
+    def located(mask, values, pick):
+        return mask, mask[:-1] & mask[1:], float(along[pick(values)])
+
+    return {
+        "clearance": (_per_point(clear_segments), clear_segments, clear_at),
+        "ceiling": located(xyz[:, 2] > c.planned_ceiling_m, xyz[:, 2], np.argmax),
+        "extent": located(outside > 0.0, outside, np.argmax),
+        "turn_radius": located(radius < (c.min_turn_radius_m or 0.0), radius, np.argmin),
+        "climb_angle": located(angle > (c.max_climb_angle_deg or 0.0), angle, np.argmax),
+        "descent_angle": located(-angle > (c.max_descent_angle_deg or 0.0), -angle, np.argmax),
+    }
+
+
+def _worst_and_limit(scenario, ev, e) -> dict:
+    """name -> (kind, the evaluator's worst value, the limit it is held to, unit)."""
+    c, G = scenario.constraints, dict(zip(ev.constraint_names, e.G[0]))
+    return {
+        "clearance": ("min", e.min_clearance_m[0], c.planned_clearance_m, "m"),
+        "turn_angle": ("min", e.min_turn_angle_deg[0], c.min_segment_angle_deg, "deg"),
+        "ceiling": ("max", e.max_altitude_m[0], c.planned_ceiling_m, "m ASL"),
+        "extent": ("max", G["extent"] * ev.length_scale_m, 0.0, "m"),
+        "self_crossing": ("max", G.get("self_crossing", 0.0), 0.0, "crossings"),
+        "turn_radius": ("min", e.min_turn_radius_m[0], c.min_turn_radius_m or 0.0, "m"),
+        "climb_angle": ("max", e.max_climb_angle_deg[0], c.max_climb_angle_deg or 0.0, "deg"),
+        "descent_angle": ("max", e.max_descent_angle_deg[0], c.max_descent_angle_deg or 0.0, "deg"),
+    }
+
+
+def find_violations(scenario, X: np.ndarray) -> Violations:
+    """Every constraint of the path ``X (n_var,)`` of ``scenario``: see the module doc."""
+    ev = Evaluator(scenario)
+    e = ev.evaluate(np.asarray(X, float)[None])
+    xyz, d1, d2 = (a[0] for a in ev.encoding.sample_dense(X))
+    along = horizontal_distance_m(xyz)
+    dense = _dense_limits(scenario, ev, xyz, d1, d2, along)
+    line = ev.encoding.sample(X)[0]  # the samples of the turn-angle and self-crossing checks
     angles = turn_angles_deg(line)
-    sharp = line[1:-1][angles < c.min_segment_angle_deg]
-    sharp_along = np.array([along_of(xyz, p) for p in sharp])
+    sharp = line[1:-1][angles < scenario.constraints.min_segment_angle_deg]
     loops = "self_crossing" in ev.constraint_names
     crossings = ground_crossings(line) if loops else np.zeros((0, 2))
     crossings_along = np.array([along_of(xyz, q) for q in crossings])
-    at = lambda values, pick: float(along[pick(values)])  # noqa: E731 - where the extreme is
-    # name -> (kind, worst, limit, unit, mask per dense point, where)
-    spec = {
-        "clearance": ("min", e.min_clearance_m[0], c.planned_clearance_m, "m", clear_bad, clear_at),
-        "turn_angle": ("min", e.min_turn_angle_deg[0], c.min_segment_angle_deg, "deg", None,
-                       along_of(xyz, line[1 + np.argmin(angles)]) if len(angles) else math.nan),
-        "ceiling": ("max", e.max_altitude_m[0], c.planned_ceiling_m, "m ASL",
-                    xyz[:, 2] > c.planned_ceiling_m, at(xyz[:, 2], np.argmax)),
-        "extent": ("max", G["extent"] * ev.length_scale_m, 0.0, "m", outside > 0.0,
-                   at(outside, np.argmax)),
-        "self_crossing": ("max", G.get("self_crossing", 0.0), 0.0, "crossings", None,
-                          float(crossings_along[0]) if len(crossings) else math.nan),
-        "turn_radius": ("min", e.min_turn_radius_m[0], c.min_turn_radius_m or 0.0, "m",
-                        radius < (c.min_turn_radius_m or 0.0), at(radius, np.argmin)),
-        "climb_angle": ("max", e.max_climb_angle_deg[0], c.max_climb_angle_deg or 0.0, "deg",
-                        angle > (c.max_climb_angle_deg or 0.0), at(angle, np.argmax)),
-        "descent_angle": ("max", e.max_descent_angle_deg[0], c.max_descent_angle_deg or 0.0, "deg",
-                          -angle > (c.max_descent_angle_deg or 0.0), at(-angle, np.argmax)),
-    }
-    checks, bad = [], {}
-    for name in ev.constraint_names:
-        kind, worst, limit, unit, mask, where = spec[name]
-        if mask is not None:
-            bad[name] = mask
-        g = float(G[name])
-        checks.append(ConstraintCheck(name, kind, float(worst), float(limit), unit, g,
-                                      float(where) if g > 0.0 else math.nan,
-                                      _fraction(mask, along) if mask is not None else math.nan))
-    return Violations(xyz, along, t.height_m(xyz[:, 0], xyz[:, 1]), bad, sharp, sharp_along,
-                      crossings, crossings_along, tuple(checks))
+    where = {"turn_angle": along_of(xyz, line[1 + np.argmin(angles)]) if len(angles) else math.nan,
+             "self_crossing": float(crossings_along[0]) if len(crossings) else math.nan}
+    checks, limits = [], _worst_and_limit(scenario, ev, e)
+    for name, g in zip(ev.constraint_names, e.G[0]):
+        kind, worst, limit, unit = limits[name]
+        _, segments, at = dense.get(name, (None, None, where.get(name, math.nan)))
+        checks.append(ConstraintCheck(
+            name, kind, float(worst), float(limit), unit, float(g), float(at) if g > 0.0 else math.nan,
+            math.nan if segments is None else _fraction(segments, along)))
+    bad = {name: dense[name][0] for name in ev.constraint_names if name in dense}
+    return Violations(xyz, along, scenario.terrain.height_m(xyz[:, 0], xyz[:, 1]), bad, sharp,
+                      np.array([along_of(xyz, p) for p in sharp]), crossings, crossings_along,
+                      e.F[0], tuple(checks))
 
 
 def violations_table(v: Violations) -> pd.DataFrame:
