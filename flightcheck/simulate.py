@@ -32,8 +32,8 @@ SERIES = ("t_s", "x_m", "y_m", "z_m", "agl_m", "airspeed_mps", "roll_deg", "pitc
 #: distance outside the flyable extent; en route = beyond capture_radius_m of start and goal).
 EXTREMA = ("min_agl", "min_agl_enroute", "max_altitude", "max_bank", "max_load_factor",
            "min_airspeed", "min_stall_ratio", "max_xtrack", "max_vertical", "max_outside")
-_MIN = tuple(i for i, n in enumerate(EXTREMA) if n.startswith("min"))
-_MAX = tuple(i for i, n in enumerate(EXTREMA) if n.startswith("max"))
+#: For every bit mask of moved extrema (bit i: EXTREMA[i]), the indices of its set bits.
+_BITS = tuple(tuple(i for i in range(len(EXTREMA)) if mask >> i & 1) for mask in range(1 << len(EXTREMA)))
 
 
 @dataclass(frozen=True)
@@ -97,12 +97,26 @@ class _Reference:
 
 def run_loop(fdm, frame, ground, guide, reference, autopilot, st: LoopSettings) -> LoopResult:
     """Fly until the goal is captured or passed, a crash, divergence or the timeout."""
+    # Property nodes read and written directly: a by-name access costs twice a node call, and
+    # this loop is the flight check's cost (120 Hz x every flight).
     pm = fdm.get_property_manager()
-    get = {n: pm.get_node(n).get_double_value for n in (P.H_AGL_FT, P.H_SL_FT, P.PHI_RAD, P.THETA_RAD,
-                                                        P.PSI_RAD, P.NZ, P.VT_FPS, P.THROTTLE_POS)}
-    get_agl, get_h, get_phi, get_theta = get[P.H_AGL_FT], get[P.H_SL_FT], get[P.PHI_RAD], get[P.THETA_RAD]
-    get_psi, get_nz, get_vt, get_thr = get[P.PSI_RAD], get[P.NZ], get[P.VT_FPS], get[P.THROTTLE_POS]
-    set_terrain = pm.get_node(P.TERRAIN_ASL_FT).set_double_value
+
+    def node(name):
+        return pm.get_node(name)
+
+    get_agl, get_h, get_phi, get_theta, get_psi, get_nz, get_vt, get_thr = (
+        node(n).get_double_value for n in (P.H_AGL_FT, P.H_SL_FT, P.PHI_RAD, P.THETA_RAD, P.PSI_RAD, P.NZ,
+                                           P.VT_FPS, P.THROTTLE_POS))
+    get_lat, get_lon, get_vn, get_ve, get_vd, get_rho, get_power = (
+        node(n).get_double_value for n in (P.LAT_GEOD_DEG, P.LON_DEG, P.V_NORTH_FPS, P.V_EAST_FPS, P.V_DOWN_FPS,
+                                           P.RHO_SLUGFT3, P.ENGINE_POWER_HP))
+    get_p, get_q, get_r, get_alpha, get_beta, get_fx, get_fy, get_fz = (
+        node(n).get_double_value for n in (P.P_RAD_S, P.Q_RAD_S, P.R_RAD_S, P.ALPHA_RAD, P.BETA_RAD,
+                                           P.GEAR_FX_LBS, P.GEAR_FY_LBS, P.GEAR_FZ_LBS))
+    set_aileron, set_elevator, set_rudder, set_throttle, set_terrain = (
+        node(n).set_double_value for n in (P.AILERON_CMD, P.ELEVATOR_CMD, P.RUDDER_CMD, P.THROTTLE_CMD,
+                                           P.TERRAIN_ASL_FT))
+    run, to_map, ap_step, sqrt, inf = fdm.run, frame.to_map, autopilot.step, math.sqrt, math.inf
     ft, dt = P.FT_M, 1.0 / st.rate_hz
     n_ctl = round(st.rate_hz / st.control_hz)
     n_out = round(st.rate_hz / st.output_hz)
@@ -114,12 +128,15 @@ def run_loop(fdm, frame, ground, guide, reference, autopilot, st: LoopSettings) 
     final_from = reference.length_m - 2.0 * st.capture_radius_m
     r_end2 = st.capture_radius_m ** 2
     ref = _Reference(reference)
-    # Running extrema (see EXTREMA), the row where each occurred, the regular rows.
-    best = [math.inf, math.inf, -math.inf, -math.inf, -math.inf, math.inf, math.inf, -math.inf, -math.inf, 0.0]
-    at_row: dict[str, tuple] = {}
+    rx0, ry0, rtx, rty, rseg, rs0, rz0, rslope = ref.geometry[ref.k]
+    # Running extrema (see EXTREMA) as scalars, the raw row where each occurred, the regular rows.
+    lo_agl = lo_enroute = lo_vt = lo_stall = inf
+    hi_h = hi_bank = hi_nz = hi_xtrack = hi_vertical = -inf
+    hi_outside = 0.0
+    at_row = [None] * len(EXTREMA)
     rows = []
     energy_j, termination, crash = 0.0, "timeout", (math.nan, math.nan, math.nan)
-    best_miss = (math.inf, math.nan)
+    best_miss = (inf, math.nan)
     step, contact = 0, False
     x = y = vx = vy = 0.0
     vs_local = st.stall_speed_sl_mps
@@ -127,34 +144,61 @@ def run_loop(fdm, frame, ground, guide, reference, autopilot, st: LoopSettings) 
         t = step * dt
         control = step % n_ctl == 0
         if control:
-            lat, lon, h = fdm[P.LAT_GEOD_DEG], fdm[P.LON_DEG], get_h() * ft
-            vn, ve, vd = fdm[P.V_NORTH_FPS] * ft, fdm[P.V_EAST_FPS] * ft, fdm[P.V_DOWN_FPS] * ft
-            x, y = frame.to_map(lat, lon)
+            lat, lon, h = get_lat(), get_lon(), get_h() * ft
+            vn, ve, vd = get_vn() * ft, get_ve() * ft, get_vd() * ft
+            x, y = to_map(lat, lon)
             if step % n_axes == 0:      # local axes turn by V / R ~ 4e-6 rad/s: refresh at 1 Hz
                 (m00, m01, m02), (m10, m11, m12) = frame.velocity_matrix(lat, lon)
             vx, vy = m00 * vn + m01 * ve + m02 * vd, m10 * vn + m11 * ve + m12 * vd
-            rho = P.slugft3_to_kgm3(fdm[P.RHO_SLUGFT3])
-            vs_local = st.stall_speed_sl_mps * math.sqrt(P.SEA_LEVEL_RHO_KGM3 / rho)
-            cmds = autopilot.step(n_ctl * dt, x, y, h, vx, vy, -vd, get_vt() * ft, get_phi(), get_theta(),
-                                  fdm[P.P_RAD_S], fdm[P.Q_RAD_S], fdm[P.R_RAD_S], fdm[P.ALPHA_RAD],
-                                  fdm[P.BETA_RAD])
-            fdm[P.AILERON_CMD], fdm[P.ELEVATOR_CMD], fdm[P.RUDDER_CMD], fdm[P.THROTTLE_CMD] = cmds
-            energy_j += P.hp_to_w(fdm[P.ENGINE_POWER_HP]) * n_ctl * dt
+            rho = P.slugft3_to_kgm3(get_rho())
+            vs_local = st.stall_speed_sl_mps * sqrt(P.SEA_LEVEL_RHO_KGM3 / rho)
+            aileron, elevator, rudder, throttle = ap_step(n_ctl * dt, x, y, h, vx, vy, -vd, get_vt() * ft, get_phi(),
+                                                          get_theta(), get_p(), get_q(), get_r(), get_alpha(),
+                                                          get_beta())
+            set_aileron(aileron)
+            set_elevator(elevator)
+            set_rudder(rudder)
+            set_throttle(throttle)
+            energy_j += P.hp_to_w(get_power()) * n_ctl * dt
         # -- every step: the judged quantities and their extrema ---------------------------------
         h, agl, vt, nz, phi = get_h() * ft, get_agl() * ft, get_vt() * ft, get_nz(), get_phi()
-        xtrack, vertical, along = ref.errors(x, y, h)
-        enroute = agl if ((x - sx) ** 2 + (y - sy) ** 2 > r_end2 and (x - gx) ** 2 + (y - gy) ** 2 > r_end2) \
-            else math.inf
-        values = (agl, enroute, h, abs(phi), nz, vt, vt / (vs_local * math.sqrt(nz if nz > 1.0 else 1.0)),
-                  abs(xtrack), abs(vertical), max(x0m - x, x - x1m, y0m - y, y - y1m, 0.0))
-        moved = [i for i in _MIN if values[i] < best[i]] + [i for i in _MAX if values[i] > best[i]]
+        dx, dy = x - rx0, y - ry0           # _Reference.errors, its within-segment case inline
+        u = dx * rtx + dy * rty
+        if 0.0 <= u <= rseg:
+            xtrack, vertical, along = dx * rty - dy * rtx, h - (rz0 + rslope * u), rs0 + u
+        else:
+            xtrack, vertical, along = ref.errors(x, y, h)
+            rx0, ry0, rtx, rty, rseg, rs0, rz0, rslope = ref.geometry[ref.k]
+        moved = 0                           # bit i: EXTREMA[i] moved at this step
+        if agl < lo_agl:
+            lo_agl, moved = agl, 1
+        if agl < lo_enroute and (x - sx) ** 2 + (y - sy) ** 2 > r_end2 and (x - gx) ** 2 + (y - gy) ** 2 > r_end2:
+            lo_enroute, moved = agl, moved | 2
+        if h > hi_h:
+            hi_h, moved = h, moved | 4
+        bank = abs(phi)
+        if bank > hi_bank:
+            hi_bank, moved = bank, moved | 8
+        if nz > hi_nz:
+            hi_nz, moved = nz, moved | 16
+        if vt < lo_vt:
+            lo_vt, moved = vt, moved | 32
+        stall = vt / (vs_local * sqrt(nz if nz > 1.0 else 1.0))
+        if stall < lo_stall:
+            lo_stall, moved = stall, moved | 64
+        if abs(xtrack) > hi_xtrack:
+            hi_xtrack, moved = abs(xtrack), moved | 128
+        if abs(vertical) > hi_vertical:
+            hi_vertical, moved = abs(vertical), moved | 256
+        outside = max(x0m - x, x - x1m, y0m - y, y - y1m, 0.0)
+        if outside > hi_outside:
+            hi_outside, moved = outside, moved | 512
         row = None
-        if moved:
-            row = (t, x, y, h, agl, vt, math.degrees(phi), math.degrees(get_theta()),
-                   math.degrees(get_psi()) % 360.0, get_thr(), nz, vs_local, xtrack, vertical, along)
-            for i in moved:
-                best[i] = values[i]
-                at_row[EXTREMA[i]] = row
+        if moved:                           # raw (angles in rad), converted once at the end
+            row = (t, x, y, h, agl, vt, phi, get_theta(), get_psi(), get_thr(), nz, vs_local, xtrack, vertical,
+                   along)
+            for i in _BITS[moved]:
+                at_row[i] = row
         ended = None
         if agl <= 0.0 or contact:
             ended, crash = "crash", (x, y, h)
@@ -162,21 +206,22 @@ def run_loop(fdm, frame, ground, guide, reference, autopilot, st: LoopSettings) 
             ended, best_miss = _control_end(st, autopilot, t, x, y, h, vt, phi, gx, gy, gz, tfx, tfy,
                                             final_from, best_miss)
         if step % n_out == 0 or ended:          # the final state is always recorded
-            rows.append(row or (t, x, y, h, agl, vt, math.degrees(phi), math.degrees(get_theta()),
-                                math.degrees(get_psi()) % 360.0, get_thr(), nz, vs_local, xtrack, vertical,
-                                along))
+            rows.append(row or (t, x, y, h, agl, vt, phi, get_theta(), get_psi(), get_thr(), nz, vs_local, xtrack,
+                                vertical, along))
         if ended:
             termination = ended
             break
         if control:
-            contact = fdm[P.GEAR_FZ_LBS] != 0.0 or fdm[P.GEAR_FX_LBS] != 0.0 or fdm[P.GEAR_FY_LBS] != 0.0
+            contact = get_fz() != 0.0 or get_fx() != 0.0 or get_fy() != 0.0
         else:
             x += vx * dt
             y += vy * dt
         set_terrain(ground(x, y) / ft)
-        fdm.run()
+        run()
         step += 1
-    return LoopResult(_merge(rows, at_row), dict(zip(EXTREMA, best)), termination, best_miss, crash, energy_j)
+    extrema = (lo_agl, lo_enroute, hi_h, hi_bank, hi_nz, lo_vt, lo_stall, hi_xtrack, hi_vertical, hi_outside)
+    found = {name: r for name, r in zip(EXTREMA, at_row) if r is not None}
+    return LoopResult(_merge(rows, found), dict(zip(EXTREMA, extrema)), termination, best_miss, crash, energy_j)
 
 
 def _control_end(st, ap, t, x, y, h, vt, phi, gx, gy, gz, tfx, tfy, final_from, best_miss):
@@ -209,5 +254,12 @@ def _merge(rows, at_row) -> list:
             events.setdefault(at_row[name][0], []).append(name)
     regular = {r[0]: r for r in rows}
     extra = {r[0]: r for r in at_row.values()}
-    return [(*(regular.get(t) or extra[t]), 1.0 if t in regular else 0.0, ";".join(events.get(t, ())))
+    return [(*_in_degrees(regular.get(t) or extra[t]), 1.0 if t in regular else 0.0, ";".join(events.get(t, ())))
             for t in sorted(set(regular) | set(extra))]
+
+
+def _in_degrees(raw: tuple) -> tuple:
+    """A row as recorded (:data:`SERIES`): roll, pitch and heading from rad to degrees."""
+    t, x, y, h, agl, vt, phi, theta, psi, thr, nz, vs, xtrack, vertical, along = raw
+    return (t, x, y, h, agl, vt, math.degrees(phi), math.degrees(theta), math.degrees(psi) % 360.0, thr, nz, vs,
+            xtrack, vertical, along)
