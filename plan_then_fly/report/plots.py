@@ -297,4 +297,4 @@ def _infeasible_plots(scenario, plan, violations, folder: Path) -> list[str]:
     paths3d_plot(scenario, [LEAST], violations.xyz_m[None], {}, folder / "paths3d.png", colour_of,
                  title=title)
     infeasible.violation_profile(scenario, violations, folder / "profiles.png", title)
-    return ["pareto.png", "map.png", "paths3d.png", "profiles.png"]
+    return ["map.png", "profiles.png", "pareto.png", "paths3d.png"]  # where it violates, first
