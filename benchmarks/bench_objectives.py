@@ -1,11 +1,16 @@
-"""Population evaluation throughput: the compiled f2 kernel against naive numpy, same run.
+"""Population evaluation throughput: the compiled f2 kernel against naive numpy, and the whole
+evaluation against the previous implementation (planner.kernels_reference), same run.
 
     python benchmarks/bench_objectives.py [--repeats 5]
 
 Prints, for the 50 x 50 paper terrain and the full Jacksboro DEM (138,632 nodes), with the default
 risk model (nodes within ``risk_radius_m``) and the paper's (every node): paths/s and
 terrain-pair evaluations/s for f2 alone, for the whole evaluation (f1, f2, all constraints),
-and for a naive numpy broadcast of eq. (2); and the ratio compiled / naive.
+for the previous whole evaluation and for a naive numpy broadcast of eq. (2); the ratios
+compiled / naive and whole evaluation / previous.  The new and previous evaluations are timed
+alternately (best of ``--repeats`` each), so a shared machine's drifting load hits both alike.
+Envelope limits (turn radius, climb, descent) are on, as plan-then-fly derives them.  Last, one
+line: full-evaluation paths/s per scenario (default risk model) and the ratio to the previous.
 """
 
 from __future__ import annotations
@@ -17,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from planner.kernels_reference import evaluate_reference
 from planner.objectives import Evaluator
 from planner.scenario import load_scenario
 
@@ -45,9 +51,27 @@ def best_time(fn, repeats: int) -> float:
     return min(times)
 
 
+def best_times(fns, repeats: int) -> list[float]:
+    """Best time of each of ``fns``, run in turn ``repeats`` times (after one warm-up each)."""
+    for fn in fns:
+        fn()
+    times = [[] for _ in fns]
+    for _ in range(repeats):
+        for fn, t in zip(fns, times):
+            t0 = time.perf_counter()
+            fn()
+            t.append(time.perf_counter() - t0)
+    return [min(t) for t in times]
+
+
 def bench(scenario_file: str, repeats: int, n_pop: int = 100, naive_paths: int = 4,
-          risk_model: str = "radius") -> None:
+          risk_model: str = "radius") -> tuple[float, float]:
+    """Prints the numbers of one scenario and risk model; returns (new, previous) full-evaluation
+    paths/s."""
+    from plan_then_fly.pipeline import envelope, with_derived_limits
+
     sc = load_scenario(ROOT / "scenarios" / scenario_file)
+    sc = with_derived_limits(sc, envelope(sc))
     sc = dataclasses.replace(sc, terrain_spec=dataclasses.replace(sc.terrain_spec, risk_decimate=1),
                              path=dataclasses.replace(sc.path, risk_model=risk_model))
     radius = sc.path.risk_radius_m if risk_model == "radius" else np.inf
@@ -60,7 +84,7 @@ def bench(scenario_file: str, repeats: int, n_pop: int = 100, naive_paths: int =
     nodes = sc.terrain.nodes_m()
     pairs = line.shape[1] * nodes.shape[0]
     t_risk = best_time(lambda: ev.risk(line), repeats)
-    t_eval = best_time(lambda: ev.evaluate(X), repeats)
+    t_eval, t_prev = best_times([lambda: ev.evaluate(X), lambda: evaluate_reference(ev, X)], repeats)
     t_naive = best_time(lambda: naive_risk(line[:naive_paths], nodes, sc.path.r_safe_m, radius),
                         max(1, repeats // 2))
     t_naive_per_path = t_naive / naive_paths
@@ -70,12 +94,14 @@ def bench(scenario_file: str, repeats: int, n_pop: int = 100, naive_paths: int =
           f"= {pairs:,} pairs/path, population {n_pop}")
     print(f"  f2 kernel       {n_pop / t_risk:10.1f} paths/s  {n_pop * pairs / t_risk:10.3e} pairs/s")
     print(f"  full evaluation {n_pop / t_eval:10.1f} paths/s  {n_pop * pairs / t_eval:10.3e} pairs/s")
+    print(f"  previous        {n_pop / t_prev:10.1f} paths/s  (ratio {t_prev / t_eval:.2f}x)")
     print(f"  naive numpy     {1 / t_naive_per_path:10.1f} paths/s  {pairs / t_naive_per_path:10.3e} pairs/s")
     print(f"  ratio f2 kernel / naive: {t_naive_per_path * n_pop / t_risk:7.1f}x   "
           f"(max relative difference {rel:.1e})")
     one = X[:1]
     t_one = best_time(lambda: ev.evaluate(one), repeats)
     print(f"  single-path evaluate: {t_one * 1e3:.2f} ms")
+    return n_pop / t_eval, n_pop / t_prev
 
 
 def main() -> None:
@@ -85,9 +111,13 @@ def main() -> None:
     import numba
 
     print(f"numba {numba.__version__}, threads {numba.get_num_threads()}")
+    rates = {}
     for model in ("radius", "paper"):
-        bench("paper-p1.toml", args.repeats, risk_model=model)
-        bench("jacksboro.toml", args.repeats, naive_paths=2, risk_model=model)
+        rates["paper-p1", model] = bench("paper-p1.toml", args.repeats, risk_model=model)
+        rates["jacksboro", model] = bench("jacksboro.toml", args.repeats, naive_paths=2, risk_model=model)
+    print("\nfull evaluation (risk model 'radius'): " + "; ".join(
+        f"{name} {new:.0f} paths/s, previous {old:.0f} paths/s, ratio {new / old:.2f}x"
+        for (name, model), (new, old) in rates.items() if model == "radius"))
 
 
 if __name__ == "__main__":
