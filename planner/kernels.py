@@ -90,27 +90,58 @@ def inverse_square_sums(points, xg, yg, z, r_min2):
     return out
 
 
+@nb.njit(cache=True)
+def _window(grid, lo, hi, v, r):
+    """``[lo, hi)`` = the grid indices with v - r <= grid <= v + r (searchsorted left and right),
+    found by stepping from the previous point's window (consecutive curve points are close)."""
+    n = grid.shape[0]
+    while lo > 0 and grid[lo - 1] >= v - r:
+        lo -= 1
+    while lo < n and grid[lo] < v - r:
+        lo += 1
+    while hi < n and grid[hi] <= v + r:
+        hi += 1
+    while hi > 0 and grid[hi - 1] > v + r:
+        hi -= 1
+    return lo, hi
+
+
 @nb.njit(parallel=True, fastmath=True, cache=True)
 def inverse_square_sums_within(points, xg, yg, z, r_min2, radius_m):
-    """Like :func:`inverse_square_sums`, over only the nodes within ``radius_m`` of each point
-    horizontally (``dx^2 + dy^2 <= radius^2``); the window of rows and columns that can hold
-    such nodes is found by bisection, so the cost is per node near the path, not per map node."""
-    n = points.shape[0]
+    """Like :func:`inverse_square_sums`, per curve point of ``points (n, m, 3)`` -> ``(n, m)``, over
+    only the nodes within ``radius_m`` of the point horizontally (``dx^2 + dy^2 <= radius^2``).
+
+    The square window of rows and columns that can hold such nodes is stepped along from the
+    previous point of the curve; in each row the nodes within the radius are contiguous, so the
+    window is trimmed at both ends by that same test and the row between is summed without a
+    branch (a loop that vectorises).  The cost is per node near the path, not per map node."""
+    n, m = points.shape[0], points.shape[1]
+    nx, ny = xg.shape[0], yg.shape[0]
     r2 = radius_m * radius_m
-    out = np.empty(n)
+    out = np.empty((n, m))
     for p in nb.prange(n):
-        px, py, pz = points[p, 0], points[p, 1], points[p, 2]
-        i0, i1 = np.searchsorted(xg, px - radius_m), np.searchsorted(xg, px + radius_m, side="right")
-        j0, j1 = np.searchsorted(yg, py - radius_m), np.searchsorted(yg, py + radius_m, side="right")
-        acc = 0.0
-        for j in range(j0, j1):
-            ay = (py - yg[j]) ** 2
-            for i in range(i0, i1):
-                h2 = (px - xg[i]) ** 2 + ay
-                if h2 <= r2:
+        i0 = i1 = j0 = j1 = 0
+        for s in range(m):
+            px, py, pz = points[p, s, 0], points[p, s, 1], points[p, s, 2]
+            if s == 0:
+                i0, i1 = np.searchsorted(xg, px - radius_m), np.searchsorted(xg, px + radius_m, side="right")
+                j0, j1 = np.searchsorted(yg, py - radius_m), np.searchsorted(yg, py + radius_m, side="right")
+            i0, i1 = _window(xg, i0, i1, px, radius_m)
+            j0, j1 = _window(yg, j0, j1, py, radius_m)
+            acc = 0.0
+            for j in range(j0, j1):
+                ay = (py - yg[j]) ** 2
+                lo, hi = i0, i1
+                while lo < hi and (px - xg[lo]) ** 2 + ay > r2:
+                    lo += 1
+                while hi > lo and (px - xg[hi - 1]) ** 2 + ay > r2:
+                    hi -= 1
+                row = 0.0
+                for i in range(lo, hi):
                     e = pz - z[j, i]
-                    acc += 1.0 / max(h2 + e * e, r_min2)
-        out[p] = acc
+                    row += 1.0 / max((px - xg[i]) ** 2 + ay + e * e, r_min2)
+                acc += row
+            out[p, s] = acc
     return out
 
 

@@ -3,7 +3,8 @@ kernels with and that ``benchmarks/bench_objectives.py`` times in the same run.
 
 :func:`dense_evaluate_reference` makes the dense samples by full basis products, finds each
 sample's cell by bisection and cuts every segment within ``slope x length`` of the sampled
-minimum; :func:`evaluate_reference` is the whole evaluation as it was.  Not used by the planner.
+minimum; :func:`inverse_square_sums_within_reference` bisects for each point's window and tests every node
+in it; :func:`evaluate_reference` is the whole evaluation as it was.  Not used by the planner.
 """
 
 from __future__ import annotations
@@ -13,6 +14,31 @@ import numpy as np
 
 from planner import kernels
 from planner.clearance import _height, _segment_min_clearance
+
+
+@nb.njit(parallel=True, fastmath=True, cache=True)
+def inverse_square_sums_within_reference(points, xg, yg, z, r_min2, radius_m):
+    """The previous :func:`planner.kernels.inverse_square_sums_within` (points ``(n, 3)``): like
+    :func:`planner.kernels.inverse_square_sums`, over only the nodes within ``radius_m`` of each point
+    horizontally (``dx^2 + dy^2 <= radius^2``); the window of rows and columns that can hold
+    such nodes is found by bisection, so the cost is per node near the path, not per map node."""
+    n = points.shape[0]
+    r2 = radius_m * radius_m
+    out = np.empty(n)
+    for p in nb.prange(n):
+        px, py, pz = points[p, 0], points[p, 1], points[p, 2]
+        i0, i1 = np.searchsorted(xg, px - radius_m), np.searchsorted(xg, px + radius_m, side="right")
+        j0, j1 = np.searchsorted(yg, py - radius_m), np.searchsorted(yg, py + radius_m, side="right")
+        acc = 0.0
+        for j in range(j0, j1):
+            ay = (py - yg[j]) ** 2
+            for i in range(i0, i1):
+                h2 = (px - xg[i]) ** 2 + ay
+                if h2 <= r2:
+                    e = pz - z[j, i]
+                    acc += 1.0 / max(h2 + e * e, r_min2)
+        out[p] = acc
+    return out
 
 
 @nb.njit(cache=True)
@@ -85,14 +111,20 @@ def dense_evaluate_reference(P, b_dense, d1_dense, d2_dense, xg, yg, z, slope, x
 
 def evaluate_reference(ev, X: np.ndarray):
     """The previous ``Evaluator.evaluate`` of ``ev`` (a :class:`planner.objectives.Evaluator`)."""
-    from planner.objectives import Evaluation
+    from planner.objectives import R_MIN2_M2, Evaluation
 
     X = np.atleast_2d(np.asarray(X, float))
     enc, t, c = ev.encoding, ev.terrain, ev.scenario.constraints
     P = np.ascontiguousarray(enc.control_points(X))
     line = kernels.basis_apply(enc.b_line, P)
     f1, angle = kernels.line_metrics(line).T
-    f2 = ev.risk(line)
+    n, m, _ = line.shape
+    pts, p = np.ascontiguousarray(line.reshape(n * m, 3)), ev.scenario.path
+    if p.risk_model == "radius":
+        sums = inverse_square_sums_within_reference(pts, *ev._risk_grid, R_MIN2_M2, p.risk_radius_m)
+    else:
+        sums = kernels.inverse_square_sums(pts, *ev._risk_grid, R_MIN2_M2)
+    f2 = p.r_safe_m**2 * sums.reshape(n, m).sum(axis=1)
     clearance, max_alt, outside, kappa, climb, descent = dense_evaluate_reference(
         P, enc.b_dense, enc.d1_dense, enc.d2_dense, t.x_m, t.y_m, t.z_m, ev.max_slope,
         *ev.flyable_extent_m).T

@@ -108,12 +108,14 @@ class Evaluator:
         """f2 for sampled curves ``(n, n_line, 3)`` -> ``(n,)``: eq. (2) over the nodes within
         ``risk_radius_m`` of each sample (``risk_model = "radius"``) or over all (``"paper"``)."""
         n, m, _ = samples.shape
-        pts, p = np.ascontiguousarray(samples.reshape(n * m, 3)), self.scenario.path
+        p = self.scenario.path
         if p.risk_model == "radius":
-            sums = kernels.inverse_square_sums_within(pts, *self._risk_grid, R_MIN2_M2, p.risk_radius_m)
+            sums = kernels.inverse_square_sums_within(np.ascontiguousarray(samples), *self._risk_grid,
+                                                      R_MIN2_M2, p.risk_radius_m)
         else:
-            sums = kernels.inverse_square_sums(pts, *self._risk_grid, R_MIN2_M2)
-        return self.scenario.path.r_safe_m**2 * sums.reshape(n, m).sum(axis=1)
+            pts = np.ascontiguousarray(samples.reshape(n * m, 3))
+            sums = kernels.inverse_square_sums(pts, *self._risk_grid, R_MIN2_M2).reshape(n, m)
+        return p.r_safe_m**2 * sums.sum(axis=1)
 
     def evaluate(self, X: np.ndarray) -> Evaluation:
         """Objectives and constraints for decision vectors ``X (n, n_var)``."""

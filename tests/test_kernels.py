@@ -141,3 +141,18 @@ def test_sparse_basis_reproduces_the_full_products_exactly():
         np.testing.assert_allclose(sparse, np.einsum("mc,ncd->nmd", full, P), rtol=1e-13, atol=1e-9)
     first, W = sparse_basis(np.eye(3), np.zeros((3, 3)))
     assert W.shape == (3, 2, 1) and first.tolist() == [0, 1, 2]
+
+
+@pytest.mark.parametrize("radius_m", [30.0, 150.0, 420.0, 5000.0])
+def test_risk_within_a_radius_matches_the_reference_kernel(radius_m):
+    # an uneven grid (rows and columns trimmed at different places), curves that wander off the map
+    from planner.kernels_reference import inverse_square_sums_within_reference
+    rng = np.random.default_rng(int(radius_m))
+    x, y = np.cumsum(rng.uniform(20.0, 120.0, 30)), np.cumsum(rng.uniform(20.0, 120.0, 25))
+    z = rng.uniform(0.0, 300.0, (y.size, x.size))
+    curves = _paths(rng, 40, 60, x1=x[-1], y1=y[-1])
+    curves[0, 10] = [x[4], y[7], z[7, 4]]  # on a node: 1 / r_min2
+    got = kernels.inverse_square_sums_within(curves, x, y, z, 1e-6, radius_m)
+    ref = inverse_square_sums_within_reference(curves.reshape(-1, 3), x, y, z, 1e-6, radius_m)
+    np.testing.assert_allclose(got, ref.reshape(40, 60), rtol=1e-12, atol=0)
+    assert got[0, 10] >= 1e6 and np.any(got == 0.0) == np.any(ref == 0.0)
