@@ -143,6 +143,22 @@ def test_the_page_names_the_conflict_and_tables_the_worst_violations(flat_report
         assert f">{number(c.worst)}<" in row and number(c.limit) in row and f">{number(c.beyond_m)}<" in row
 
 
+def test_the_page_table_of_the_level_path_shows_the_hand_worked_numbers():
+    from types import SimpleNamespace
+
+    from plan_then_fly.report.diagnosis_html import diagnosis_section
+
+    plan = SimpleNamespace(never_satisfied=(), never_together=(("clearance", "ceiling"),))
+    page = diagnosis_section(plan, find_violations(flat_conflict(), level(115.0)), flat_conflict())
+    assert "met these pairs together: <code>clearance</code>, <code>ceiling</code>" in page
+    rows = dict(re.findall(r"<code>(\w+)</code>(.*?)</tr>", page))
+    # clearance 15 m against 20 + 5, altitude 115 m against 110 - 5: 10 m beyond each, all along
+    assert "<td class='bad'>15.00</td><td>&ge; 25.00</td><td>m</td><td>10.00</td>" in rows["clearance"]
+    assert "<td class='bad'>115.0</td><td>&le; 105.0</td><td>m ASL</td><td>10.00</td>" in rows["ceiling"]
+    assert rows["clearance"].endswith("<td>100 %</td>") and rows["ceiling"].endswith("<td>100 %</td>")
+    assert "class='bad'" not in rows["turn_angle"] + rows["extent"] + rows["self_crossing"]
+
+
 def test_the_figures_exist_show_the_violations_and_the_page_is_light(flat_report):
     _, folder = flat_report
     page = (folder / "report.html").read_text()
@@ -177,6 +193,9 @@ def test_the_walled_ridge_report_marks_the_clearance_stretch(tmp_path):
     assert csv.loc["clearance", "g"] > 0 and csv.loc["clearance", "violating_fraction"] > 0.5
     assert 0.0 < csv.loc["clearance", "along_m"] < 1500.0
     assert _has_colour(tmp_path / "profiles.png", "red")
+    page = (tmp_path / "report.html").read_text()
+    weight = sum((tmp_path / n).stat().st_size for n in re.findall(r"<img src='([^']+)'", page))
+    assert weight + len(page.encode()) < PAGE_LIMIT_BYTES
 
 
 def test_ground_crossings_of_a_hand_drawn_bow_tie():
