@@ -25,6 +25,14 @@ duplicate elimination     on (re-mates up to 100 times)          off: every offs
 ``eliminate_duplicates=True`` removes offspring equal to a population member or to each other and
 mates again (up to 100 times, as pymoo), so the budget is unchanged.
 
+The paper's operators stay the default: neither the mutation nor duplicate elimination explains
+why our front fell short of stock NSGA2's (the seeds did, see :mod:`planner.plan`). Hybrid HV over
+stock's, seeds at generation 20, ``benchmarks/bench_operators.py``: paper / sbx-pm / paper with
+duplicate elimination: paper-p1 1.025 / 1.008 / 1.004 and 0.999 / 0.918 / 0.921, paper-p2
+1.008 / 0.929 / 0.946 and 1.003 / 0.800 / 1.002, paper-p3 1.093 / 1.075 / 1.026. With seeds at
+generation 1, stock's own operators (SBX 15 / 0.9, PM 20, duplicate elimination) gave 0.935 and
+0.950 on paper-p1, 0.932 and 0.942 on paper-p4, against the paper's 0.911, 0.937, 0.940, 0.946.
+
 SBX's per-variable probability (0.5) and child exchange (0.5) are pymoo's and match Deb's reference
 implementation. ``generations`` counts evaluated populations including the initial one (pymoo's
 ``n_gen``), so ``pop_size * generations`` is the evaluation budget (100 x 150 = 15,000).
@@ -65,6 +73,7 @@ class NSGA2Settings:
     eliminate_duplicates: bool = False  # the paper's NSGA-II evaluates every offspring
     operators: str = "paper"  # "paper": SBX + eq. (4); "sbx-pm": SBX + polynomial mutation
     eta_mutation: float = 20.0  # polynomial mutation's index ("sbx-pm" only; pymoo's default)
+    seed_generation: int = 1  # the seeds replace members of this generation (1: initial population)
 
     def __post_init__(self) -> None:
         if self.pop_size < 4 or self.pop_size % 2:
@@ -81,6 +90,8 @@ class NSGA2Settings:
             raise ValueError(f"p_mutation must be in [0, 1] or None, got {self.p_mutation}")
         if self.operators not in OPERATORS:
             raise ValueError(f"operators must be one of {', '.join(OPERATORS)}, got {self.operators!r}")
+        if not 1 <= self.seed_generation <= self.generations:
+            raise ValueError(f"seed_generation must be in [1, generations], got {self.seed_generation}")
         if self.eta_mutation < 0.0:
             raise ValueError(f"eta_mutation must be >= 0, got {self.eta_mutation}")
 
@@ -213,7 +224,7 @@ def run_nsga2(
     if seeds is not None:
         seeds = np.clip(np.atleast_2d(np.asarray(seeds, float)), problem.xl, problem.xu)
     n = settings.pop_size
-    X = _initial_population(problem, n, seeds, rng)
+    X = _initial_population(problem, n, seeds if settings.seed_generation == 1 else None, rng)
     if repair is not None:
         X = np.clip(repair(X), problem.xl, problem.xu)
     F, G = _evaluate(problem, X)
@@ -235,6 +246,9 @@ def run_nsga2(
         progress = (generation - 1) / max(settings.generations - 1, 1)
         args = (rank, crowd, cv, problem, settings, progress, repair, rng)
         Q = make(X, *args)
+        if seeds is not None and generation + 1 == settings.seed_generation:
+            k = min(len(seeds), len(Q))
+            Q[:k] = seeds[:k]  # in place of offspring: the budget is unchanged
         FQ, GQ = _evaluate(problem, Q)
         n_eval += len(Q)
         X, F, G = np.vstack([X, Q]), np.vstack([F, FQ]), np.vstack([G, GQ])

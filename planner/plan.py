@@ -18,13 +18,24 @@ Randomness: ``SeedSequence(scenario.optimizer.seed).spawn(2)`` -> one generator 
 for the local search, so the same scenario and seed give identical results.
 
 Feasible seeds (``optimizer.feasible_seeds``, default true and used by every built-in scenario):
-the initial population's first members are the straight start->goal line (through any via points)
-with its free control points lifted by 0, 1/8, ..., 8/8 of the height between the lower end point
-and the ceiling. The paper starts from a purely random population; in our boxes (x, y over the map,
-z from the lowest terrain to the ceiling) random B-splines rarely satisfy clearance and turn angle
-together: 0-2 of 1,000 random vectors are feasible on the built-in scenarios, and unseeded NSGA-II
-finds its first feasible path in generation 1-14 (paper-p4: 14 of 150). With seeds the search works
-on trade-offs from generation 1. Several lifts of the ladder are feasible on each built-in scenario.
+the straight start->goal line (through any via points) with its free control points lifted by 0,
+1/8, ..., 8/8 of the height between the lower end point and the ceiling. The paper starts from a
+purely random population; in our boxes (x, y over the map, z from the lowest terrain to the
+ceiling) random B-splines rarely satisfy clearance and turn angle together: 0-2 of 1,000 random
+vectors are feasible on the built-in scenarios, and unseeded NSGA-II finds its first feasible path
+in generation 1-14 (paper-p4: 14 of 150), or never on hard maps. Several lifts of the ladder are
+feasible on each built-in scenario.
+
+The seeds join late: NSGA-II starts from a random population and the seeds replace offspring of
+generation ``seed_generation(generations)`` (20 of 150, ``SEED_DELAY_SHARE``). Seeded at
+generation 1, the 10-15 feasible seeds win every tournament against the random, infeasible rest,
+the population collapses onto variations of straight lines and the front stops short of the safe
+end (its least f2 1.06-1.36 times stock NSGA2's). Unseeded, the population first moves towards
+feasibility from everywhere. Measured with ``benchmarks/bench_operators.py`` (hybrid candidates'
+HV over stock NSGA2's at the same total budget; seeds at generation 1 -> 20): paper-p1 0.953 ->
+1.025, 0.979 -> 0.999; paper-p2 0.960 -> 1.008, 0.861 -> 1.003; paper-p3 1.083 -> 1.093; paper-p4
+0.938 -> 0.981, 0.943 -> 0.831, 1.281 -> 1.273 (seeds 4-6). A scenario that only seeds can solve
+still is: the seeds arrive after 13 % of the budget.
 
 Lattice seeds (``optimizer.lattice_seeds``, default true): before them, up to six fits of routes of
 a graph search over a 3-D lattice of the flyable area (:mod:`planner.lattice_seeds`), which reach
@@ -50,6 +61,8 @@ from planner.scenario import Scenario
 from planner.selection import LocalSearchResult, LocalSearchSettings, cluster_front, local_search
 
 N_SEED_LIFTS = 9
+#: Share of the generations run from a random population before the seeds join (module doc).
+SEED_DELAY_SHARE = 0.13
 LOCAL_SEARCH_BATCH = 10
 #: Spacing of the dense ``track`` handed to the flight check: the ``n_line`` samples of f1/f2
 #: are hundreds of metres apart on long paths, far coarser than a 95 m turn radius.
@@ -158,11 +171,16 @@ def candidate_labels(m: int) -> tuple[str, ...]:
     return tuple(letters[i % 26] + ("" if i < 26 else str(i // 26 + 1)) for i in range(m))
 
 
+def seed_generation(generations: int) -> int:
+    """The generation the seeds join: after ``SEED_DELAY_SHARE`` of the run (20 of 150)."""
+    return 1 + round(SEED_DELAY_SHARE * (generations - 1))
+
+
 def nsga2_settings(scenario: Scenario) -> NSGA2Settings:
     o = scenario.optimizer
     return NSGA2Settings(pop_size=o.pop_size, generations=o.generations, p_crossover=o.p_crossover,
                          eta_crossover=o.eta_crossover, mutation_b=o.mutation_b,
-                         p_mutation=o.p_mutation)
+                         p_mutation=o.p_mutation, seed_generation=seed_generation(o.generations))
 
 
 def feasible_seed_vectors(scenario: Scenario, evaluator: Evaluator) -> np.ndarray:
@@ -210,11 +228,13 @@ def _diagnosis(scenario: Scenario, n_evaluations: int, never, pairs, lattice_fou
 
 
 def plan(scenario: Scenario, *, callback: ProgressCallback | None = None,
-         evaluator: Evaluator | None = None) -> PlanResult:
+         evaluator: Evaluator | None = None, settings: NSGA2Settings | None = None) -> PlanResult:
     """Run the hybrid planner on ``scenario``; never raises for an infeasible scenario.
 
     ``callback(generation, n_generations, n_evaluations, n_feasible)`` reports NSGA-II progress.
-    ``evaluator`` may be passed to reuse one already built for this scenario.
+    ``evaluator`` may be passed to reuse one already built for this scenario; ``settings``
+    replaces the NSGA-II settings made from it (:func:`nsga2_settings`; benchmarks compare
+    operators with it).
     """
     t_setup = time.perf_counter()
     ev = evaluator if evaluator is not None else Evaluator.from_scenario(scenario)
@@ -223,7 +243,8 @@ def plan(scenario: Scenario, *, callback: ProgressCallback | None = None,
     rng_ga, rng_ls = (np.random.default_rng(s) for s in np.random.SeedSequence(scenario.seed).spawn(2))
     problem = ArrayProblem(rec, enc.xl, enc.xu, 2, ev.n_con)
     seeds, kinds, found = initial_seeds(scenario, ev)
-    ga = run_nsga2(problem, nsga2_settings(scenario), rng_ga, seeds=seeds if len(seeds) else None,
+    settings = settings if settings is not None else nsga2_settings(scenario)
+    ga = run_nsga2(problem, settings, rng_ga, seeds=seeds if len(seeds) else None,
                    callback=callback)
 
     t1 = time.perf_counter()

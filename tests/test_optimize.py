@@ -176,3 +176,36 @@ def test_hypervolume_against_analytic_front(name, b, threshold):
     assert np.median(ratios) >= threshold, ratios
     # a wrong (too weak) analytic front would be beaten: ratios above 1
     assert max(ratios) <= 1.0 + 1e-6, ratios
+
+
+def test_late_seeds_replace_offspring_and_keep_the_budget():
+    # the needle of the test above, seeded into generation 3: found, and 5 x 10 evaluations
+    def needle(X):
+        return X.copy(), np.abs(X - 0.3).sum(axis=1, keepdims=True)
+
+    problem = ArrayProblem(needle, np.zeros(2), np.ones(2), 2, 1)
+    settings = NSGA2Settings(pop_size=10, generations=5, seed_generation=3)
+    seen = []
+
+    def callback(generation, n_generations, n_evaluations, n_feasible):
+        seen.append(n_feasible)
+
+    res = run_nsga2(problem, settings, np.random.default_rng(0), seeds=np.array([[0.3, 0.3]]),
+                    callback=callback)
+    assert seen[:2] == [0, 0] and seen[2] >= 1
+    assert res.n_evaluations == 50 and np.all(res.X[res.front] == 0.3)
+
+
+@pytest.mark.parametrize("operators", ["paper", "sbx-pm"])
+def test_operator_choices_deterministic_and_in_bounds(operators):
+    settings = NSGA2Settings(pop_size=20, generations=10, operators=operators)
+    a = run_nsga2(_zdt1_problem(), settings, np.random.default_rng(3))
+    b = run_nsga2(_zdt1_problem(), settings, np.random.default_rng(3))
+    assert np.array_equal(a.F, b.F) and np.all((a.X >= 0) & (a.X <= 1))
+
+
+def test_operator_and_seed_generation_validation():
+    with pytest.raises(ValueError, match="operators"):
+        NSGA2Settings(operators="sbx")
+    with pytest.raises(ValueError, match="seed_generation"):
+        NSGA2Settings(generations=10, seed_generation=11)

@@ -1,0 +1,99 @@
+"""Which NSGA-II operators converge best on the UAV problem: variants against pymoo's stock NSGA2.
+
+    python benchmarks/bench_operators.py paper-p1 paper-p4 --seeds 2
+    python benchmarks/bench_operators.py paper-p1 --variants paper sbx-pm
+
+Per scenario and seed, stock NSGA2 (pymoo defaults, random start) runs once with twice the NSGA-II
+budget (what bench_plan gives it: NSGA-II + local search); each variant runs plan(). Printed per
+variant: HV of its NSGA-II front and of its candidates over stock's (one normalisation per
+scenario and seed, over every front shown), and the extremes of each front (min f1, min f2
+relative to stock's): a front that stops short of an extreme loses hypervolume there.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import functools
+
+import numpy as np
+
+from bench_plan import SCENARIOS, hypervolumes, stock_front
+from plan_then_fly.pipeline import envelope, with_derived_limits
+from planner.objectives import Evaluator
+import planner.plan
+from planner.plan import nsga2_settings, plan
+from planner.selection import LocalSearchSettings
+from planner.scenario import load_scenario
+
+#: name -> changes to the settings made from the scenario
+VARIANTS = {
+    "paper": dict(operators="paper", seed_generation=1),
+    "paper-dedup": dict(operators="paper", eliminate_duplicates=True, seed_generation=1),
+    "sbx-pm": dict(operators="sbx-pm", seed_generation=1),
+    "sbx-pm-dedup": dict(operators="sbx-pm", eliminate_duplicates=True, seed_generation=1),
+    "stock-ops": dict(operators="sbx-pm", eta_crossover=15.0, p_crossover=0.9,
+                      eliminate_duplicates=True, seed_generation=1),
+    **{f"paper-g{g}": dict(operators="paper", seed_generation=g) for g in (5, 10, 20, 40)},
+    **{f"sbx-pm-g{g}": dict(operators="sbx-pm", seed_generation=g) for g in (5, 10, 20, 40)},
+    "paper-dedup-g20": dict(operators="paper", seed_generation=20, eliminate_duplicates=True),
+    "g20-ls-best": dict(seed_generation=20, ls=dict(accept="best")),
+    "g20-ls-0.95": dict(seed_generation=20, ls=dict(progress=0.95)),
+    "g20-ls-0.985": dict(seed_generation=20, ls=dict(progress=0.985)),
+    "sbx-pm-noseed": dict(operators="sbx-pm", scenario=dict(feasible_seeds=False,
+                                                             lattice_seeds=False)),
+    "paper-noseed": dict(operators="paper", scenario=dict(feasible_seeds=False,
+                                                           lattice_seeds=False)),
+}
+
+
+def run(name: str, seed_offset: int, variants: list[str], stock_factor: int = 2) -> list[str]:
+    scenario = load_scenario(SCENARIOS / f"{name}.toml")
+    scenario = with_derived_limits(scenario, envelope(scenario))
+    scenario = scenario.with_optimizer(seed=scenario.seed + seed_offset)
+    ev = Evaluator.from_scenario(scenario)
+    ev(ev.encoding.straight_line_seed(0.0)[None])
+    budget = stock_factor * scenario.optimizer.pop_size * scenario.optimizer.generations
+    stock, _ = stock_front(scenario, ev, budget, False)
+    fronts, results = {"stock": stock}, {}
+    for v in variants:
+        change = dict(VARIANTS[v])
+        sc = scenario.with_optimizer(**change.pop("scenario", {}))
+        # local-search settings other than plan()'s (an experiment, so patched in)
+        planner.plan.LocalSearchSettings = functools.partial(LocalSearchSettings,
+                                                             **change.pop("ls", {}))
+        r = plan(sc, evaluator=ev, settings=dataclasses.replace(nsga2_settings(sc), **change))
+        fronts[f"{v}/ga"], fronts[f"{v}/hyb"] = r.nsga2.F[r.nsga2.front], r.F
+        results[v] = r
+    hv = hypervolumes(fronts)
+    hv["stock"] = hv["stock"] or float("nan")  # stock found no feasible path
+    lo = stock.min(axis=0) if len(stock) else np.ones(2)
+    lines = []
+    for v in variants:
+        ga, hyb = fronts[f"{v}/ga"], fronts[f"{v}/hyb"]
+        ext = ga.min(axis=0) / lo if len(ga) else np.full(2, np.nan)
+        lines.append(f"{name:9} {scenario.seed:4} {v:13} GA/stk {hv[f'{v}/ga'] / hv['stock']:6.3f} "
+                     f"hyb/stk {hv[f'{v}/hyb'] / hv['stock']:6.3f}  GA min f1, f2 / stock's "
+                     f"{ext[0]:6.3f} {ext[1]:6.3f}  front {len(ga):3}  NSGA-II "
+                     f"{results[v].wall_time_nsga2_s:5.2f} s")
+    return lines
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("scenarios", nargs="*")
+    parser.add_argument("--seeds", type=int, default=1)
+    parser.add_argument("--first-seed-offset", type=int, default=0)
+    parser.add_argument("--stock-factor", type=int, default=2,
+                        help="stock's budget in NSGA-II budgets (2: bench_plan's; 1: NSGA-II's)")
+    parser.add_argument("--variants", nargs="*", default=list(VARIANTS), choices=list(VARIANTS))
+    args = parser.parse_args()
+    names = args.scenarios or sorted(p.stem for p in SCENARIOS.glob("*.toml"))
+    for name in names:
+        for k in range(args.first_seed_offset, args.first_seed_offset + args.seeds):
+            for line in run(name, k, args.variants, args.stock_factor):
+                print(line, flush=True)
+
+
+if __name__ == "__main__":
+    main()
