@@ -114,16 +114,12 @@ class AutopilotGains:
         return min(max(-self.derivs.l_p / (2.0 * self.roll_zeta), 4.0), 10.0)
 
 
-def _clamp(v: float, lo: float, hi: float) -> float:
-    return min(max(v, lo), hi)
-
-
 def _integrate(i: float, rate: float, dt: float, limit: float, pushing: float) -> float:
     """Anti-windup integration: hold `i` while the output is saturated (`pushing` = +1 at its
     upper limit, -1 at the lower, 0 free) in the direction `rate` would drive it further."""
     if pushing * rate > 0.0:
         return i
-    return _clamp(i + rate * dt, -limit, limit)
+    return min(max(i + rate * dt, -limit), limit)
 
 
 def _saturation(value: float, lo: float, hi: float, sign: float) -> float:
@@ -141,6 +137,21 @@ class Autopilot:
         self.sat_roll = self.sat_pitch = self.sat_throttle = self.sat_gamma = 0.0
         self.v_prev, self.vdot = None, 0.0
         self.xtrack = self.vertical_err = self.along = self.line_xtrack = 0.0
+        # Products of gains only, formed once (in the order the laws multiply them, so every
+        # command is the same number as when they were formed at each step).
+        g, d = gains, gains.derivs
+        self._l1_per_vg = g.l1_damping * g.l1_period_s
+        self._l1_gain = 4.0 * g.l1_damping ** 2
+        self._bank_cmd_max = g.bank_limit_rad - g.bank_guard_rad
+        w = g.roll_omega
+        self._roll_w2, self._roll_damp = w * w, max(2.0 * g.roll_zeta * w + d.l_p, 0.0)
+        self._roll_ki, self._aileron_sign = g.roll_integral_gain * w * w, math.copysign(1.0, d.b_aileron)
+        wp = g.pitch_omega
+        self._pitch_w2, self._pitch_damp = wp * wp, max(2.0 * g.pitch_zeta * wp + d.m_q, 0.0)
+        self._pitch_ki, self._elevator_sign = g.pitch_integral_gain * wp * wp, math.copysign(1.0, d.b_elevator)
+        n_beta = max(d.n_beta, 0.0)
+        wd = math.sqrt(2.0 * n_beta) if n_beta > 0 else 1.0
+        self._n_beta, self._yaw_damp = n_beta, max(1.4 * wd + d.n_r, 0.0)
 
     def step(self, dt, x, y, z, vx, vy, vz, airspeed, phi, theta, p, q, r, alpha, beta):
         """One control update; returns (aileron, elevator, rudder, throttle) commands.
@@ -165,29 +176,28 @@ class Autopilot:
         return aileron, elevator, rudder, throttle
 
     def _roll(self, dt, s, e, heading_p, vx, vy, phi, p, sched):
-        g, d, tr = self.g, self.g.derivs, self.track
+        g = self.g
         vg = math.hypot(vx, vy)
-        l1 = max(g.l1_damping * g.l1_period_s * vg / math.pi, 1.0)
-        eta = wrap_pi(heading_p - math.atan2(vx, vy)) - math.asin(_clamp(e / l1, -0.9, 0.9))
-        eta = _clamp(eta, -0.5 * math.pi, 0.5 * math.pi)
-        kappa = tr.curvature(s + vg * g.roll_lead_s, self.k)
-        a_lat = 4.0 * g.l1_damping ** 2 * vg * vg / l1 * math.sin(eta) + vg * vg * kappa
-        limit = g.bank_limit_rad - g.bank_guard_rad
-        phi_c = _clamp(math.atan(a_lat / G), -limit, limit)
-        w = g.roll_omega
+        l1 = max(self._l1_per_vg * vg / math.pi, 1.0)
+        eta = wrap_pi(heading_p - math.atan2(vx, vy)) - math.asin(min(max(e / l1, -0.9), 0.9))
+        eta = min(max(eta, -0.5 * math.pi), 0.5 * math.pi)
+        kappa = self.track.curvature(s + vg * g.roll_lead_s, self.k)
+        a_lat = self._l1_gain * vg * vg / l1 * math.sin(eta) + vg * vg * kappa
+        limit = self._bank_cmd_max
+        phi_c = min(max(math.atan(a_lat / G), -limit), limit)
         err = phi_c - phi
         self.i_roll = _integrate(self.i_roll, err, dt, g.roll_integral_max_rad_s, self.sat_roll)
-        pdot = w * w * err - max(2.0 * g.roll_zeta * w + d.l_p, 0.0) * p + g.roll_integral_gain * w * w * self.i_roll
-        raw = g.trim_aileron + sched * pdot / d.b_aileron
-        self.sat_roll = _saturation(raw, -1.0, 1.0, math.copysign(1.0, d.b_aileron))
-        return _clamp(raw, -1.0, 1.0)
+        pdot = self._roll_w2 * err - self._roll_damp * p + self._roll_ki * self.i_roll
+        raw = g.trim_aileron + sched * pdot / g.derivs.b_aileron
+        self.sat_roll = _saturation(raw, -1.0, 1.0, self._aileron_sign)
+        return min(max(raw, -1.0), 1.0)
 
     def _energy(self, dt, dz, hdot_path, vz, v):
         """TECS: (air-relative path-angle command, throttle) from the height and speed errors."""
         g = self.g
         self.i_height = _integrate(self.i_height, dz, dt, g.height_integral_max_m_s, self.sat_gamma)
         hdot_dem = hdot_path + (dz + self.i_height / g.height_integral_s) / g.height_time_s
-        vdot_dem = _clamp(g.speed_gain * (self.v_cmd - v), -g.speed_rate_max_mps2, g.speed_rate_max_mps2)
+        vdot_dem = min(max(g.speed_gain * (self.v_cmd - v), -g.speed_rate_max_mps2), g.speed_rate_max_mps2)
         kin_dem, kin = v * vdot_dem / G, v * self.vdot / G          # kinetic energy rates, m/s
         # Throttle: total energy rate, feed-forward of the demand plus PI on its error.
         e_err = (hdot_dem + kin_dem) - (vz + kin)
@@ -201,34 +211,30 @@ class Autopilot:
         b_err = (w_h * (hdot_dem - vz) - w_v * (kin_dem - kin)) / (2.0 * v)
         self.i_balance = _integrate(self.i_balance, g.balance_integral_per_s * b_err, dt,
                                     g.balance_integral_max_rad, self.sat_gamma)
-        gamma_c = math.asin(_clamp(hdot_dem / v, -0.9, 0.9)) + g.climb_rate_gain * b_err + self.i_balance
-        over = _clamp((v / self.v_cmd - 1.0) / (g.overspeed_ratio - 1.0), 0.0, 1.0)
-        under = _clamp((1.0 - v / self.v_cmd) / (1.0 - g.underspeed_ratio), 0.0, 1.0)
+        gamma_c = math.asin(min(max(hdot_dem / v, -0.9), 0.9)) + g.climb_rate_gain * b_err + self.i_balance
+        over = min(max((v / self.v_cmd - 1.0) / (g.overspeed_ratio - 1.0), 0.0), 1.0)
+        under = min(max((1.0 - v / self.v_cmd) / (1.0 - g.underspeed_ratio), 0.0), 1.0)
         lo = g.max_descent_rad * (g.dive_factor - (g.dive_factor - 1.0) * over)
         hi = g.max_climb_rad * g.zoom_factor * (1.0 - under) + g.max_descent_rad * under
         self.sat_gamma = 1.0 if gamma_c >= hi else (-1.0 if gamma_c <= lo else 0.0)
-        return _clamp(gamma_c, lo, hi), _clamp(raw_thr, 0.0, 1.0)
+        return min(max(gamma_c, lo), hi), min(max(raw_thr, 0.0), 1.0)
 
     def _pitch(self, dt, gamma_c, phi, theta, q, v, sched):
-        g, d = self.g, self.g.derivs
+        g = self.g
         n_c = math.cos(gamma_c) / max(math.cos(phi), 0.5)
         alpha_c = g.trim_alpha_rad * n_c * sched
         theta_c = g.trim_theta_rad + (gamma_c - g.trim_gamma_rad) + (alpha_c - g.trim_alpha_rad)
         q_turn = G * math.tan(phi) / v * math.sin(phi) * math.cos(theta)
-        wp = g.pitch_omega
         err = theta_c - theta
         self.i_pitch = _integrate(self.i_pitch, err, dt, g.pitch_integral_max_rad_s, self.sat_pitch)
-        qdot = (wp * wp * err - max(2.0 * g.pitch_zeta * wp + d.m_q, 0.0) * (q - q_turn)
-                - d.m_alpha * (alpha_c - g.trim_alpha_rad) + g.pitch_integral_gain * wp * wp * self.i_pitch)
-        raw = g.trim_elevator + sched * qdot / d.b_elevator
-        self.sat_pitch = _saturation(raw, -1.0, 1.0, math.copysign(1.0, d.b_elevator))
-        return _clamp(raw, -1.0, 1.0)
+        qdot = (self._pitch_w2 * err - self._pitch_damp * (q - q_turn)
+                - g.derivs.m_alpha * (alpha_c - g.trim_alpha_rad) + self._pitch_ki * self.i_pitch)
+        raw = g.trim_elevator + sched * qdot / g.derivs.b_elevator
+        self.sat_pitch = _saturation(raw, -1.0, 1.0, self._elevator_sign)
+        return min(max(raw, -1.0), 1.0)
 
     def _yaw(self, phi, theta, r, beta, v, sched):
         """Turn coordination (sideslip) and damper about the turn rate."""
-        d = self.g.derivs
         r_turn = G * math.tan(phi) / v * math.cos(phi) * math.cos(theta)
-        n_beta = max(d.n_beta, 0.0)
-        wd = math.sqrt(2.0 * n_beta) if n_beta > 0 else 1.0
-        rdot = n_beta * beta - max(1.4 * wd + d.n_r, 0.0) * (r - r_turn)
-        return _clamp(self.g.trim_rudder + sched * rdot / d.b_rudder, -1.0, 1.0)
+        rdot = self._n_beta * beta - self._yaw_damp * (r - r_turn)
+        return min(max(self.g.trim_rudder + sched * rdot / self.g.derivs.b_rudder, -1.0), 1.0)

@@ -52,21 +52,24 @@ class PathTrack:
     def project(self, x: float, y: float, k: int) -> tuple[int, float, float]:
         """Nearest segment near hint `k`: returns (k, s along track, signed cross-track, +right)."""
         best_k, best_d2, best_u = k, math.inf, 0.0
-        lo, hi = max(0, k - 1), min(self.n_seg, k + 4)
+        n, xs, ys, txs, tys, segs = self.n_seg, self._x, self._y, self._tx, self._ty, self._seg
+        lo, hi = max(0, k - 1), min(n, k + 4)
         i = lo
         while i < hi:
-            dx, dy = x - self._x[i], y - self._y[i]
-            u = dx * self._tx[i] + dy * self._ty[i]
-            if i > 0:                      # only the first segment extends backwards
-                u = max(u, 0.0)
-            if i < self.n_seg - 1:         # only the last extends beyond the goal
-                u = min(u, self._seg[i])
-            px, py = dx - u * self._tx[i], dy - u * self._ty[i]
+            tx, ty = txs[i], tys[i]
+            dx, dy = x - xs[i], y - ys[i]
+            u = dx * tx + dy * ty
+            # Clamped by comparisons (this runs ~5 times per autopilot step), as max / min would.
+            if i > 0 and u < 0.0:          # only the first segment extends backwards
+                u = 0.0
+            if i < n - 1 and segs[i] < u:  # only the last extends beyond the goal
+                u = segs[i]
+            px, py = dx - u * tx, dy - u * ty
             d2 = px * px + py * py
             if d2 < best_d2:
                 best_k, best_d2, best_u = i, d2, u
-            if i == hi - 1 and best_k == i and hi < self.n_seg:   # still approaching: look further
-                hi = min(self.n_seg, hi + 4)
+            if i == hi - 1 and best_k == i and hi < n:   # still approaching: look further
+                hi = min(n, hi + 4)
             i += 1
         i = best_k
         dx, dy = x - self._x[i], y - self._y[i]
