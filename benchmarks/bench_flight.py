@@ -1,16 +1,22 @@
 """Flight-check speed and tracking quality on representative curves (run by hand).
 
-    python benchmarks/bench_flight.py [aircraft]
+    python benchmarks/bench_flight.py [aircraft] [repeats]
 
-Prints, per curve: sim seconds, wall seconds of the flight loop and of the whole fly()
-(trim and control-derivative measurement included), their ratio, and the tracking errors;
-then the peak resident memory of the process.  Curves respect the measured envelope:
-curvature <= 1 / (1.5 R_min), climb and descent <= 0.6 of the trimmed limits.
+Per curve, whole fly() calls four ways: calm and in 5 m/s + light turbulence, each with a fresh
+trim (``fly(path, ...)``) and with a reused trimmed start (``fly(..., start=prepare_start(...))``,
+what every Monte Carlo run of a candidate does), best of `repeats` (default 1).  Prints the
+real-time factor (simulated / wall seconds) of each, the flight loop's own factor and its cost per
+120 Hz step, the tracking errors of the calm flight, then totals: flights/s and real-time factor per
+way, as ratios against the fresh calm flight of the same run, in wall and CPU time (the machine
+may be shared: CPU time is the steadier), the load average, and the peak resident memory.  Curves
+respect the measured envelope: curvature <= 1 / (1.5 R_min), climb and descent <= 0.6 of the
+trimmed limits.
 """
 from __future__ import annotations
 
 import importlib
 import math
+import os
 import resource
 import sys
 import time
@@ -18,10 +24,13 @@ import time
 import numpy as np
 
 from flightcheck.envelope import flight_envelope
+from flightcheck.wind import WindCondition
 from planner.terrain import flat_terrain
 
 # The module, not the `fly` function that flightcheck/__init__ re-exports under the same name.
 fly_module = importlib.import_module("flightcheck.flight")
+WIND = WindCondition(5.0, 240.0, "light", 7)
+WAYS = ("calm fresh", "calm reused", "wind fresh", "wind reused")
 
 
 def curves(r_min: float, climb_deg: float, descent_deg: float) -> dict:
@@ -44,38 +53,68 @@ def curves(r_min: float, climb_deg: float, descent_deg: float) -> dict:
     }
 
 
-def main(aircraft: str = "aerosonde") -> None:
+def _timed(fn):
+    """(result, wall s, CPU s) of fn()."""
+    w, c = time.perf_counter(), time.process_time()
+    out = fn()
+    return out, time.perf_counter() - w, time.process_time() - c
+
+
+def main(aircraft: str = "aerosonde", repeats: int = 1) -> None:
     speed = 25.0 if aircraft == "aerosonde" else 45.0
     t0 = time.perf_counter()
     env = flight_envelope(aircraft, speed, 40.0)
     print(f"{aircraft}: envelope in {time.perf_counter() - t0:.2f} s: R_min {env.min_turn_radius_m:.1f} m, "
           f"climb {env.max_climb_angle_deg:.2f} deg, descent {env.max_descent_angle_deg:.2f} deg, "
-          f"V_stall {env.stall_speed_mps:.1f} m/s")
+          f"V_stall {env.stall_speed_mps:.1f} m/s; load average {os.getloadavg()[0]:.2f} at start")
     terrain = flat_terrain(0.0, 30_000.0, 11)
     config = fly_module.FlightConfig(aircraft=aircraft, cruise_speed_mps=speed, clearance_margin_m=50.0)
     loop_wall = {}
     original = fly_module.run_loop
 
-    def timed(*args, **kwargs):
+    def timed_loop(*args, **kwargs):
         t = time.perf_counter()
         out = original(*args, **kwargs)
         loop_wall["s"] = time.perf_counter() - t
         return out
 
-    fly_module.run_loop = timed
-    print(f"{'curve':24s} {'sim s':>6s} {'loop x':>7s} {'fly x':>6s} {'xt rms':>7s} {'xt max':>7s} "
-          f"{'v rms':>6s} {'v max':>6s} {'bank':>5s} verdict")
+    fly_module.run_loop = timed_loop
+    totals = {way: [0, 0.0, 0.0, 0.0] for way in WAYS}          # flights, sim s, wall s, CPU s
+    print(f"{'curve':22s} {'sim s':>6s} {'trim s':>6s} " + " ".join(f"{w + ' x':>13s}" for w in WAYS)
+          + f" {'loop x':>6s} {'us/step':>7s} {'xt rms':>6s} {'v rms':>5s} {'bank':>5s} verdict")
     for name, path in curves(env.min_turn_radius_m, env.max_climb_angle_deg, env.max_descent_angle_deg).items():
-        t = time.perf_counter()
-        r = fly_module.fly(path, terrain, config, env)
-        wall = time.perf_counter() - t
-        print(f"{name:24s} {r.flight_time_s:6.1f} {r.flight_time_s / loop_wall['s']:7.0f} "
-              f"{r.flight_time_s / wall:6.0f} {r.xtrack_rms_m:7.2f} {r.xtrack_max_m:7.2f} "
-              f"{r.vertical_rms_m:6.2f} {r.vertical_max_m:6.2f} {r.max_bank_deg:5.1f} "
-              f"{'feasible' if r.flown_feasible else r.flown_reasons}")
+        start, trim_s, _ = _timed(lambda: fly_module.prepare_start(path, terrain, config, env))
+        cells, loop = [], math.inf
+        for way in WAYS:
+            wind = WIND if way.startswith("wind") else None
+            reuse = start if way.endswith("reused") else None
+            best = (math.inf, math.inf)
+            for _ in range(repeats):
+                r, wall, cpu = _timed(lambda: fly_module.fly(path, terrain, config, env, wind=wind, start=reuse))
+                best = min(best, (wall, cpu))
+                if way == "calm reused":
+                    loop, calm = min(loop, loop_wall["s"]), r
+            tot = totals[way]
+            tot[0] += 1
+            tot[1] += r.flight_time_s
+            tot[2] += best[0]
+            tot[3] += best[1]
+            cells.append(f"{r.flight_time_s / best[0]:13.0f}")
+        steps = round(calm.flight_time_s * config.rate_hz)
+        print(f"{name:22s} {calm.flight_time_s:6.1f} {trim_s:6.3f} {' '.join(cells)} "
+              f"{calm.flight_time_s / loop:6.0f} {loop / steps * 1e6:7.2f} {calm.xtrack_rms_m:6.2f} "
+              f"{calm.vertical_rms_m:5.2f} {calm.max_bank_deg:5.1f} "
+              f"{'feasible' if calm.flown_feasible else calm.flown_reasons}")
     fly_module.run_loop = original
-    print(f"peak RSS {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
+    base = totals["calm fresh"]
+    print(f"{'whole fly()':14s} {'flights/s':>9s} {'RT x wall':>9s} {'RT x CPU':>8s} {'vs calm fresh (wall, CPU)':>26s}")
+    for way, (n, sim, wall, cpu) in totals.items():
+        print(f"{way:14s} {n / wall:9.2f} {sim / wall:9.0f} {sim / cpu:8.0f} "
+              f"{(sim / wall) / (base[1] / base[2]):12.2f}x {(sim / cpu) / (base[1] / base[3]):10.2f}x")
+    print(f"load average {os.getloadavg()[0]:.2f} at the end; peak RSS "
+          f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
 
 
 if __name__ == "__main__":
-    main(*sys.argv[1:])
+    args = sys.argv[1:]
+    main(*(int(a) if a.isdigit() else a for a in args))
