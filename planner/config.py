@@ -5,6 +5,7 @@ Units are in the field names.  Defaults are the paper's (section 6.1) where it g
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -200,14 +201,17 @@ class ConstraintSpec:
 
     ``tracking_allowance_m``: the planner keeps its paths this much above terrain + margin and
     below the ceiling, so that a flight tracking the plan within it still meets the limits
-    themselves (the flight check judges against the limits, with no tolerance).
+    themselves (the flight check judges against the limits, with no tolerance).  None = derived
+    from the declared ``[wind]`` turbulence (:mod:`planner.allowance`: 5 m in calm air, the
+    measured vertical dispersion in turbulence); a :class:`Scenario` always holds the number.
     ``corridor_half_width_m``: the flight check's limit on the horizontal distance from the
-    planned path; None = 5 x the tracking allowance, at least 10 m (25 m at the default 5 m).
+    planned path; None = 5 x the tracking allowance given in the file, or with a derived
+    allowance 5 x the horizontal need of the turbulence (at least 10 m; 25 m in calm air).
     """
 
     ceiling_m: float
     clearance_margin_m: float = 30.0
-    tracking_allowance_m: float = 5.0
+    tracking_allowance_m: float | None = None
     min_segment_angle_deg: float = 150.0
     min_turn_radius_m: float | None = None
     max_climb_angle_deg: float | None = None
@@ -217,7 +221,8 @@ class ConstraintSpec:
 
     def __post_init__(self):
         _require(self.clearance_margin_m >= 0, "constraints.clearance_margin_m", "must be >= 0")
-        _require(self.tracking_allowance_m >= 0, "constraints.tracking_allowance_m", "must be >= 0")
+        if self.tracking_allowance_m is not None:
+            _require(self.tracking_allowance_m >= 0, "constraints.tracking_allowance_m", "must be >= 0")
         _require(0 < self.min_segment_angle_deg < 180, "constraints.min_segment_angle_deg",
                  "must be in (0, 180) degrees")
         if self.min_turn_radius_m is not None:
@@ -235,22 +240,44 @@ class ConstraintSpec:
         return tuple(n for n in ("min_turn_radius_m", "max_climb_angle_deg", "max_descent_angle_deg")
                      if getattr(self, n) is None)
 
+    def for_turbulence(self, turbulence: str) -> "ConstraintSpec":
+        """A copy with the allowance and corridor left out (None) derived for ``turbulence``
+        (a ``[wind]`` level; :mod:`planner.allowance`)."""
+        from planner import allowance
+
+        if self.tracking_allowance_m is not None and self.corridor_half_width_m is not None:
+            return self
+        a = self.tracking_allowance_m
+        corridor = self.corridor_half_width_m
+        if corridor is None:
+            corridor = allowance.corridor_half_width_m(turbulence, a)
+        if a is None:
+            a = allowance.tracking_allowance_m(turbulence, self.ceiling_m)
+        return dataclasses.replace(self, tracking_allowance_m=a, corridor_half_width_m=corridor)
+
+    @property
+    def allowance_m(self) -> float:
+        """The tracking allowance; left out (None) and not yet derived: the calm value."""
+        from planner.allowance import CALM_ALLOWANCE_M
+
+        return CALM_ALLOWANCE_M if self.tracking_allowance_m is None else self.tracking_allowance_m
+
     @property
     def corridor_m(self) -> float:
         """The flight check's corridor half-width (see the class docstring)."""
         if self.corridor_half_width_m is not None:
             return self.corridor_half_width_m
-        return max(5.0 * self.tracking_allowance_m, 10.0)
+        return max(5.0 * self.allowance_m, 10.0)
 
     @property
     def planned_clearance_m(self) -> float:
         """The clearance the planner demands: margin plus tracking allowance."""
-        return self.clearance_margin_m + self.tracking_allowance_m
+        return self.clearance_margin_m + self.allowance_m
 
     @property
     def planned_ceiling_m(self) -> float:
         """The highest altitude the planner allows: ceiling minus tracking allowance."""
-        return self.ceiling_m - self.tracking_allowance_m
+        return self.ceiling_m - self.allowance_m
 
 
 @dataclass(frozen=True)
@@ -367,8 +394,10 @@ class SelectionSpec:
 class ExportSpec:
     """Mission files (:mod:`plan_then_fly.export`): each candidate becomes the fewest waypoints
     whose straight legs stay within ``waypoint_tolerance_m`` of its curve (None: half the tracking
-    allowance, or 1 m when that is 0; :mod:`planner.waypoints`).  The legs must keep half of the
-    allowance above terrain + margin and below the ceiling; the other half is the autopilot's."""
+    allowance, at most ``planner.allowance.WAYPOINT_SHARE_M`` = 2.5 m, or 1 m when the allowance
+    is 0; :mod:`planner.waypoints`).  The legs must keep the allowance minus that tolerance above
+    terrain + margin and below the ceiling: the rest is the autopilot's (a larger allowance, for
+    turbulence, is all the autopilot's, not coarser legs)."""
 
     waypoint_tolerance_m: float | None = None
 
@@ -380,4 +409,6 @@ class ExportSpec:
     def tolerance_m(self, tracking_allowance_m: float) -> float:
         if self.waypoint_tolerance_m is not None:
             return self.waypoint_tolerance_m
-        return 0.5 * tracking_allowance_m if tracking_allowance_m > 0 else 1.0
+        from planner.allowance import WAYPOINT_SHARE_M
+
+        return min(0.5 * tracking_allowance_m, WAYPOINT_SHARE_M) if tracking_allowance_m > 0 else 1.0

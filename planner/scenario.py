@@ -45,6 +45,10 @@ class Scenario:
     selection: SelectionSpec = SelectionSpec()
     export: ExportSpec = ExportSpec()
 
+    def __post_init__(self):
+        # The allowance and corridor left out follow the declared turbulence (planner.allowance).
+        object.__setattr__(self, "constraints", self.constraints.for_turbulence(self.wind.turbulence))
+
     # Short names used across the pipeline.
     n_clusters = property(lambda self: self.optimizer.n_clusters)
     local_search_h = property(lambda self: self.optimizer.local_search_h)
@@ -163,11 +167,18 @@ def scenario_from_dict(data: dict, source: Path | None = None) -> Scenario:
         raise ScenarioError("terrain", str(exc)) from None
     check_terrain(terrain)
     check_ceiling(parts["constraints"].ceiling_m)
+    parts["constraints"] = parts["constraints"].for_turbulence(parts["wind"].turbulence)
     # After the terrain: [lat, lon, alt] points need its CRS.
     parts["path"] = _build(_TABLES["path"], resolve_lla(data["path"], terrain), "path")
     try:
         _check_geometry(parts["path"], parts["constraints"], terrain)
-    except ScenarioError as exc:  # a box given in lat/lon is named as the user wrote it
+    except ScenarioError as exc:
+        derived = "tracking_allowance_m" not in data.get("constraints", {}) and parts["wind"].turbulence != "none"
+        if derived and "tracking allowance" in exc.problem:
+            raise ScenarioError(exc.field, f"{exc.problem}; the allowance is derived from [wind] turbulence = "
+                                f"{parts['wind'].turbulence!r} (planner.allowance): set "
+                                "constraints.tracking_allowance_m to choose it") from None
+        # A box given in lat/lon is named as the user wrote it.
         if exc.field != "path.flyable_area" or "flyable_area_lla" not in data["path"]:
             raise
         x0, x1, y0, y1 = parts["path"].flyable_area

@@ -178,12 +178,16 @@ def waypoints_for(track_xyz_m, terrain: Terrain, limits: WaypointLimits) -> Wayp
 
 def scenario_limits(scenario) -> WaypointLimits:
     """The scenario's limits and ``[export] waypoint_tolerance_m`` (envelope limits left to the
-    workflow, None, are not checked).  The legs keep half of the tracking allowance above terrain
-    + margin and below the ceiling (the curve kept all of it), so the other half is left for the
-    autopilot's tracking error: legs that used the whole allowance left none (paper-p2 A flew
-    3.6 m below the margin)."""
+    workflow, None, are not checked).  The legs keep the autopilot's share of the tracking
+    allowance above terrain + margin and below the ceiling (the curve kept all of it): half of
+    it, and all beyond 2.5 m of it (``planner.allowance.WAYPOINT_SHARE_M``: the allowance a
+    turbulence needs is the autopilot's); legs that used the whole allowance left none (paper-p2
+    A flew 3.6 m below the margin)."""
+    from planner.allowance import WAYPOINT_SHARE_M
+
     c = scenario.constraints
-    half = 0.5 * c.tracking_allowance_m
-    return WaypointLimits(scenario.export.tolerance_m(c.tracking_allowance_m), c.clearance_margin_m + half,
-                          c.ceiling_m - half, c.min_turn_radius_m or 0.0, c.max_climb_angle_deg or 0.0,
+    allowance = c.allowance_m
+    keep = max(0.5 * allowance, allowance - WAYPOINT_SHARE_M)
+    return WaypointLimits(scenario.export.tolerance_m(allowance), c.clearance_margin_m + keep, c.ceiling_m - keep,
+                          c.min_turn_radius_m or 0.0, c.max_climb_angle_deg or 0.0,
                           c.max_descent_angle_deg or 0.0)

@@ -216,3 +216,45 @@ def test_flyable_area_lla_needs_a_georeferenced_terrain(tmp_path):
     f = write(tmp_path, path_extra="flyable_area_lla = [[45.0, 8.0], [45.1, 8.1]]")
     with pytest.raises(ScenarioError, match=r"path\.flyable_area_lla: the terrain has no CRS"):
         load_scenario(f)
+
+
+# --- tracking allowance derived from the declared turbulence ------------------------------
+
+WIND = "\n[wind]\nspeed_mps = 5.0\nturbulence = \"{level}\"\nruns = 0\n"
+
+
+def test_omitted_allowance_is_the_calm_value_in_calm_air(tmp_path):
+    c = load_scenario(write(tmp_path)).constraints
+    assert (c.tracking_allowance_m, c.corridor_half_width_m) == (5.0, 25.0)
+    c = load_scenario(write(tmp_path, text=GOOD.format(path_extra="", constraints_extra="", optimizer_extra="")
+                            + WIND.format(level="none"))).constraints
+    assert (c.tracking_allowance_m, c.corridor_half_width_m) == (5.0, 25.0)
+
+
+def test_omitted_allowance_follows_the_turbulence_at_the_ceiling(tmp_path):
+    from planner import allowance
+
+    text = GOOD.format(path_extra="", constraints_extra="", optimizer_extra="") + WIND.format(level="light")
+    c = load_scenario(write(tmp_path, text=text)).constraints
+    # Ceiling 500 m lies between the measured 400 and 600 m: linear between their values.
+    (h0, d0), (h1, d1) = [p for p in allowance.VERTICAL_DISPERSION_M["light"] if p[0] in (400.0, 600.0)]
+    expected = d0 + (d1 - d0) * (500.0 - h0) / (h1 - h0) + allowance.WAYPOINT_SHARE_M
+    assert c.tracking_allowance_m == pytest.approx(round(expected, 1))
+    assert c.tracking_allowance_m > 5.0
+    assert c.corridor_half_width_m == 5.0 * max(5.0, allowance.CROSS_TRACK_DISPERSION_M["light"])
+    # Stronger turbulence, larger allowance (the same ceiling).
+    mod = load_scenario(write(tmp_path, text=text.replace('"light"', '"moderate"'))).constraints
+    assert mod.tracking_allowance_m > c.tracking_allowance_m
+
+
+def test_explicit_allowance_wins_over_the_turbulence(tmp_path):
+    text = GOOD.format(path_extra="", constraints_extra="tracking_allowance_m = 3.0", optimizer_extra="")
+    c = load_scenario(write(tmp_path, text=text + WIND.format(level="moderate"))).constraints
+    assert (c.tracking_allowance_m, c.corridor_half_width_m) == (3.0, 15.0)  # corridor 5 x the given one
+
+
+def test_a_derived_allowance_that_leaves_no_room_says_where_it_comes_from(tmp_path):
+    text = GOOD.format(path_extra="", constraints_extra="", optimizer_extra="") + WIND.format(level="severe")
+    text = text.replace("ceiling_m = 500.0", "ceiling_m = 1000.0")  # severe at 1000 m: the path is lost
+    with pytest.raises(ScenarioError, match=r"path\.start_m: .*derived from \[wind\] turbulence = 'severe'"):
+        load_scenario(write(tmp_path, text=text))

@@ -76,3 +76,17 @@ def test_turn_check_allows_the_chords_of_a_circle_at_the_limit():
     assert wp.ok and wp.tolerance_m == 5.0
     assert 150.0 - 5.0 <= wp.fillet_radius_m < 150.0
     assert wp.max_deviation_m <= 5.0
+
+
+def test_legs_keep_the_autopilots_share_of_the_allowance():
+    # Calm 5 m: legs within 2.5 m of the curve and 2.5 m above terrain + margin (half each); a
+    # 12 m allowance (turbulence) is the autopilot's beyond the legs' 2.5 m: legs keep 9.5 m.
+    from types import SimpleNamespace
+
+    from planner.config import ConstraintSpec, ExportSpec
+    from planner.waypoints import scenario_limits
+
+    for allowance, tolerance, keep in ((5.0, 2.5, 2.5), (2.0, 1.0, 1.0), (12.0, 2.5, 9.5)):
+        c = ConstraintSpec(ceiling_m=500.0, clearance_margin_m=30.0, tracking_allowance_m=allowance)
+        lim = scenario_limits(SimpleNamespace(constraints=c, export=ExportSpec()))
+        assert (lim.tolerance_m, lim.clearance_margin_m, lim.ceiling_m) == (tolerance, 30.0 + keep, 500.0 - keep)
