@@ -6,25 +6,28 @@ its Monte Carlo runs start from the same trim (wind is injected afterwards), so 
 once and handed to every run.
 
 JSBSim has no state snapshot, and the propeller speed is read-only, so a start is restored by
-construction rather than by copying: a fresh model at the same place, the rotor spun up, the
-trimmed condition and controls written, then ``RESTORE_SETTLE_S`` of frozen steps so that the
-servos and the rotor reach their equilibrium at that condition, then the initial condition
-once more (frozen steps let the Earth turn under the inertial position).  Every flight, fresh
-trim or not, flies from such a restored start, so a flight is the same function of its start
-whether the start was made in this process or unpickled from another.  The restored state
-equals the trimmed one in airspeed, alpha, beta, body rates and throttle to rounding; the servo
-positions and rotor speed differ only by how far the trim's own 2 s settle had not converged
-(measured: Aerosonde 1e-5 rpm of 5100, c172p 0.03 rpm of 2050; `tests/test_start.py`).
+construction rather than by copying: a fresh model at the same place with the airframe frozen,
+the trimmed condition and controls written, the engine started, ``RESTORE_SETTLE_S`` of frozen
+steps so that the servos and the rotor (from rest) reach their equilibrium at that condition,
+then the initial condition once more (frozen steps let the Earth turn under the inertial
+position).  Every flight, fresh trim or not, flies from such a restored start, so a flight is
+the same function of its start whether the start was made in this process or unpickled from
+another.  The restored state equals the trimmed one in airspeed, alpha, beta, body rates,
+attitude and throttle to rounding; the rotor speed differs only by how far the trim's own 2 s
+settle had not converged (measured: Aerosonde 1e-5 rpm of 5100, c172p 0.3 rpm of 2050 and its
+heading by 2e-5 rad, which its trimmed model drifts; ``tests/test_start.py``).  Against flying
+on from the trimmed model itself, as flights did before, calm-flight metrics move by ~1e-9
+relative.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 from flightcheck import properties as P
-from flightcheck.model import TrimPoint, freeze, prepare, set_condition, set_controls
+from flightcheck.model import TrimPoint, freeze, load_fdm, set_condition, set_controls
 
 #: Frozen settle after writing the trimmed condition: servos (50 ms lag) converge to rounding in
-#: 2 s; the rotor's speed error falls ~100x per 2 s (Aerosonde) and ~30x per 2 s (c172p).
+#: 2 s; the rotor, from rest, is within 1e-5 rpm of the trim's after 6 s (Aerosonde; 2 s: 0.7 rpm).
 RESTORE_SETTLE_S = 6.0
 
 
@@ -57,10 +60,17 @@ class TrimmedStart:
 def restore(start: TrimmedStart):
     """A fresh FGFDMExec in the trimmed state of `start`, integrators on (see the module text)."""
     tp = start.trim
-    fdm = prepare(start.aircraft, start.rate_hz, start.lat_deg, start.lon_deg, start.h_sl_m, start.terrain_m)
+    fdm = load_fdm(start.aircraft, start.rate_hz)
+    fdm[P.IC_LAT_GEOD_DEG] = start.lat_deg
+    fdm[P.IC_LON_DEG] = start.lon_deg
+    fdm[P.IC_H_SL_FT] = P.m_to_ft(start.h_sl_m)
+    fdm[P.IC_TERRAIN_FT] = P.m_to_ft(start.terrain_m)
+    fdm[P.TERRAIN_ASL_FT] = P.m_to_ft(start.terrain_m)
     saved = freeze(fdm, True)
     set_condition(fdm, tp.airspeed_mps, tp.gamma_rad, tp.bank_rad, tp.alpha_rad, tp.beta_rad, start.heading_rad)
     set_controls(fdm, tp.throttle, tp.elevator, tp.aileron, tp.rudder)
+    fdm[P.MIXTURE_CMD] = 1.0
+    fdm[P.SET_RUNNING] = -1         # the rotor spins up from rest, frozen, at the trimmed condition
     for _ in range(round(RESTORE_SETTLE_S * start.rate_hz)):
         fdm.run()
     set_condition(fdm, tp.airspeed_mps, tp.gamma_rad, tp.bank_rad, tp.alpha_rad, tp.beta_rad, start.heading_rad)
