@@ -1,7 +1,9 @@
 """fly(path, terrain, config) -> FlightResult: one planned path flown in JSBSim and judged.
 
-The stages: `model` loads and trims the aircraft at the path's start; `autopilot` follows the
-path; `simulate.run_loop` steps JSBSim and keeps the running extrema of every judged quantity
+The stages: `model` loads and trims the aircraft at the path's start (:func:`prepare_start`: a
+picklable :class:`~flightcheck.start.TrimmedStart`, made once per path and shared by all its
+flights, e.g. a candidate's Monte Carlo runs); `start.restore` puts a fresh model in that
+trimmed state (then the wind is injected); `autopilot` follows the path; `simulate.run_loop` steps JSBSim and keeps the running extrema of every judged quantity
 at every step; `verdict.judge` compares them with the limits of :class:`FlightConfig`, all
 named (:meth:`FlightConfig.limits`).  Every metric is recomputable from the recorded rows
 (``timeseries_frame()``): extremal steps are recorded too, flagged in the ``event`` column.
