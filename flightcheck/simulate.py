@@ -139,6 +139,7 @@ def run_loop(fdm, frame, ground, guide, reference, autopilot, st: LoopSettings) 
     best_miss = (inf, math.nan)
     step, contact = 0, False
     x = y = vx = vy = 0.0
+    tx0 = tx1 = ty0 = ty1 = ta = tb = tc = td = math.nan        # the terrain patch under (x, y)
     vs_local = st.stall_speed_sl_mps
     while True:
         t = step * dt
@@ -216,7 +217,9 @@ def run_loop(fdm, frame, ground, guide, reference, autopilot, st: LoopSettings) 
         else:
             x += vx * dt
             y += vy * dt
-        set_terrain(ground(x, y) / ft)
+        if not (tx0 <= x <= tx1 and ty0 <= y <= ty1):     # ground(x, y), its patch kept here
+            tx0, tx1, ty0, ty1, ta, tb, tc, td = ground.patch(x, y)
+        set_terrain((ta + tb * x + tc * y + td * x * y) / ft)
         run()
         step += 1
     extrema = (lo_agl, lo_enroute, hi_h, hi_bank, hi_nz, lo_vt, lo_stall, hi_xtrack, hi_vertical, hi_outside)

@@ -23,6 +23,13 @@ class TerrainLookup:
             c = self._cell = self._plane(x, y)
         return c[4] + c[5] * x + c[6] * y + c[7] * x * y
 
+    def patch(self, x: float, y: float) -> tuple:
+        """``(x0, x1, y0, y1, a, b, c, d)``: the height is ``a + b x + c y + d x y`` (in that
+        order of operations, as ``self(x, y)``) over ``x0 <= x <= x1, y0 <= y <= y1``; for a
+        caller that keeps the patch in local variables until it leaves it (the flight loop)."""
+        c = self._cell = self._plane(x, y)
+        return c
+
     def _plane(self, x: float, y: float):
         """The bilinear patch a + b x + c y + d x y of the cell under (x, y), with its bounds;
         outside the grid the patch is flat at the edge value (clamping), over a 1 m box."""

@@ -160,6 +160,11 @@ def test_terrain_lookup_equals_terrain_height():
     pts = rng.uniform(-700, 700, size=(300, 2))
     expected = t.height_m(pts[:, 0], pts[:, 1])
     assert [look(px, py) for px, py in pts] == pytest.approx(expected, abs=1e-9)
+    # The patch the flight loop keeps holds the point and gives the very same number.
+    for px, py in pts:
+        x0, x1, y0, y1, a, b, c, d = look.patch(px, py)
+        assert x0 <= px <= x1 and y0 <= py <= y1
+        assert a + b * px + c * py + d * px * py == look(px, py)
 
 
 def test_bad_input_raises_flightcheck_error(flat, envelope):
