@@ -191,9 +191,8 @@ def run_loop(fdm, frame, ground, guide, reference, autopilot, st: LoopSettings) 
             hi_xtrack, moved = abs(xtrack), moved | 128
         if abs(vertical) > hi_vertical:
             hi_vertical, moved = abs(vertical), moved | 256
-        outside = max(x0m - x, x - x1m, y0m - y, y - y1m, 0.0)
-        if outside > hi_outside:
-            hi_outside, moved = outside, moved | 512
+        if x0m - x > hi_outside or x - x1m > hi_outside or y0m - y > hi_outside or y - y1m > hi_outside:
+            hi_outside, moved = max(x0m - x, x - x1m, y0m - y, y - y1m), moved | 512   # > hi_outside >= 0
         row = None
         if moved:                           # raw (angles in rad), converted once at the end
             row = (t, x, y, h, agl, vt, phi, get_theta(), get_psi(), get_thr(), nz, vs_local, xtrack, vertical,
