@@ -40,6 +40,7 @@ VARIANTS = {
     "g20-ls-best": dict(seed_generation=20, ls=dict(accept="best")),
     "g20-ls-0.95": dict(seed_generation=20, ls=dict(progress=0.95)),
     "g20-ls-0.985": dict(seed_generation=20, ls=dict(progress=0.985)),
+    "paper-latonly": dict(seed_generation=1, scenario=dict(feasible_seeds=False)),
     "sbx-pm-noseed": dict(operators="sbx-pm", scenario=dict(feasible_seeds=False,
                                                              lattice_seeds=False)),
     "paper-noseed": dict(operators="paper", scenario=dict(feasible_seeds=False,

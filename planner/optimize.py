@@ -25,13 +25,13 @@ duplicate elimination     on (re-mates up to 100 times)          off: every offs
 ``eliminate_duplicates=True`` removes offspring equal to a population member or to each other and
 mates again (up to 100 times, as pymoo), so the budget is unchanged.
 
-The paper's operators stay the default: neither the mutation nor duplicate elimination explains
-why our front fell short of stock NSGA2's (the seeds did, see :mod:`planner.plan`). Hybrid HV over
-stock's, seeds at generation 20, ``benchmarks/bench_operators.py``: paper / sbx-pm / paper with
-duplicate elimination: paper-p1 1.025 / 1.008 / 1.004 and 0.999 / 0.918 / 0.921, paper-p2
-1.008 / 0.929 / 0.946 and 1.003 / 0.800 / 1.002, paper-p3 1.093 / 1.075 / 1.026. With seeds at
-generation 1, stock's own operators (SBX 15 / 0.9, PM 20, duplicate elimination) gave 0.935 and
-0.950 on paper-p1, 0.932 and 0.942 on paper-p4, against the paper's 0.911, 0.937, 0.940, 0.946.
+The paper's operators stay the default: the alternatives did not converge better over the
+built-in scenarios. Hybrid candidates' HV over stock NSGA2's (same total budget, two seeds each,
+``benchmarks/bench_operators.py``), paper / stock's operators (SBX 15 / 0.9, PM 20, duplicate
+elimination): paper-p1 0.929 / 0.993, 0.957 / 0.953; paper-p2 1.000 / 0.966, 1.026 / 1.002;
+paper-p4 0.898 / 0.894, 0.973 / 0.877. Polynomial mutation alone and duplicate elimination alone
+were within the same spread (seeds at generation 20: paper / sbx-pm / paper + elimination on
+paper-p1 1.025 / 1.008 / 1.004, 0.999 / 0.918 / 0.921, paper-p2 1.008 / 0.929 / 0.946).
 
 SBX's per-variable probability (0.5) and child exchange (0.5) are pymoo's and match Deb's reference
 implementation. ``generations`` counts evaluated populations including the initial one (pymoo's

@@ -26,16 +26,16 @@ vectors are feasible on the built-in scenarios, and unseeded NSGA-II finds its f
 in generation 1-14 (paper-p4: 14 of 150), or never on hard maps. Several lifts of the ladder are
 feasible on each built-in scenario.
 
-The seeds join late: NSGA-II starts from a random population and the seeds replace offspring of
-generation ``seed_generation(generations)`` (20 of 150, ``SEED_DELAY_SHARE``). Seeded at
-generation 1, the 10-15 feasible seeds win every tournament against the random, infeasible rest,
-the population collapses onto variations of straight lines and the front stops short of the safe
-end (its least f2 1.06-1.36 times stock NSGA2's). Unseeded, the population first moves towards
-feasibility from everywhere. Measured with ``benchmarks/bench_operators.py`` (hybrid candidates'
-HV over stock NSGA2's at the same total budget; seeds at generation 1 -> 20): paper-p1 0.953 ->
-1.025, 0.979 -> 0.999; paper-p2 0.960 -> 1.008, 0.861 -> 1.003; paper-p3 1.083 -> 1.093; paper-p4
-0.938 -> 0.981, 0.943 -> 0.831, 1.281 -> 1.273 (seeds 4-6). A scenario that only seeds can solve
-still is: the seeds arrive after 13 % of the budget.
+The seeds are members of the initial population. ``NSGA2Settings.seed_generation`` can make them
+join later (replacing offspring, same budget), measured with ``benchmarks/bench_operators.py``
+(hybrid candidates' HV over stock NSGA2's at the same total budget, seeds at generation 1 / 20).
+While the lifted lines were feasible, the 10-15 feasible seeds won every tournament against the
+random, infeasible rest, the population collapsed onto variations of straight lines, and a late
+start helped: paper-p1 0.953 / 1.025, 0.979 / 0.999; paper-p2 0.960 / 1.008, 0.861 / 1.003.
+With the envelope-derived turn radius and tracking allowance most lifted lines are infeasible
+guides towards the short end, and a late start loses that end (least f1 up to 1.4 x stock's):
+paper-p2 1.000 / 0.421, 1.029 / 0.878, 1.557 / 1.290; paper-p4 0.898 / 0.957, 0.978 / 0.618,
+1.176 / 0.947; paper-p1 0.931 / 0.941, 0.989 / 0.932, 0.925 / 0.954. So generation 1 stays.
 
 Lattice seeds (``optimizer.lattice_seeds``, default true): before them, up to six fits of routes of
 a graph search over a 3-D lattice of the flyable area (:mod:`planner.lattice_seeds`), which reach
@@ -61,8 +61,6 @@ from planner.scenario import Scenario
 from planner.selection import LocalSearchResult, LocalSearchSettings, cluster_front, local_search
 
 N_SEED_LIFTS = 9
-#: Share of the generations run from a random population before the seeds join (module doc).
-SEED_DELAY_SHARE = 0.13
 LOCAL_SEARCH_BATCH = 10
 #: Spacing of the dense ``track`` handed to the flight check: the ``n_line`` samples of f1/f2
 #: are hundreds of metres apart on long paths, far coarser than a 95 m turn radius.
@@ -171,16 +169,11 @@ def candidate_labels(m: int) -> tuple[str, ...]:
     return tuple(letters[i % 26] + ("" if i < 26 else str(i // 26 + 1)) for i in range(m))
 
 
-def seed_generation(generations: int) -> int:
-    """The generation the seeds join: after ``SEED_DELAY_SHARE`` of the run (20 of 150)."""
-    return 1 + round(SEED_DELAY_SHARE * (generations - 1))
-
-
 def nsga2_settings(scenario: Scenario) -> NSGA2Settings:
     o = scenario.optimizer
     return NSGA2Settings(pop_size=o.pop_size, generations=o.generations, p_crossover=o.p_crossover,
                          eta_crossover=o.eta_crossover, mutation_b=o.mutation_b,
-                         p_mutation=o.p_mutation, seed_generation=seed_generation(o.generations))
+                         p_mutation=o.p_mutation)
 
 
 def feasible_seed_vectors(scenario: Scenario, evaluator: Evaluator) -> np.ndarray:
