@@ -5,8 +5,11 @@ turbulence: in calm air :data:`CALM_ALLOWANCE_M`; in turbulence the measured ver
 of flights (:data:`VERTICAL_DISPERSION_M`) plus the waypoint legs' share
 (:data:`WAYPOINT_SHARE_M`, the legs may deviate this much from the curve; :mod:`planner.waypoints`).
 JSBSim keys its MIL-spec turbulence to the height above sea level, and the dispersion grows
-with it, so the table is read at the scenario's ceiling (the highest a path may fly; linear
-between the measured heights, the nearest measured height outside them).  The corridor left out
+with it, so the table is read at the height where each side binds (linear between the measured
+heights, the nearest measured height outside them): ``tracking_allowance_m`` below the ceiling
+at the ceiling; ``clearance_allowance_m`` above terrain + margin at the highest such a path
+flies (the highest terrain + margin + allowance, at most the ceiling): a path that rides the
+margin along a low valley keeps this larger allowance too (conservative).  The corridor left out
 is 5 x the horizontal need: the calm allowance or the measured cross-track dispersion, whichever
 is larger (:data:`CROSS_TRACK_DISPERSION_M`).
 
@@ -65,6 +68,16 @@ def tracking_allowance_m(turbulence: str, ceiling_m: float) -> float:
     if turbulence == "none":
         return CALM_ALLOWANCE_M
     return max(CALM_ALLOWANCE_M, round(vertical_dispersion_m(turbulence, ceiling_m) + WAYPOINT_SHARE_M, 1))
+
+
+def clearance_allowance_m(turbulence: str, ceiling_m: float, highest_at_margin_m: float) -> float:
+    """The derived allowance above terrain + margin: the dispersion at the highest a path at
+    the clearance limit flies, terrain max + margin + this allowance (solved by iterating, the
+    table rising slower than 1:1), at most the ceiling."""
+    a = tracking_allowance_m(turbulence, min(ceiling_m, highest_at_margin_m))
+    for _ in range(3):
+        a = tracking_allowance_m(turbulence, min(ceiling_m, highest_at_margin_m + a))
+    return a
 
 
 def corridor_half_width_m(turbulence: str, explicit_allowance_m: float | None) -> float:

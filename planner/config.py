@@ -204,6 +204,9 @@ class ConstraintSpec:
     themselves (the flight check judges against the limits, with no tolerance).  None = derived
     from the declared ``[wind]`` turbulence (:mod:`planner.allowance`: 5 m in calm air, the
     measured vertical dispersion in turbulence); a :class:`Scenario` always holds the number.
+    ``clearance_allowance_m``: the allowance kept above terrain + margin when it differs from
+    the one kept below the ceiling (None: ``tracking_allowance_m``); derived with it, at the
+    highest a path riding terrain + margin flies (turbulence grows with height).
     ``corridor_half_width_m``: the flight check's limit on the horizontal distance from the
     planned path; None = 5 x the tracking allowance given in the file, or with a derived
     allowance 5 x the horizontal need of the turbulence (at least 10 m; 25 m in calm air).
@@ -218,11 +221,13 @@ class ConstraintSpec:
     max_descent_angle_deg: float | None = None
     envelope_keep_fraction: float = 0.8
     corridor_half_width_m: float | None = None
+    clearance_allowance_m: float | None = None
 
     def __post_init__(self):
         _require(self.clearance_margin_m >= 0, "constraints.clearance_margin_m", "must be >= 0")
-        if self.tracking_allowance_m is not None:
-            _require(self.tracking_allowance_m >= 0, "constraints.tracking_allowance_m", "must be >= 0")
+        for name in ("tracking_allowance_m", "clearance_allowance_m"):
+            if getattr(self, name) is not None:
+                _require(getattr(self, name) >= 0, f"constraints.{name}", "must be >= 0")
         _require(0 < self.min_segment_angle_deg < 180, "constraints.min_segment_angle_deg",
                  "must be in (0, 180) degrees")
         if self.min_turn_radius_m is not None:
@@ -240,27 +245,36 @@ class ConstraintSpec:
         return tuple(n for n in ("min_turn_radius_m", "max_climb_angle_deg", "max_descent_angle_deg")
                      if getattr(self, n) is None)
 
-    def for_turbulence(self, turbulence: str) -> "ConstraintSpec":
-        """A copy with the allowance and corridor left out (None) derived for ``turbulence``
-        (a ``[wind]`` level; :mod:`planner.allowance`)."""
+    def for_turbulence(self, turbulence: str, terrain_max_m: float) -> "ConstraintSpec":
+        """A copy with the allowances and corridor left out (None) derived for ``turbulence``
+        (a ``[wind]`` level) over terrain no higher than ``terrain_max_m`` (:mod:`planner.allowance`)."""
         from planner import allowance
 
-        if self.tracking_allowance_m is not None and self.corridor_half_width_m is not None:
-            return self
-        a = self.tracking_allowance_m
-        corridor = self.corridor_half_width_m
+        a, ac, corridor = self.tracking_allowance_m, self.clearance_allowance_m, self.corridor_half_width_m
         if corridor is None:
             corridor = allowance.corridor_half_width_m(turbulence, a)
         if a is None:
             a = allowance.tracking_allowance_m(turbulence, self.ceiling_m)
-        return dataclasses.replace(self, tracking_allowance_m=a, corridor_half_width_m=corridor)
+            if ac is None:
+                ac = allowance.clearance_allowance_m(turbulence, self.ceiling_m,
+                                                     terrain_max_m + self.clearance_margin_m)
+        if ac == a:
+            ac = None
+        return dataclasses.replace(self, tracking_allowance_m=a, clearance_allowance_m=ac,
+                                   corridor_half_width_m=corridor)
 
     @property
     def allowance_m(self) -> float:
-        """The tracking allowance; left out (None) and not yet derived: the calm value."""
+        """The tracking allowance below the ceiling; left out (None) and not yet derived: the
+        calm value."""
         from planner.allowance import CALM_ALLOWANCE_M
 
         return CALM_ALLOWANCE_M if self.tracking_allowance_m is None else self.tracking_allowance_m
+
+    @property
+    def ground_allowance_m(self) -> float:
+        """The tracking allowance above terrain + margin."""
+        return self.allowance_m if self.clearance_allowance_m is None else self.clearance_allowance_m
 
     @property
     def corridor_m(self) -> float:
@@ -272,7 +286,7 @@ class ConstraintSpec:
     @property
     def planned_clearance_m(self) -> float:
         """The clearance the planner demands: margin plus tracking allowance."""
-        return self.clearance_margin_m + self.allowance_m
+        return self.clearance_margin_m + self.ground_allowance_m
 
     @property
     def planned_ceiling_m(self) -> float:

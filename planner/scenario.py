@@ -47,7 +47,8 @@ class Scenario:
 
     def __post_init__(self):
         # The allowance and corridor left out follow the declared turbulence (planner.allowance).
-        object.__setattr__(self, "constraints", self.constraints.for_turbulence(self.wind.turbulence))
+        object.__setattr__(self, "constraints",
+                           self.constraints.for_turbulence(self.wind.turbulence, self.terrain.z_max_m))
 
     # Short names used across the pipeline.
     n_clusters = property(lambda self: self.optimizer.n_clusters)
@@ -167,7 +168,7 @@ def scenario_from_dict(data: dict, source: Path | None = None) -> Scenario:
         raise ScenarioError("terrain", str(exc)) from None
     check_terrain(terrain)
     check_ceiling(parts["constraints"].ceiling_m)
-    parts["constraints"] = parts["constraints"].for_turbulence(parts["wind"].turbulence)
+    parts["constraints"] = parts["constraints"].for_turbulence(parts["wind"].turbulence, terrain.z_max_m)
     # After the terrain: [lat, lon, alt] points need its CRS.
     parts["path"] = _build(_TABLES["path"], resolve_lla(data["path"], terrain), "path")
     try:
@@ -244,7 +245,7 @@ def _check_geometry(path: PathSpec, con: ConstraintSpec, terrain: Terrain) -> No
         ground = float(terrain.height_m(x, y))
         if z < ground + con.planned_clearance_m:
             raise ScenarioError(where, f"altitude {z:g} m is below terrain + margin + tracking allowance "
-                                f"({ground:.1f} + {con.clearance_margin_m:g} + {con.tracking_allowance_m:g} m)")
+                                f"({ground:.1f} + {con.clearance_margin_m:g} + {con.ground_allowance_m:g} m)")
         if z > con.planned_ceiling_m:
             raise ScenarioError(where, f"altitude {z:g} m is above the ceiling - tracking allowance "
                                 f"({con.ceiling_m:g} - {con.tracking_allowance_m:g} m)")

@@ -186,8 +186,11 @@ def scenario_limits(scenario) -> WaypointLimits:
     from planner.allowance import WAYPOINT_SHARE_M
 
     c = scenario.constraints
-    allowance = c.allowance_m
-    keep = max(0.5 * allowance, allowance - WAYPOINT_SHARE_M)
-    return WaypointLimits(scenario.export.tolerance_m(allowance), c.clearance_margin_m + keep, c.ceiling_m - keep,
+
+    def keep(allowance):
+        return max(0.5 * allowance, allowance - WAYPOINT_SHARE_M)
+
+    tolerance = scenario.export.tolerance_m(min(c.allowance_m, c.ground_allowance_m))
+    return WaypointLimits(tolerance, c.clearance_margin_m + keep(c.ground_allowance_m), c.ceiling_m - keep(c.allowance_m),
                           c.min_turn_radius_m or 0.0, c.max_climb_angle_deg or 0.0,
                           c.max_descent_angle_deg or 0.0)

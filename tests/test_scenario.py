@@ -241,6 +241,10 @@ def test_omitted_allowance_follows_the_turbulence_at_the_ceiling(tmp_path):
     expected = d0 + (d1 - d0) * (500.0 - h0) / (h1 - h0) + allowance.WAYPOINT_SHARE_M
     assert c.tracking_allowance_m == pytest.approx(round(expected, 1))
     assert c.tracking_allowance_m > 5.0
+    # Above terrain + margin the path flies lower than the ceiling, in weaker turbulence.
+    assert 5.0 <= c.clearance_allowance_m < c.tracking_allowance_m
+    assert c.planned_clearance_m == 30.0 + c.clearance_allowance_m
+    assert c.planned_ceiling_m == pytest.approx(500.0 - c.tracking_allowance_m)
     assert c.corridor_half_width_m == 5.0 * max(5.0, allowance.CROSS_TRACK_DISPERSION_M["light"])
     # Stronger turbulence, larger allowance (the same ceiling).
     mod = load_scenario(write(tmp_path, text=text.replace('"light"', '"moderate"'))).constraints
@@ -254,7 +258,11 @@ def test_explicit_allowance_wins_over_the_turbulence(tmp_path):
 
 
 def test_a_derived_allowance_that_leaves_no_room_says_where_it_comes_from(tmp_path):
-    text = GOOD.format(path_extra="", constraints_extra="", optimizer_extra="") + WIND.format(level="severe")
-    text = text.replace("ceiling_m = 500.0", "ceiling_m = 1000.0")  # severe at 1000 m: the path is lost
+    text = GOOD.format(path_extra="", constraints_extra="", optimizer_extra="")
+    ground = float(load_scenario(write(tmp_path, text=text)).terrain.height_m(300.0, 1000.0))
+    # 50 m above the ground at the start: room for the 30 m margin + 5 m (calm), not for the
+    # ~70 m severe turbulence needs.
+    text = text.replace("[300.0, 1000.0, 300.0]", f"[300.0, 1000.0, {ground + 50.0}]")
+    load_scenario(write(tmp_path, text=text))
     with pytest.raises(ScenarioError, match=r"path\.start_m: .*derived from \[wind\] turbulence = 'severe'"):
-        load_scenario(write(tmp_path, text=text))
+        load_scenario(write(tmp_path, text=text + WIND.format(level="severe")))

@@ -90,3 +90,7 @@ def test_legs_keep_the_autopilots_share_of_the_allowance():
         c = ConstraintSpec(ceiling_m=500.0, clearance_margin_m=30.0, tracking_allowance_m=allowance)
         lim = scenario_limits(SimpleNamespace(constraints=c, export=ExportSpec()))
         assert (lim.tolerance_m, lim.clearance_margin_m, lim.ceiling_m) == (tolerance, 30.0 + keep, 500.0 - keep)
+    # A smaller allowance above the terrain than below the ceiling: each side keeps its own.
+    c = ConstraintSpec(ceiling_m=600.0, clearance_margin_m=30.0, tracking_allowance_m=17.9, clearance_allowance_m=11.4)
+    lim = scenario_limits(SimpleNamespace(constraints=c, export=ExportSpec()))
+    assert (lim.tolerance_m, lim.clearance_margin_m, lim.ceiling_m) == pytest.approx((2.5, 38.9, 584.6))
