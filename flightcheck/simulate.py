@@ -228,8 +228,9 @@ def run_loop(fdm, frame, ground, guide, reference, autopilot, st: LoopSettings) 
 
 def _control_end(st, ap, t, x, y, h, vt, phi, gx, gy, gz, tfx, tfy, final_from, best_miss):
     """(termination or None, closest approach so far) at an autopilot step."""
-    if not all(math.isfinite(v) for v in (x, y, h, vt, phi)) or abs(ap.line_xtrack) > st.divergence_xtrack_m \
-            or not 0.3 * st.cruise_speed_mps < vt < 3.0 * st.cruise_speed_mps:
+    finite = math.isfinite
+    if not (finite(x) and finite(y) and finite(h) and finite(vt) and finite(phi)) \
+            or abs(ap.line_xtrack) > st.divergence_xtrack_m or not 0.3 * st.cruise_speed_mps < vt < 3.0 * st.cruise_speed_mps:
         return "diverged", best_miss
     if ap.along >= final_from:                      # on the final approach
         dist, dz = math.hypot(x - gx, y - gy), h - gz

@@ -111,3 +111,13 @@ def test_a_bug_in_our_code_is_an_error_not_a_verdict(flat, envelope, monkeypatch
     monkeypatch.setattr(autopilot_module.Autopilot, "step", broken)
     with pytest.raises(ZeroDivisionError):
         fly(curve(lambda s: 0.0 * s, 300.0), flat, CONFIG, envelope)
+
+
+def test_a_flight_that_loses_the_path_is_abandoned_as_diverged(flat, envelope):
+    # A right-angle corner flown without a turn overshoots it by tens of metres: with the
+    # divergence distance at 5 m the flight is abandoned there, and the verdict says so.
+    s = np.linspace(0.0, 400.0, 41)
+    corner = np.r_[np.c_[0 * s, s, np.full_like(s, 300.0)], np.c_[s[1:], np.full(40, 400.0), np.full(40, 300.0)]]
+    r = fly(corner, flat, FlightConfig(clearance_margin_m=20.0, divergence_xtrack_m=5.0), envelope)
+    assert r.termination == "diverged" and "diverged" in r.flown_reasons and not r.flown_feasible
+    assert r.xtrack_max_m > 5.0 and r.flight_time_s < 30.0
