@@ -150,59 +150,98 @@ def _orient(ax, ay, bx, by, cx, cy):
     return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
 
 
+@nb.njit(cache=True)
+def _crossings(path):
+    """:func:`self_crossings` of one polyline ``(m, 3)``."""
+    m = path.shape[0]
+    # a track that advances monotonically along the start -> end direction cannot cross
+    # itself: the common case, checked in O(m) instead of O(m^2)
+    ex, ey = path[m - 1, 0] - path[0, 0], path[m - 1, 1] - path[0, 1]
+    monotone = True
+    for i in range(m - 1):
+        if (path[i + 1, 0] - path[i, 0]) * ex + (path[i + 1, 1] - path[i, 1]) * ey <= 0.0:
+            monotone = False
+            break
+    if monotone:
+        return 0.0
+    count = 0
+    for a in range(m - 3):
+        ax, ay, bx, by = path[a, 0], path[a, 1], path[a + 1, 0], path[a + 1, 1]
+        lox, hix, loy, hiy = min(ax, bx), max(ax, bx), min(ay, by), max(ay, by)
+        for c in range(a + 2, m - 1):
+            cx, cy, dx, dy = path[c, 0], path[c, 1], path[c + 1, 0], path[c + 1, 1]
+            if max(cx, dx) < lox or min(cx, dx) > hix or max(cy, dy) < loy or min(cy, dy) > hiy:
+                continue
+            o1, o2 = _orient(ax, ay, bx, by, cx, cy), _orient(ax, ay, bx, by, dx, dy)
+            if o1 * o2 < 0.0:
+                o3, o4 = _orient(cx, cy, dx, dy, ax, ay), _orient(cx, cy, dx, dy, bx, by)
+                if o3 * o4 < 0.0:
+                    count += 1
+    return float(count)
+
+
 @nb.njit(parallel=True, cache=True)
 def self_crossings(paths):
     """Number of pairs of non-adjacent segments of the ground track (x, y of ``paths (n, m, 3)``)
     that cross each other (proper crossings: each segment's ends strictly on both sides of the
     other).  A bounding-box test rejects most pairs before the orientation tests."""
-    n, m = paths.shape[0], paths.shape[1]
-    out = np.zeros(n)
-    for p in nb.prange(n):
-        # a track that advances monotonically along the start -> end direction cannot cross
-        # itself: the common case, checked in O(m) instead of O(m^2)
-        ex, ey = paths[p, m - 1, 0] - paths[p, 0, 0], paths[p, m - 1, 1] - paths[p, 0, 1]
-        monotone = True
-        for i in range(m - 1):
-            if (paths[p, i + 1, 0] - paths[p, i, 0]) * ex + (paths[p, i + 1, 1] - paths[p, i, 1]) * ey <= 0.0:
-                monotone = False
-                break
-        if monotone:
-            continue
-        count = 0
-        for a in range(m - 3):
-            ax, ay, bx, by = paths[p, a, 0], paths[p, a, 1], paths[p, a + 1, 0], paths[p, a + 1, 1]
-            lox, hix, loy, hiy = min(ax, bx), max(ax, bx), min(ay, by), max(ay, by)
-            for c in range(a + 2, m - 1):
-                cx, cy, dx, dy = paths[p, c, 0], paths[p, c, 1], paths[p, c + 1, 0], paths[p, c + 1, 1]
-                if max(cx, dx) < lox or min(cx, dx) > hix or max(cy, dy) < loy or min(cy, dy) > hiy:
-                    continue
-                o1, o2 = _orient(ax, ay, bx, by, cx, cy), _orient(ax, ay, bx, by, dx, dy)
-                if o1 * o2 < 0.0:
-                    o3, o4 = _orient(cx, cy, dx, dy, ax, ay), _orient(cx, cy, dx, dy, bx, by)
-                    if o3 * o4 < 0.0:
-                        count += 1
-        out[p] = count
+    out = np.zeros(paths.shape[0])
+    for p in nb.prange(paths.shape[0]):
+        out[p] = _crossings(paths[p])
     return out
+
+
+@nb.njit(cache=True)
+def _line_path(line):
+    """:func:`line_metrics` of one polyline ``(m, 3)``: length, least angle (deg)."""
+    m = line.shape[0]
+    length, worst = 0.0, np.pi
+    for i in range(m - 1):
+        ax, ay, az = line[i + 1, 0] - line[i, 0], line[i + 1, 1] - line[i, 1], line[i + 1, 2] - line[i, 2]
+        length += np.sqrt(ax * ax + ay * ay + az * az)
+        if i < m - 2:
+            bx, by, bz = line[i + 2, 0] - line[i + 1, 0], line[i + 2, 1] - line[i + 1, 1], line[i + 2, 2] - line[i + 1, 2]
+            cx, cy, cz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+            worst = min(worst, np.pi - np.arctan2(np.sqrt(cx * cx + cy * cy + cz * cz), ax * bx + ay * by + az * bz))
+    return length, np.degrees(worst)
 
 
 @nb.njit(parallel=True, cache=True)
 def line_metrics(line):
-    """Per sampled curve ``(n, m, 3)``: length, least angle between successive segments (deg,
-    180 = straight; a zero-length segment counts as straight) and self-crossings of the ground
-    track (:func:`self_crossings`)."""
-    n, m = line.shape[0], line.shape[1]
+    """Per sampled curve ``(n, m, 3)``: length and least angle between successive segments (deg,
+    180 = straight; a zero-length segment counts as straight) -> ``(n, 2)``."""
+    n = line.shape[0]
     out = np.empty((n, 2))
     for p in nb.prange(n):
-        length, worst = 0.0, np.pi
-        for i in range(m - 1):
-            ax, ay, az = line[p, i + 1, 0] - line[p, i, 0], line[p, i + 1, 1] - line[p, i, 1], line[p, i + 1, 2] - line[p, i, 2]
-            length += np.sqrt(ax * ax + ay * ay + az * az)
-            if i < m - 2:
-                bx, by, bz = line[p, i + 2, 0] - line[p, i + 1, 0], line[p, i + 2, 1] - line[p, i + 1, 1], line[p, i + 2, 2] - line[p, i + 1, 2]
-                cx, cy, cz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
-                worst = min(worst, np.pi - np.arctan2(np.sqrt(cx * cx + cy * cy + cz * cz), ax * bx + ay * by + az * bz))
-        out[p, 0], out[p, 1] = length, np.degrees(worst)
+        out[p, 0], out[p, 1] = _line_path(line[p])
     return out
+
+
+@nb.njit(parallel=True, cache=True)
+def line_evaluate(P, basis, crossings):
+    """The ``n_line`` samples of control points ``P (n, c, 3)`` (``basis (s, c)``) and, per path,
+    :func:`line_metrics`, the highest sample and (if ``crossings``) :func:`self_crossings`:
+    ``line (n, s, 3)``, ``(n, 4)`` = length (m), least angle (deg), max z (m), crossings.  One
+    parallel loop instead of four, the same numbers."""
+    n, c, m = P.shape[0], P.shape[1], basis.shape[0]
+    line = np.empty((n, m, 3))
+    out = np.zeros((n, 4))
+    for p in nb.prange(n):
+        top = -np.inf
+        for i in range(m):
+            x = y = z = 0.0
+            for k in range(c):
+                b = basis[i, k]
+                x += b * P[p, k, 0]
+                y += b * P[p, k, 1]
+                z += b * P[p, k, 2]
+            line[p, i, 0], line[p, i, 1], line[p, i, 2] = x, y, z
+            top = max(top, z)
+        out[p, 0], out[p, 1] = _line_path(line[p])
+        out[p, 2] = top
+        if crossings:
+            out[p, 3] = _crossings(line[p])
+    return line, out
 
 
 @nb.njit(cache=True)

@@ -122,13 +122,13 @@ class Evaluator:
         X = np.atleast_2d(np.asarray(X, float))
         enc, t, c = self.encoding, self.terrain, self.scenario.constraints
         P = np.ascontiguousarray(enc.control_points(X))
-        line = kernels.basis_apply(enc.b_line, P)
-        f1, angle = kernels.line_metrics(line).T
+        line, per_line = kernels.line_evaluate(P, enc.b_line, "self_crossing" in self.constraint_names)
+        f1, angle, line_top, crossings = per_line.T
         f2 = self.risk(line)
         box = self.flyable_extent_m
         clearance, max_alt, outside, kappa, climb, descent = kernels.dense_evaluate(
             P, enc.dense_first, enc.dense_weights, t.x_m, t.y_m, t.z_m, *self._cell_bounds, *box).T
-        max_alt = np.maximum(line[..., 2].max(axis=1), max_alt)
+        max_alt = np.maximum(line_top, max_alt)
         climb, descent = np.degrees(climb), np.degrees(descent)
         L = self.length_scale_m
         cols = [(c.planned_clearance_m - clearance) / L,
@@ -136,7 +136,7 @@ class Evaluator:
                 (max_alt - c.planned_ceiling_m) / L, outside / L]
         on = self.constraint_names
         if "self_crossing" in on:
-            cols.append(kernels.self_crossings(line))
+            cols.append(crossings)
         if "turn_radius" in on:
             cols.append(c.min_turn_radius_m * kappa - 1.0)
         if "climb_angle" in on:
