@@ -12,7 +12,9 @@ Constraints (feasible where ``G <= 0``), each scaled to be dimensionless and com
 
 * ``clearance``   (margin + allowance - min height above terrain) / L, with the minimum taken *exactly*
   along a dense polyline of the curve against the bilinear terrain (every grid-line crossing
-  is examined, so no ridge between samples is missed); L = max(margin, 1 m).
+  is examined, so no ridge between samples is missed; per-cell bounds rule out, unexamined, only
+  segments that cannot hold the minimum: :func:`planner.clearance.path_clearance`);
+  L = max(margin, 1 m).
 * ``turn_angle``  (min allowed - min angle between successive segments) / (180 - min allowed).
 * ``ceiling``     (max altitude - (ceiling - allowance)) / L.  The tracking allowance keeps
   planned paths inside the limits by what the autopilot may deviate when flying them.
