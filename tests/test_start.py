@@ -81,3 +81,26 @@ def test_start_of_another_path_or_config_is_refused(env, flat):
         fly(path, flat, CONFIG, env, start=start.trim)
     # Limits that do not change the trim may differ.
     assert math.isfinite(fly(path, flat, FlightConfig(clearance_margin_m=30.0), env, start=start).xtrack_rms_m)
+
+
+def test_flying_on_the_trimmed_model_itself_differs_only_by_rounding(env, flat, monkeypatch):
+    # How flights ran before starts were restored: on the very model the trim left.  The
+    # restored rotor and servos differ from it by the trim's own settle (1e-5 rpm), so every
+    # metric agrees to 1e-7 relative (measured: <= 1e-9 on calm and turbulent benchmark curves).
+    import flightcheck.flight as flight_module
+
+    path = climbing_turn()
+    start = prepare_start(path, flat, CONFIG, env)
+    restored = fly(path, flat, CONFIG, env, start=start)
+    aircraft, rate, speed, lat, lon, h, ground, heading, gamma0 = start.key
+    trimmed = prepare(aircraft, rate, lat, lon, h, ground)
+    control_derivatives(trimmed, _start_trim(trimmed, speed, gamma0, heading))
+    used = []
+    monkeypatch.setattr(flight_module, "restore", lambda _start: used.append(1) or trimmed)
+    on_trimmed = fly(path, flat, CONFIG, env, start=start)
+    assert used == [1]
+    assert (on_trimmed.flown_feasible, on_trimmed.flown_reasons, on_trimmed.termination) == \
+        (restored.flown_feasible, restored.flown_reasons, restored.termination)
+    for name, value in restored.metrics().items():
+        if isinstance(value, float) and math.isfinite(value):
+            assert on_trimmed.metrics()[name] == pytest.approx(value, rel=1e-7, abs=1e-9), name
