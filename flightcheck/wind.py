@@ -38,10 +38,14 @@ TURBULENCE = {
 }
 #: level -> the bank guard (deg): how far inside the bank limit the autopilot's bank commands
 #: stop (FlightConfig.bank_guard_deg), so that a gust rolling the aircraft past its command
-#: stays inside the limit.  Calm and light keep the autopilot's 6 deg (light gusts roll 5-6 deg
-#: past the command); moderate and severe are measured by benchmarks/bench_dispersion.py (the
-#: largest bank flown over the command limit, rounded up).
-BANK_GUARD_DEG = {"none": 6.0, "light": 6.0, "moderate": 8.0, "severe": 10.0}
+#: stays inside the limit; the planner's turn radius is derived for the bank left
+#: (plan_then_fly.pipeline.with_derived_limits).  Measured with benchmarks/bench_dispersion.py
+#: (--runs 12, 60 flights a cell, 6 deg guard = 34 deg command cap at a 40 deg limit): the
+#: largest bank flown was 36.5 deg in light, 36.0 in moderate, 37.6 in severe turbulence (400 m
+#: ASL; severe at 1000 m loses the path, 56 deg), and 38.8 deg over the 340 light runs of the
+#: default run: 2-5 deg past the cap, so 6 deg holds for every level.  Re-measure when the
+#: autopilot changes; a level that needs more gets it here.
+BANK_GUARD_DEG = {"none": 6.0, "light": 6.0, "moderate": 6.0, "severe": 6.0}
 MAX_SEED = 2**31 - 1          # JSBSim's seed is a C int
 MAX_WIND_MPS = 60.0           # beyond any small UAV's cruise speed; a typo rather than weather
 

@@ -145,6 +145,7 @@ def test_turn_radius_is_for_the_commanded_bank_and_the_guard_follows_the_turbule
     assert bank_guard_deg("light", 40.0) == BANK_GUARD_DEG["light"]
     assert BANK_GUARD_DEG["none"] <= BANK_GUARD_DEG["light"] <= BANK_GUARD_DEG["moderate"] <= BANK_GUARD_DEG["severe"]
     assert bank_guard_deg("severe", 10.0) == 5.0    # at most half the limit: it must still turn
+    assert bank_guard_deg("none", 8.0) == 4.0
 
 
 def test_planned_turns_need_no_more_than_the_commanded_bank():
