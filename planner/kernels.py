@@ -112,9 +112,9 @@ def inverse_square_sums_within(points, xg, yg, z, r_min2, radius_m):
     only the nodes within ``radius_m`` of the point horizontally (``dx^2 + dy^2 <= radius^2``).
 
     The square window of rows and columns that can hold such nodes is stepped along from the
-    previous point of the curve; in each row the nodes within the radius are contiguous, so the
-    window is trimmed at both ends by that same test and the row between is summed without a
-    branch (a loop that vectorises).  The cost is per node near the path, not per map node."""
+    previous point of the curve (no bisection); each row of it is summed without a branch, the
+    nodes outside the disc adding 0 (a loop that vectorises; measured faster than trimming each
+    row to the disc).  The cost is per node near the path, not per map node."""
     n, m = points.shape[0], points.shape[1]
     nx, ny = xg.shape[0], yg.shape[0]
     r2 = radius_m * radius_m
@@ -131,16 +131,11 @@ def inverse_square_sums_within(points, xg, yg, z, r_min2, radius_m):
             acc = 0.0
             for j in range(j0, j1):
                 ay = (py - yg[j]) ** 2
-                lo, hi = i0, i1
-                while lo < hi and (px - xg[lo]) ** 2 + ay > r2:
-                    lo += 1
-                while hi > lo and (px - xg[hi - 1]) ** 2 + ay > r2:
-                    hi -= 1
-                row = 0.0
-                for i in range(lo, hi):
+                for i in range(i0, i1):
+                    h2 = (px - xg[i]) ** 2 + ay
                     e = pz - z[j, i]
-                    row += 1.0 / max((px - xg[i]) ** 2 + ay + e * e, r_min2)
-                acc += row
+                    v = 1.0 / max(h2 + e * e, r_min2)
+                    acc += v if h2 <= r2 else 0.0
             out[p, s] = acc
     return out
 
