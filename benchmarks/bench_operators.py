@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import functools
+import math
 
 import numpy as np
 
@@ -23,6 +24,8 @@ from plan_then_fly.pipeline import envelope, with_derived_limits
 from planner.objectives import Evaluator
 import planner.plan
 from planner.plan import nsga2_settings, plan
+import planner.lattice_seeds
+from planner.lattice_seeds import polygon_free_points
 from planner.selection import LocalSearchSettings
 from planner.scenario import load_scenario
 
@@ -40,12 +43,40 @@ VARIANTS = {
     "g20-ls-best": dict(seed_generation=20, ls=dict(accept="best")),
     "g20-ls-0.95": dict(seed_generation=20, ls=dict(progress=0.95)),
     "g20-ls-0.985": dict(seed_generation=20, ls=dict(progress=0.985)),
+    "paper-trapezoid-lifts": dict(seed_generation=1, trapezoid_lifts=True),
+    "paper-safe-routes": dict(seed_generation=1, routes=((15.0, 0.0), (15.0, 1.0), (40.0, 0.0),
+                                                         (15.0, 10.0), (15.0, 100.0))),
     "paper-latonly": dict(seed_generation=1, scenario=dict(feasible_seeds=False)),
     "sbx-pm-noseed": dict(operators="sbx-pm", scenario=dict(feasible_seeds=False,
                                                              lattice_seeds=False)),
     "paper-noseed": dict(operators="paper", scenario=dict(feasible_seeds=False,
                                                            lattice_seeds=False)),
 }
+
+
+FEASIBLE_SEED_VECTORS = planner.plan.feasible_seed_vectors
+LATTICE_SEEDS = planner.plan.lattice_seeds
+
+
+def _trapezoid_lifts(scenario, evaluator, fraction: float = 0.8):
+    """Lifted lines that climb and descend within ``fraction`` of the limits to a flat top under
+    the planned ceiling (fitted through the control polygon), instead of plan()'s step."""
+    enc, c = evaluator.encoding, scenario.constraints
+    climb, descent = (math.tan(fraction * math.radians(a)) if a else 1e9
+                      for a in (c.max_climb_angle_deg, c.max_descent_angle_deg))
+    if len(enc.via_m):
+        return FEASIBLE_SEED_VECTORS(scenario, evaluator)  # via points: plan()'s lifts
+    a, b = np.asarray(enc.start_m, float), np.asarray(enc.goal_m, float)
+    q = np.linspace(0.0, 1.0, 400)[:, None]
+    run = q[:, 0] * np.hypot(*(b - a)[:2])
+    ramps = np.minimum(a[2] + climb * run, b[2] + descent * (run[-1] - run))
+    top = c.planned_ceiling_m - min(a[2], b[2])
+    out = []
+    for lift in np.linspace(0.0, top, 9):
+        pts = a + q * (b - a)
+        pts[:, 2] = np.minimum(np.maximum(min(a[2], b[2]) + lift, pts[:, 2]), ramps)
+        out.append(polygon_free_points(enc, pts))
+    return np.array(out)
 
 
 def run(name: str, seed_offset: int, variants: list[str], stock_factor: int = 2) -> list[str]:
@@ -63,6 +94,10 @@ def run(name: str, seed_offset: int, variants: list[str], stock_factor: int = 2)
         # local-search settings other than plan()'s (an experiment, so patched in)
         planner.plan.LocalSearchSettings = functools.partial(LocalSearchSettings,
                                                              **change.pop("ls", {}))
+        planner.plan.lattice_seeds = functools.partial(
+            LATTICE_SEEDS, routes=change.pop("routes", planner.lattice_seeds.SEED_ROUTES))
+        planner.plan.feasible_seed_vectors = (_trapezoid_lifts if change.pop("trapezoid_lifts", False)
+                                              else FEASIBLE_SEED_VECTORS)
         r = plan(sc, evaluator=ev, settings=dataclasses.replace(nsga2_settings(sc), **change))
         fronts[f"{v}/ga"], fronts[f"{v}/hyb"] = r.nsga2.F[r.nsga2.front], r.F
         results[v] = r

@@ -146,4 +146,3 @@ def test_recorder_finds_the_pairs_never_satisfied_together_and_the_least_violati
     assert _never_together(("a", "b", "c"), rec.together) == (("a", "b"), ("b", "c"))
     np.testing.assert_array_equal(rec.best_G, [0.5, 0.5, -1.0])
     np.testing.assert_array_equal(rec.best_X[:2], [2.0, 2.0])
-
