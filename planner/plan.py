@@ -23,8 +23,13 @@ the straight start->goal line (through any via points) with its free control poi
 purely random population; in our boxes (x, y over the map, z from the lowest terrain to the
 ceiling) random B-splines rarely satisfy clearance and turn angle together: 0-2 of 1,000 random
 vectors are feasible on the built-in scenarios, and unseeded NSGA-II finds its first feasible path
-in generation 1-14 (paper-p4: 14 of 150), or never on hard maps. Several lifts of the ladder are
-feasible on each built-in scenario.
+in generation 1-14 (paper-p4: 14 of 150), or never on hard maps. With the envelope limits the
+workflow derives from the aircraft (climb 7.8 deg, descent 4.7 deg) no lift is feasible on any
+built-in scenario (each breaks clearance or the climb/descent limits at its ends; lattice seeds:
+4/6, 1/2, 5/6, 0/6, 4/6 feasible on paper-p1..p4, jacksboro); they still guide the search to the
+short end of the front: without any seeds the least f1 found was 1.1-1.6 times stock NSGA2's
+(paper-p1 seeds 1, 2; paper-p2 3, 4; paper-p4 5), with them within 1 %. A ladder that climbs and
+descends within 0.8 of the limits (less violation) did no better (``bench_operators.py``).
 
 The seeds are members of the initial population. ``NSGA2Settings.seed_generation`` can make them
 join later (replacing offspring, same budget), measured with ``benchmarks/bench_operators.py``
