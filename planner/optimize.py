@@ -33,6 +33,13 @@ paper-p4 0.898 / 0.894, 0.973 / 0.877. Polynomial mutation alone and duplicate e
 were within the same spread (seeds at generation 20: paper / sbx-pm / paper + elimination on
 paper-p1 1.025 / 1.008 / 1.004, 0.999 / 0.918 / 0.921, paper-p2 1.008 / 0.929 / 0.946).
 
+Diversity. Seeded, the front reaches the short end but stops short of the safe one (least f2
+1.1-1.3 x stock's); unseeded it is the other way round (:mod:`planner.plan`). Two options to have
+both did not beat the default (hybrid HV / stock's, medians of 3 seeds, paper-p1 / p2 / p4):
+default 0.958 / 0.991 / 0.977; ``island_generations`` (a seeded and a random half-population
+merging at that generation) 20: 0.950 / 0.948 / 0.950, 40: 0.944 / 0.970 / 0.941, 75: 0.931 /
+0.996 / 0.958; ``seed_generation`` 20 (seeds join late): see :mod:`planner.plan`.
+
 SBX's per-variable probability (0.5) and child exchange (0.5) are pymoo's and match Deb's reference
 implementation. ``generations`` counts evaluated populations including the initial one (pymoo's
 ``n_gen``), so ``pop_size * generations`` is the evaluation budget (100 x 150 = 15,000).
@@ -74,6 +81,7 @@ class NSGA2Settings:
     operators: str = "paper"  # "paper": SBX + eq. (4); "sbx-pm": SBX + polynomial mutation
     eta_mutation: float = 20.0  # polynomial mutation's index ("sbx-pm" only; pymoo's default)
     seed_generation: int = 1  # the seeds replace members of this generation (1: initial population)
+    island_generations: int = 0  # > 1: two half-populations (seeded | random) merge at this one
 
     def __post_init__(self) -> None:
         if self.pop_size < 4 or self.pop_size % 2:
@@ -92,6 +100,8 @@ class NSGA2Settings:
             raise ValueError(f"operators must be one of {', '.join(OPERATORS)}, got {self.operators!r}")
         if not 1 <= self.seed_generation <= self.generations:
             raise ValueError(f"seed_generation must be in [1, generations], got {self.seed_generation}")
+        if self.island_generations < 0:
+            raise ValueError(f"island_generations must be >= 0, got {self.island_generations}")
         if self.eta_mutation < 0.0:
             raise ValueError(f"eta_mutation must be >= 0, got {self.eta_mutation}")
 
@@ -229,8 +239,13 @@ def run_nsga2(
         X = np.clip(repair(X), problem.xl, problem.xu)
     F, G = _evaluate(problem, X)
     cv = constraint_violation(G)
-    rank = constrained_ranks(F, cv)
-    crowd = crowding_distances(F, rank, cv)
+    # island 0 holds the first rows (the seeds), island 1 the rest, until they merge
+    island = np.zeros(n, dtype=int)
+    if settings.island_generations > 1:
+        island[2 * (n // 4):] = 1
+    sizes = np.bincount(island)
+    keep, rank, crowd, island = _survive_islands(F, cv, island, sizes)
+    X, F, G, cv = X[keep], F[keep], G[keep], cv[keep]
     n_eval, generation, stopped = n, 1, False
     make = _unique_offspring if settings.eliminate_duplicates else _offspring
     while True:
@@ -244,15 +259,19 @@ def run_nsga2(
             break
         # t / T_max: matings done over matings in the run (the first offspring get full steps)
         progress = (generation - 1) / max(settings.generations - 1, 1)
-        args = (rank, crowd, cv, problem, settings, progress, repair, rng)
-        Q = make(X, *args)
+        parts = [make(X[r], rank[r], crowd[r], cv[r], problem, settings, progress, repair, rng)
+                 for r in (np.flatnonzero(island == i) for i in range(len(sizes)))]
+        Q = np.vstack(parts)
         if seeds is not None and generation + 1 == settings.seed_generation:
             k = min(len(seeds), len(Q))
             Q[:k] = seeds[:k]  # in place of offspring: the budget is unchanged
         FQ, GQ = _evaluate(problem, Q)
         n_eval += len(Q)
         X, F, G = np.vstack([X, Q]), np.vstack([F, FQ]), np.vstack([G, GQ])
-        keep, rank, crowd = survive(F, constraint_violation(G), n)
+        island = np.concatenate([island, np.repeat(np.arange(len(sizes)), [len(p) for p in parts])])
+        if generation + 1 == settings.island_generations:  # merge: one population from here on
+            island[:], sizes = 0, np.array([n])
+        keep, rank, crowd, island = _survive_islands(F, constraint_violation(G), island, sizes)
         X, F, G = X[keep], F[keep], G[keep]
         cv = constraint_violation(G)
         generation += 1
@@ -260,6 +279,18 @@ def run_nsga2(
         X=X, F=F, G=G, cv=cv, front=feasible_front(F, G), n_evaluations=n_eval,
         n_generations=generation, wall_time_s=time.perf_counter() - start, stopped_early=stopped,
     )
+
+
+def _survive_islands(F, cv, island, sizes):
+    """:func:`planner.survival.survive` within each island to its size; the survivors in island
+    order, with their ranks, crowding and island labels."""
+    keep, rank, crowd = [], [], []
+    for i, size in enumerate(sizes):
+        rows = np.flatnonzero(island == i)
+        k, r, c = survive(F[rows], cv[rows], int(size))
+        keep.append(rows[k]), rank.append(r), crowd.append(c)
+    keep = np.concatenate(keep)
+    return keep, np.concatenate(rank), np.concatenate(crowd), island[keep]
 
 
 def _evaluate(problem: ArrayProblem, X: np.ndarray):

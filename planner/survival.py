@@ -62,7 +62,7 @@ def survive(F: np.ndarray, cv: np.ndarray, n: int):
     crowd = crowding_distances(F, rank, cv)
     order = np.lexsort((np.arange(len(F)), rank))
     if n >= len(F):
-        chosen = order
+        chosen = np.arange(len(F))  # all survive, in place
     else:
         cut = rank[order[n - 1]]
         whole = order[rank[order] < cut]

@@ -209,3 +209,13 @@ def test_operator_and_seed_generation_validation():
         NSGA2Settings(operators="sbx")
     with pytest.raises(ValueError, match="seed_generation"):
         NSGA2Settings(generations=10, seed_generation=11)
+
+
+def test_islands_deterministic_budget_and_front():
+    # two half-populations until generation 40, then one: same budget, same answer for the
+    # same seed, and ZDT1's analytic front still reached (one seed; 0.992 measured)
+    settings = NSGA2Settings(pop_size=100, generations=150, island_generations=40)
+    a = run_nsga2(_zdt1_problem(), settings, np.random.default_rng(4))
+    b = run_nsga2(_zdt1_problem(), settings, np.random.default_rng(4))
+    assert np.array_equal(a.F, b.F) and a.n_evaluations == 15_000 and len(a.X) == 100
+    assert hypervolume_ratio(a.F[a.front], PROBLEMS["ZDT1"].front()) >= 0.985
