@@ -1,0 +1,153 @@
+"""The jobs of one batch run and the order they are queued in.
+
+Per scenario: one plan job; when it is done, one calm flight job per candidate; when a
+candidate's calm flight is done, its Monte Carlo flights (they start from that flight's trim);
+when every flight of the scenario is done (or it has none to fly), one report job.  A failed job
+ends its scenario (an error row) and no other.  Jobs finish in any order; every job is seeded, so
+the output does not depend on that order.
+"""
+
+from __future__ import annotations
+
+import sys
+import traceback
+from concurrent.futures import FIRST_COMPLETED, wait
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+from plan_then_fly import montecarlo
+from plan_then_fly.output import error_row, write_scenario
+from plan_then_fly.pipeline import RunOptions, ScenarioOutcome, envelope_key, flight_config, fly_stage, plan_stage
+from plan_then_fly.progress import Bars
+from plan_then_fly.workers import executor_for
+
+#: How long the loop waits for a job before it looks at the pool and the progress queue again.
+POLL_S = 0.2
+
+
+@dataclass(frozen=True)
+class Stages:
+    """The job functions (a pool pickles them by name, so its workers import them)."""
+
+    plan: Callable = plan_stage
+    fly: Callable = fly_stage
+    mc: Callable = montecarlo.mc_stage
+    report: Callable = write_scenario
+
+
+def versions() -> dict:
+    from importlib import metadata
+
+    out = {"python": sys.version.split()[0]}
+    for dist in ("uav-plan-then-fly", "numpy", "scipy", "pandas", "matplotlib", "pymoo", "jsbsim", "numba"):
+        try:
+            out[dist] = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            out[dist] = None
+    return out
+
+
+class _Run:
+    """The jobs of one batch run and what they produced so far (one instance per run)."""
+
+    def __init__(self, pool, progress, bars: Bars, envelopes: dict, options: RunOptions,
+                 out_dir: Path, stages: Stages):
+        self.pool, self.progress, self.bars = pool, progress, bars
+        self.envelopes, self.options, self.out_dir, self.stages = envelopes, options, out_dir, stages
+        self.info = versions()
+        self.rows, self.plans, self.flights, self.pending = {}, {}, {}, {}
+        self.mc = {}    # scenario -> its finished Monte Carlo runs
+        self.mc_jobs = {}   # scenario -> label -> arguments of its Monte Carlo runs, until it is flown
+
+    def submit(self, kind: str, name: str, label, fn, *args) -> None:
+        self.pending[self.pool.submit(fn, *args)] = (kind, name, label)
+
+    def finished(self, future) -> None:
+        """Handle one completed job: queue the next stage of its scenario."""
+        kind, name, label = self.pending.pop(future)
+        if name in self.rows:
+            return  # the scenario already failed
+        try:  # the next stage's submission can fail too (e.g. a broken pool)
+            getattr(self, f"_after_{kind}")(name, label, future.result())
+        except Exception as exc:  # noqa: BLE001 - one scenario's failure must not stop the rest
+            self.rows[name] = error_row(name, f"{type(exc).__name__}: {exc}")
+            self.bars.write(f"{name}: internal error\n{''.join(traceback.format_exception(exc))}",
+                            err=True)
+
+    def _after_plan(self, name, _, stage) -> None:
+        self.plans[name], self.flights[name] = stage, {}
+        labels = () if self.options.plan_only else stage.plan.labels
+        if not labels:
+            return self._report(name)
+        config = flight_config(stage.scenario)
+        self.bars.update(name, "flights", 0, len(labels))
+        for label, xyz, wp in zip(labels, stage.plan.track, stage.waypoints):  # the mission's legs
+            self.submit("fly", name, label, self.stages.fly, label, wp.xyz_m, stage.scenario.terrain,
+                        config, self.envelopes[envelope_key(stage.scenario)], xyz)
+        # Monte Carlo flights in sampled wind, one job each, flown (like the calm flight) along the
+        # mission's legs; they start from the calm flight's trim, so they are queued when it is done.
+        self.mc[name], self.mc_jobs[name] = [], {label: [] for label in labels}
+        legs = dict(zip(labels, (wp.xyz_m for wp in stage.waypoints)))
+        curves = dict(zip(labels, stage.plan.track))
+        for label, run, cond, xyz in montecarlo.jobs(stage.scenario, legs):
+            self.mc_jobs[name][label].append((label, run, cond, xyz, stage.scenario.terrain, config,
+                                              self.envelopes[envelope_key(stage.scenario)], curves[label]))
+
+    def _after_fly(self, name, label, flight) -> None:
+        self.flights[name][label] = flight
+        for args in self.mc_jobs[name].pop(label):     # one trim per candidate for all its runs
+            self.submit("mc", name, label, self.stages.mc, *args, flight.flight.start)
+        self._flown(name)
+
+    def _after_mc(self, name, label, run) -> None:
+        self.mc[name].append(run)
+        self._flown(name)
+
+    def _flown(self, name) -> None:
+        """Progress of a scenario's flights (calm and Monte Carlo); report once all are done."""
+        labels, runs = self.plans[name].plan.labels, self.plans[name].scenario.wind.runs
+        done, total = len(self.flights[name]) + len(self.mc[name]), len(labels) * (1 + runs)
+        self.bars.update(name, "flights", done, total)
+        if done == total:
+            self._report(name)
+
+    def _report(self, name) -> None:
+        labels = self.plans[name].plan.labels
+        flights = tuple(self.flights[name][k] for k in labels if k in self.flights[name])
+        outcome = ScenarioOutcome(self.plans[name], flights, self.options, self.info,
+                                  montecarlo=tuple(self.mc.get(name, ())))
+        self.submit("report", name, None, self.stages.report, outcome, self.out_dir)
+
+    def _after_report(self, name, _, row) -> None:
+        self.rows[name] = row
+        flown = "" if row["flown_feasible"] is None else f", {row['flown_feasible']} flown-feasible"
+        self.bars.write(f"{name}: {row['status']}, {row['candidates']} candidates, "
+                        f"{row['planner_feasible']} planner-feasible{flown} -> {self.out_dir / name}")
+
+
+def run_all(scenarios: list, envelopes: dict, options: RunOptions, out_dir: Path,
+            workers: int, executor=None, stages: Stages = Stages()) -> list[dict]:
+    """Run every scenario through plan -> fly -> report; one summary row each, in input order.
+    ``executor``: a connected :class:`~plan_then_fly.dask_executor.DaskPool` (closed here), or
+    None for the local pool of ``workers`` processes."""
+    bars = Bars([s.name for s in scenarios])
+    try:
+        with executor_for(workers, bars, executor) as (pool, progress, queue):
+            run = _Run(pool, progress, bars, envelopes, options, out_dir, stages)
+            for s in scenarios:
+                run.submit("plan", s.name, None, stages.plan, s, progress)
+            restarts = 0
+            while run.pending:
+                done, _ = wait(list(run.pending), timeout=POLL_S, return_when=FIRST_COMPLETED)
+                pool.poll()  # rebuilds the pool if a worker died
+                if pool.restarts > restarts:
+                    restarts = pool.restarts
+                    bars.write(getattr(pool, "died_note", "plan-then-fly: a worker process died (killed "
+                                       "or out of memory); pool restarted, its job retried once"), err=True)
+                bars.drain(queue)
+                for future in done:
+                    run.finished(future)
+    finally:
+        bars.close()
+    return [run.rows[s.name] for s in scenarios]
