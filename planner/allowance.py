@@ -16,7 +16,8 @@ is larger (:data:`CROSS_TRACK_DISPERSION_M`).
 Measured (load average 4-6 on 2 cores; 60 flights a cell: five ~3 km curves x 12 seeded runs in
 5 m/s from any direction; per flight the largest |vertical| / cross-track error against the
 curve; p95 over the flights) with
-``python benchmarks/bench_dispersion.py --runs 12 --heights 300 400 600 1000`` on the TECS
+``python benchmarks/bench_dispersion.py --runs 12 --heights 300 400 600 1000`` (about 12 min
+at that load) on the TECS
 autopilot of 2026-12-14 (re-measure when the autopilot changes)::
 
     level     h ASL  ok     |v| max p50/p95/p99 m   xt max p50/p95/p99 m   max bank
@@ -29,12 +30,15 @@ autopilot of 2026-12-14 (re-measure when the autopilot changes)::
     moderate   400   60/60     1.9/21.6/23.7          4.0/5.3/5.5          36.0
     moderate   600   54/60    11.0/48.0/54.8          4.0/5.4/5.6          35.5
     moderate  1000   55/60    14.1/56.4/75.2          4.0/5.4/5.6          35.6
+    severe     300   60/60     5.2/43.6/47.6          4.0/5.4/5.6          35.5
     severe     400   51/60    19.1/68.8/91.4          4.0/5.6/7.3          37.6
+    severe     600   36/60    73.7/173.9/220.8        4.7/8.3/12.6         38.8
     severe    1000   28/60   111.4/309.7/394.2        5.1/11.4/29.0        56.2   (path lost)
 
 The dispersion rises steeply from 300 to 600 m because JSBSim's MIL-F-8785C model blends its
 low-altitude form (below 1000 ft) into the high-altitude one (above 2000 ft).  Severe
-turbulence above 400 m leaves allowances no scenario can hold: its verdict is "not flyable".
+turbulence leaves allowances of 46-312 m that no built-in scenario can hold: loading one with it
+fails, naming the derived allowance (it is not flyable with today's autopilot).
 """
 
 from __future__ import annotations
@@ -49,7 +53,7 @@ WAYPOINT_SHARE_M = 0.5 * CALM_ALLOWANCE_M
 VERTICAL_DISPERSION_M = {
     "light": ((300.0, 1.5), (400.0, 5.7), (600.0, 15.4), (1000.0, 17.5)),
     "moderate": ((300.0, 12.0), (400.0, 21.6), (600.0, 48.0), (1000.0, 56.4)),
-    "severe": ((400.0, 68.8), (1000.0, 309.7)),
+    "severe": ((300.0, 43.6), (400.0, 68.8), (600.0, 173.9), (1000.0, 309.7)),
 }
 #: level -> p95 of the per-flight largest cross-track error (m), the largest over the heights
 CROSS_TRACK_DISPERSION_M = {"light": 5.4, "moderate": 5.4, "severe": 11.4}
