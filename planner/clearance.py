@@ -166,12 +166,14 @@ def path_clearance(path, ci, cj, xg, yg, z, cell_z_max, cell_slope, cuts):
             s0, low = s, v
     best = path[s0, 2] - _bilinear_in_cell(xg, yg, z, ci[s0], cj[s0], path[s0, 0], path[s0, 1])
     for s in range(m - 1):
-        i0, i1 = min(ci[s], ci[s + 1]), max(ci[s], ci[s + 1])
-        j0, j1 = min(cj[s], cj[s + 1]), max(cj[s], cj[s + 1])
-        top, slope = -np.inf, 0.0
-        for j in range(j0, j1 + 1):
-            for i in range(i0, i1 + 1):
-                top, slope = max(top, cell_z_max[j, i]), max(slope, cell_slope[j, i])
+        a0, a1, b0, b1 = ci[s], ci[s + 1], cj[s], cj[s + 1]
+        if a0 == a1 and b0 == b1:  # most segments (~1/3 cell long) stay in one cell
+            top, slope = cell_z_max[b0, a0], cell_slope[b0, a0]
+        else:
+            top, slope = -np.inf, 0.0
+            for j in range(min(b0, b1), max(b0, b1) + 1):
+                for i in range(min(a0, a1), max(a0, a1) + 1):
+                    top, slope = max(top, cell_z_max[j, i]), max(slope, cell_slope[j, i])
         h0, h1 = path[s, 2], path[s + 1, 2]
         if min(h0, h1) - top >= best:  # (a NaN path is never skipped)
             continue
