@@ -58,6 +58,8 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import connected_components
 
 from planner.lattice_seeds import lattice_seeds, no_route_reason
 from planner.objectives import Evaluator
@@ -86,7 +88,10 @@ class PlanResult:
     be flown), ``F (m, 2)``, ``G (m, n_con)``.
     Wall times: per step, and the total including building the evaluator.
     ``success`` is False when no feasible path was found; ``message`` then names the constraints
-    that no evaluated path ever satisfied (``never_satisfied``), else the pairs of constraints that
+    that no evaluated path ever satisfied (``never_satisfied``; when that is clearance and the
+    terrain every track must cross (:func:`lowest_crossing_m`) + margin + allowance is above
+    ceiling - allowance, it names the ceiling as the conflict: the z bounds keep every sample
+    under the ceiling, so that constraint itself is never broken), else the pairs of constraints that
     no path satisfied together (``never_together``), and says whether the lattice search found a
     route.  ``least_violating_X (n_var,)``/``_G (n_con,)``/``_samples (n_line, 3)``: the evaluated
     path with the smallest sum of positive constraint values (feasible when ``success``).
@@ -209,9 +214,59 @@ def _never_together(names, together: np.ndarray) -> tuple[tuple[str, str], ...]:
                  if together[i, i] and together[j, j] and not together[i, j])
 
 
+def lowest_crossing_m(scenario: Scenario) -> float:
+    """A lower bound (m) on the highest terrain every ground track from the start through the via
+    points to the goal inside the planned area must pass over.  A track goes from terrain cell to
+    cell across a shared edge, where the bilinear surface is linear (at least the lower of the
+    edge's two nodes), or through a shared corner (that node's height), and is nowhere in a cell
+    below its lowest corner; the bottleneck over that cell graph is never above the true one."""
+    t, (x0, x1, y0, y1) = scenario.terrain, scenario.planned_extent_m
+    z = t.z_m
+    ny, nx = z.shape[0] - 1, z.shape[1] - 1
+    inside = (((t.x_m[1:] >= x0) & (t.x_m[:-1] <= x1))[None, :]
+              & ((t.y_m[1:] >= y0) & (t.y_m[:-1] <= y1))[:, None])
+    cell = np.arange(ny * nx).reshape(ny, nx)
+    edges = [(cell[:, :-1], cell[:, 1:], np.minimum(z[:-1, 1:-1], z[1:, 1:-1])),   # east
+             (cell[:-1, :], cell[1:, :], np.minimum(z[1:-1, :-1], z[1:-1, 1:])),   # north
+             (cell[:-1, :-1], cell[1:, 1:], z[1:-1, 1:-1]),                        # north-east corner
+             (cell[:-1, 1:], cell[1:, :-1], z[1:-1, 1:-1])]                        # north-west corner
+    low = np.minimum(np.minimum(z[:-1, :-1], z[:-1, 1:]), np.minimum(z[1:, :-1], z[1:, 1:])).ravel()
+    a, b, w = (np.concatenate([e[k].ravel() for e in edges]) for k in range(3))
+    keep = inside.ravel()[a] & inside.ravel()[b]
+    a, b, w = a[keep], b[keep], np.maximum(w[keep], np.maximum(low[a[keep]], low[b[keep]]))
+    p = scenario.path
+    ends = [int(cell[np.clip(np.searchsorted(t.y_m, q[1], "right") - 1, 0, ny - 1),
+                     np.clip(np.searchsorted(t.x_m, q[0], "right") - 1, 0, nx - 1)])
+            for q in (p.start_m, *p.via_points_m, p.goal_m)]
+    levels = np.unique(np.r_[w, low[ends]])
+    lo, hi = 0, len(levels) - 1  # bisect on the level that first joins every leg's ends
+    while lo < hi:
+        mid = (lo + hi) // 2
+        on = w <= levels[mid]
+        g = csr_matrix((np.ones(on.sum()), (a[on], b[on])), shape=(ny * nx, ny * nx))
+        labels = connected_components(g, directed=False)[1]
+        joined = low[ends].max() <= levels[mid] and len(set(labels[ends].tolist())) == 1
+        lo, hi = (lo, mid) if joined else (mid + 1, hi)
+    return float(levels[lo])
+
+
+def _ceiling_conflict(scenario: Scenario) -> str | None:
+    """The clearance-against-ceiling sentence when the lowest crossing rules out every altitude."""
+    c = scenario.constraints
+    need = lowest_crossing_m(scenario) + c.planned_clearance_m
+    if need <= c.planned_ceiling_m:
+        return None
+    return (f"clearance conflicts with the ceiling: every ground track crosses terrain of at least "
+            f"{need - c.planned_clearance_m:.1f} m, and terrain + margin + allowance "
+            f"({need:.1f} m) is above ceiling - allowance ({c.planned_ceiling_m:.1f} m)")
+
+
 def _diagnosis(scenario: Scenario, n_evaluations: int, never, pairs, lattice_found) -> str:
     """The message of a plan without a feasible path: what conflicts, and the lattice's word."""
-    if never:
+    conflict = _ceiling_conflict(scenario) if "clearance" in never else None
+    if conflict:
+        detail = conflict + (f"; never satisfied: {', '.join(never)}")
+    elif never:
         detail = f"never satisfied: {', '.join(never)}"
     elif pairs:
         detail = "never satisfied together: " + ", ".join(f"{a} + {b}" for a, b in pairs)

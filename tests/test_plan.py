@@ -8,11 +8,13 @@ import pytest
 from pymoo.indicators.hv import HV
 
 from planner.objectives import Evaluator
-from planner.plan import PlanResult, candidate_labels, plan
+from planner.plan import PlanResult, candidate_labels, lowest_crossing_m, plan
 from planner.scenario import load_scenario
 from planner.selection import non_dominated
+from planner.terrain import terrain_from_grid
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
+TEST_SCENARIOS = Path(__file__).resolve().parent / "scenarios"
 
 
 @pytest.fixture(scope="module")
@@ -112,6 +114,28 @@ def test_infeasible_scenario_reports_why(small_p1):
     assert len(r.nsga2.front) == 0 and len(r.clustered) == 0 and r.labels == ()
     assert r.X.shape == (0, r.nsga2.X.shape[1]) and r.F.shape == (0, 2)
     assert r.n_evaluations_local_search == 0
+
+
+def test_clearance_against_the_ceiling_is_named_as_the_conflict():
+    # walled: the ridge (crest >= 199.7 m at the terrain nodes) + 30 m margin + 5 m allowance is
+    # above the 190 m ceiling - 5 m; the z bounds keep every sample under the ceiling, so only
+    # clearance is ever violated, and the message must name the ceiling as its counterpart
+    r = plan(load_scenario(TEST_SCENARIOS / "walled.toml"))
+    assert not r.success and r.never_satisfied == ("clearance",)
+    assert "clearance conflicts with the ceiling" in r.message
+    assert "(185.0 m)" in r.message and "never satisfied: clearance" in r.message
+
+
+def test_lowest_crossing_is_the_gap_in_a_wall_of_nodes():
+    # flat 0 m with a north-south wall of 100 m nodes at x = 500 m; one wall node is 40 m
+    walled = load_scenario(TEST_SCENARIOS / "walled.toml")
+    x = y = np.linspace(0.0, 1500.0, 16)
+    z = np.zeros((16, 16))
+    z[:, 5] = 100.0
+    assert lowest_crossing_m(dataclasses.replace(walled, terrain=terrain_from_grid(x, y, z.copy()))) == 100.0
+    z[7, 5] = 40.0  # the gap (y = 700 m, inside the planned area)
+    gap = dataclasses.replace(walled, terrain=terrain_from_grid(x, y, z))
+    assert lowest_crossing_m(gap) == 40.0
 
 
 def test_candidate_labels():
