@@ -10,31 +10,39 @@ execute (a process pool, Dask, or this process for ``--workers 1``) is :mod:`pla
 
 from __future__ import annotations
 
-import argparse
 import signal
 import sys
 import threading
 import warnings
-from importlib.resources import files
 from pathlib import Path
 
-from flightcheck.errors import FlightCheckError
-from plan_then_fly import outdir
-from plan_then_fly.budget import check_flight_csv
-from plan_then_fly import dask_executor
-from plan_then_fly.output import remove_leftovers, write_scenario, write_summary
-from plan_then_fly.pipeline import (
-    QUICK_OPTIMIZER, RunOptions, envelope, envelope_key, flight_config, plan_stage, prepare,
-    with_derived_limits,
-)
-from plan_then_fly.progress import silence_stdout
-from plan_then_fly.report.tables import FLIGHT_COLUMNS
-from plan_then_fly.schedule import Stages, run_all
-from plan_then_fly.workers import _worker_init, cores  # noqa: F401 - _worker_init: benchmarks/bench_scale.py
-from planner.scenario import ScenarioError, load_scenario
+# Only small standard modules here: everything else (argparse too, and above all numpy, pandas,
+# numba, pymoo and JSBSim: ~1.3 s) is imported inside main() once its signal handlers are in
+# place, so that a Ctrl-C or SIGTERM in the first second of a run is the one-line stop message,
+# not a traceback from an import.
 
-# The repo's scenarios/ folder, installed as package data (pyproject.toml).
-BUILTIN_SCENARIOS = Path(files("plan_then_fly.scenarios"))
+#: Names imported on first use (module ``__getattr__``).  ``plan_stage`` is looked up on this
+#: module at each run, so that tests can swap in one that fails; ``_worker_init`` is used by
+#: benchmarks/bench_scale.py.
+_LAZY = {"plan_stage": "plan_then_fly.pipeline", "_worker_init": "plan_then_fly.workers"}
+
+
+def __getattr__(name: str):
+    if name == "BUILTIN_SCENARIOS":
+        return _builtin_scenarios()
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def _builtin_scenarios() -> Path:
+    """The repo's scenarios/ folder, installed as package data (pyproject.toml);
+    ``BUILTIN_SCENARIOS`` on this module."""
+    from importlib.resources import files
+
+    return Path(files("plan_then_fly.scenarios"))
 
 
 #: More processes than this is a typo, not a machine (each worker is a Python process of
@@ -60,20 +68,27 @@ def _stop(signum, _frame):
 
 def _out_path(text: str) -> Path:
     if not text:
+        import argparse
+
         raise argparse.ArgumentTypeError("must not be empty")  # Path("") would mean "."
     return Path(text)
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # raise instead of exiting, so main() handles every user error once
-        raise UsageError(message)
-
-
 def parse_args(argv) -> argparse.Namespace:
-    p = _Parser(prog="plan-then-fly", description="Plan every scenario (NSGA-II over B-splines), "
+    import argparse
+
+    from plan_then_fly import outdir
+    from plan_then_fly.pipeline import QUICK_OPTIMIZER
+    from plan_then_fly.workers import cores
+
+    class Parser(argparse.ArgumentParser):
+        def error(self, message):  # raise instead of exiting, so main() handles every user error once
+            raise UsageError(message)
+
+    p = Parser(prog="plan-then-fly", description="Plan every scenario (NSGA-II over B-splines), "
                 "fly every candidate in JSBSim, write CSV/PNG/HTML reports.")
     p.add_argument("paths", nargs="*", type=Path, metavar="SCENARIO_FILE_OR_DIR",
-                   help=f"scenario .toml files or folders of them (default: {BUILTIN_SCENARIOS})")
+                   help=f"scenario .toml files or folders of them (default: {_builtin_scenarios()})")
     p.add_argument("--out", type=_out_path, default=Path("reports"), help="output folder (default: reports)")
     p.add_argument("--seed", type=int, default=None, help="override every scenario's optimizer seed")
     p.add_argument("--workers", type=int, default=cores(),
@@ -98,7 +113,7 @@ def parse_args(argv) -> argparse.Namespace:
 def scenario_files(paths: list[Path]) -> list[Path]:
     """Files as given; folders expand to their ``*.toml`` (sorted); none given: the built-ins."""
     files = []
-    for path in paths or [BUILTIN_SCENARIOS]:
+    for path in paths or [_builtin_scenarios()]:
         if path.is_dir():
             found = sorted(path.glob("*.toml"))
             if not found:
@@ -111,11 +126,18 @@ def scenario_files(paths: list[Path]) -> list[Path]:
     return files
 
 
-def load_all(files: list[Path], options: RunOptions) -> tuple[list, dict]:
+def load_all(files: list[Path], options) -> tuple[list, dict]:
     """Load and validate every scenario before anything runs (a user error stops the run), and
     measure the flight envelope of each aircraft setting (which checks that its model loads and
     gives the envelope limits a scenario leaves to the aircraft).
     Returns the scenarios and ``{envelope_key: FlightEnvelope}``."""
+    from flightcheck.errors import FlightCheckError
+    from plan_then_fly import outdir
+    from plan_then_fly.budget import check_flight_csv
+    from plan_then_fly.pipeline import envelope, envelope_key, flight_config, prepare, with_derived_limits
+    from plan_then_fly.report.tables import FLIGHT_COLUMNS
+    from planner.scenario import ScenarioError, load_scenario
+
     scenarios, seen, envelopes = [], {}, {}
     for f in files:
         try:
@@ -148,6 +170,8 @@ def load_all(files: list[Path], options: RunOptions) -> tuple[list, dict]:
 
 def _targets_free(scenarios: list, out: Path) -> None:
     """Refuse before anything runs when ``<out>/<name>`` is something this tool did not write."""
+    from plan_then_fly import outdir
+
     for s in scenarios:
         problem = outdir.target_problem(out, s.name)
         if problem:
@@ -159,10 +183,14 @@ def _say(text: str) -> None:
     try:
         print(text, flush=True)
     except BrokenPipeError:
+        from plan_then_fly.progress import silence_stdout
+
         silence_stdout()
 
 
-def _write_and_report(rows: list[dict], args, options: RunOptions) -> int:
+def _write_and_report(rows: list[dict], args, options) -> int:
+    from plan_then_fly.output import write_summary
+
     note = "quick run (reduced budget). " if options.quick else ""
     note += "plan only (no flights). " if options.plan_only else ""
     summary = write_summary(rows, args.out, note + f"{len(rows)} scenario(s).")
@@ -171,9 +199,13 @@ def _write_and_report(rows: list[dict], args, options: RunOptions) -> int:
     return 1 if (summary["status"] == "error").any() else 0
 
 
-def _run_locked(scenarios: list, envelopes: dict, options: RunOptions, args, executor=None) -> int:
+def _run_locked(scenarios: list, envelopes: dict, options, args, executor=None) -> int:
     """Hold the ``--out`` lock for the whole run; a run stopped early removes its temporary
     folders (its workers are dead by then and no other run can own them)."""
+    from plan_then_fly import outdir
+    from plan_then_fly.output import remove_leftovers
+    from plan_then_fly.schedule import Stages, run_all
+
     try:
         args.out.mkdir(parents=True, exist_ok=True)
         lock = outdir.RunLock(args.out).__enter__()
@@ -185,9 +217,8 @@ def _run_locked(scenarios: list, envelopes: dict, options: RunOptions, args, exe
         # code raises errors instead, and results are judged by explicit checks
         warnings.simplefilter("ignore")
         try:
-            # plan_stage looked up here at each run: tests swap it for one that fails
             rows = run_all(scenarios, envelopes, options, args.out, args.workers, executor,
-                           Stages(plan=plan_stage))
+                           Stages(plan=sys.modules[__name__].plan_stage))  # see _LAZY
         except BaseException:
             for s in scenarios:
                 remove_leftovers(args.out, s.name)
@@ -195,27 +226,42 @@ def _run_locked(scenarios: list, envelopes: dict, options: RunOptions, args, exe
         return _write_and_report(rows, args, options)
 
 
+def _user_errors() -> tuple:
+    """The exceptions a user can cause: one line on stderr, exit 2."""
+    from flightcheck.errors import FlightCheckError
+    from plan_then_fly import dask_executor, outdir
+    from planner.scenario import ScenarioError
+
+    return UsageError, ScenarioError, FlightCheckError, outdir.OutDirError, dask_executor.DaskError
+
+
 def main(argv: list[str] | None = None) -> int:
     """The console script; returns the exit status."""
     handlers, executor = {}, None
     try:
-        args = parse_args(argv)
-        options = RunOptions(seed=args.seed, quick=args.quick, plan_only=args.plan_only)
-        with warnings.catch_warnings():  # the check that follows a numpy overflow note is the message
-            warnings.simplefilter("ignore")
-            scenarios, envelopes = load_all(scenario_files(args.paths), options)
-        _targets_free(scenarios, args.out)
+        # before any heavy import (SIGINT: Python's own handler raises KeyboardInterrupt)
         if threading.current_thread() is threading.main_thread():
             handlers = {sig: signal.signal(sig, _stop) for sig in (signal.SIGTERM, signal.SIGHUP)}
-        # reports are written here: a remote cluster's workers may not see --out
-        executor = dask_executor.connect(args.dask, args.workers, here=(write_scenario,)) if args.dask else None
-        if executor is not None and executor.dashboard:
-            print(f"plan-then-fly: Dask dashboard at {executor.dashboard}", file=sys.stderr)
-        return _run_locked(scenarios, envelopes, options, args, executor)
-    except (UsageError, ScenarioError, FlightCheckError, outdir.OutDirError,
-            dask_executor.DaskError) as exc:
-        print(f"plan-then-fly: error: {exc}", file=sys.stderr)
-        return 2
+        user_errors = _user_errors()  # the first of the heavy imports
+        try:
+            from plan_then_fly import dask_executor
+            from plan_then_fly.output import write_scenario
+            from plan_then_fly.pipeline import RunOptions
+
+            args = parse_args(argv)
+            options = RunOptions(seed=args.seed, quick=args.quick, plan_only=args.plan_only)
+            with warnings.catch_warnings():  # the check that follows a numpy overflow note is the message
+                warnings.simplefilter("ignore")
+                scenarios, envelopes = load_all(scenario_files(args.paths), options)
+            _targets_free(scenarios, args.out)
+            # reports are written here: a remote cluster's workers may not see --out
+            executor = dask_executor.connect(args.dask, args.workers, here=(write_scenario,)) if args.dask else None
+            if executor is not None and executor.dashboard:
+                print(f"plan-then-fly: Dask dashboard at {executor.dashboard}", file=sys.stderr)
+            return _run_locked(scenarios, envelopes, options, args, executor)
+        except user_errors as exc:
+            print(f"plan-then-fly: error: {exc}", file=sys.stderr)
+            return 2
     except (KeyboardInterrupt, Stopped) as exc:
         code = 128 + exc.signum if isinstance(exc, Stopped) else 130
         print(f"plan-then-fly: stopped (exit {code}); finished scenario folders are complete, "

@@ -6,6 +6,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -250,3 +251,64 @@ def test_a_scenario_that_keeps_killing_its_worker_is_the_only_error(tmp_path, mo
     assert "WorkerDied" in summary["error"][0] and "died 2 time(s)" in summary["error"][0]
     assert (out / "fine" / "run.json").is_file() and not (out / "doomed").exists()
     assert capsys.readouterr().err.count("a worker process died") == 2
+
+
+# -- a signal in the first second: the heavy imports -------------------------------------------
+STOP_LINE = "plan-then-fly: stopped (exit {}); finished scenario folders are complete, summary.csv not updated"
+
+
+def test_importing_the_command_loads_nothing_heavy():
+    # main() installs its signal handlers first and only then imports these (~1.3 s); imported with
+    # the module, a Ctrl-C in that second would end in a traceback from an import
+    code = ("import sys, plan_then_fly.cli; print(sorted(m for m in sys.modules if m.split('.')[0] in "
+            "('numpy', 'pandas', 'numba', 'scipy', 'pymoo', 'jsbsim', 'tqdm', 'planner', 'flightcheck') "
+            "or m in ('argparse', 'multiprocessing', 'plan_then_fly.pipeline')))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "[]"
+
+
+def console_script() -> str:
+    """The installed ``plan-then-fly`` script of this interpreter (not a pyenv/venv shim)."""
+    script = Path(sys.executable).parent / "plan-then-fly"
+    if not script.is_file():
+        pytest.skip(f"no plan-then-fly script next to {sys.executable}")
+    return str(script)
+
+
+@pytest.mark.parametrize("sig, code, delay_s", [(signal.SIGINT, 130, 0.05), (signal.SIGINT, 130, 0.2),
+                                                (signal.SIGINT, 130, 0.5), (signal.SIGTERM, 143, 0.2)])
+def test_a_signal_during_the_start_up_is_the_stop_line_without_a_traceback(tmp_path, sig, code, delay_s):
+    # The delay counts from the end of the interpreter's own start-up (site, .pth files: not ours,
+    # and a KeyboardInterrupt there is Python's traceback), marked by its import-time log of "site";
+    # from there the console script reaches main() in a few ms, then come the heavy imports.
+    env = dict(os.environ, PYTHONPROFILEIMPORTTIME="1")
+    out = tmp_path / "out"
+    proc = subprocess.Popen([console_script(), str(TINY), "--out", str(out), "--quick", "--plan-only",
+                             "--workers", "1"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            text=True, env=env)
+    lines, started = [], threading.Event()
+
+    def read():
+        for line in proc.stderr:
+            lines.append(line)
+            if line.rstrip().endswith("| site"):
+                started.set()
+        started.set()  # the process ended (or closed stderr) first
+
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
+    assert started.wait(60), "no start-up"
+    time.sleep(delay_s)
+    if proc.poll() is None:
+        proc.send_signal(sig)
+    proc.wait(timeout=120)
+    reader.join(10)
+    messages = [line for line in lines if not line.startswith("import time:")]
+    assert "Traceback" not in "".join(messages), "".join(messages)
+    if proc.returncode == 0:  # finished before the signal came: fine
+        assert (out / "summary.csv").is_file()
+        return
+    assert proc.returncode == code, "".join(messages)
+    assert messages == [STOP_LINE.format(code) + "\n"]
+    assert not (out / "summary.csv").exists()
