@@ -66,7 +66,7 @@ def diagnosis_section(plan, violations, scenario) -> str:
             "<p>The least-violating path the planner evaluated (the smallest sum of positive "
             f"constraint values) breaks {_names(broken) or 'no constraint'}. "
             f"Limits as the planner applies them: clearance = margin {c.clearance_margin_m:g} m + "
-            f"tracking allowance {c.planned_clearance_m - c.clearance_margin_m:g} m; ceiling {c.ceiling_m:g} m - allowance. "
+            f"tracking allowance {c.ground_allowance_m:g} m; ceiling {c.ceiling_m:g} m - allowance {c.allowance_m:g} m. "
             "Where: the worst value's horizontal distance from the start; its stretches are drawn on "
             "map.png and profiles.png. Also in <a href='violations.csv'>violations.csv</a>.</p>"
             f"<div class='scroll'><table>{head}{rows}</table></div>")

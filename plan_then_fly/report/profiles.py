@@ -93,8 +93,10 @@ def profiles_plot(scenario, labels, samples, tables: dict, path: Path, colour_of
 def tracking_plot(scenario, labels, tables: dict, path: Path, colour_of: dict,
                   recommended=None) -> None:
     """Per flown candidate: cross-track and vertical error against along-track distance, with the
-    +-tracking allowance the planner kept inside the margin and the ceiling shaded."""
-    allowance = scenario.constraints.tracking_allowance_m
+    tracking allowances the planner kept inside the ceiling (above the plan, ``allowance_m``) and
+    above terrain + margin (below it, ``ground_allowance_m``; the two differ where the allowance
+    is derived from turbulence, which grows with height) shaded."""
+    allowance, below = scenario.constraints.allowance_m, scenario.constraints.ground_allowance_m
     flown = [lab for lab in labels if lab in tables]
     worst = max(float(max(tables[l]["xtrack_m"].abs().max(), tables[l]["vertical_err_m"].abs().max()))
                 for l in flown)
@@ -104,8 +106,10 @@ def tracking_plot(scenario, labels, tables: dict, path: Path, colour_of: dict,
     for ax, label in zip(axes, flown):
         f = tables[label]
         s = f["along_track_m"] / KM
-        if allowance > 0:
-            ax.axhspan(-allowance, allowance, color="0.88", lw=0, label=f"+-{allowance:g} m allowance")
+        if allowance > 0 or below > 0:
+            band = (f"+-{allowance:g} m allowance" if below == allowance
+                    else f"allowance -{below:g} / +{allowance:g} m")
+            ax.axhspan(-below, allowance, color="0.88", lw=0, label=band)
         ax.plot(s, f["xtrack_m"], "-", color=colour_of[label], lw=1.2, label="cross-track (+ right)")
         ax.plot(s, f["vertical_err_m"], "--", color="k", lw=1.0, label="vertical (flown - planned)")
         xt, vt = f["xtrack_m"].abs().max(), f["vertical_err_m"].abs().max()
