@@ -22,7 +22,7 @@ from concurrent.futures import FIRST_COMPLETED, wait
 import numpy as np
 
 from flightcheck import FlightConfig, flight_envelope
-from plan_then_fly.cli import _worker_init
+from plan_then_fly.workers import _worker_init
 from plan_then_fly.dask_executor import connect
 from plan_then_fly.executor import RetryingPool
 from plan_then_fly.montecarlo import conditions, mc_stage
