@@ -190,14 +190,27 @@ def build_lattice(terrain, start_m, goal_m, limits: LatticeLimits, settings: Lat
                    state(n_g, k_g, np.arange(8)))
 
 
+def point_risk_weights(lattice: Lattice, risk_at, scale: float) -> np.ndarray:
+    """Per-edge factor ``1 + scale * (mean of risk_at over the edge's two end points)``, where
+    ``risk_at(points (p, 3)) -> (p,)`` is f2's summand at a point (eq. 2 for one sample): the
+    route of cost length * factor trades length against f2 as ``scale`` grows."""
+    L, nz = lattice, len(lattice.z)
+    grid = np.column_stack([np.repeat(L.xy, nz, axis=0), np.tile(L.z, len(L.xy))])
+    r = risk_at(grid)
+    return 1.0 + scale * 0.5 * (r[L.tail // 8] + r[L.head // 8])
+
+
 def route(lattice: Lattice, clearance_m: float, buffer_m: float = 0.0,
-          risk_weight: float = 0.0) -> np.ndarray | None:
+          risk_weight: float = 0.0, factor: np.ndarray | None = None) -> np.ndarray | None:
     """Cheapest route over the edges with clearance + buffer (the start's and goal's edges:
-    clearance), cost length * (1 + risk_weight * (ref / clearance)^2); polyline ``(k, 3)`` or None."""
+    clearance), cost length * (1 + risk_weight * (ref / clearance)^2), times ``factor`` (per
+    edge, :func:`point_risk_weights`) when given; polyline ``(k, 3)`` or None."""
     L = lattice
     ok = L.clearance >= clearance_m + np.where(L.at_end, 0.0, buffer_m)
     ref = clearance_m + buffer_m
     cost = L.length * (1.0 + risk_weight * (ref / np.maximum(L.clearance, 1.0)) ** 2)
+    if factor is not None:
+        cost = cost * factor
     w = np.r_[np.where(ok, cost, np.inf), np.full(8, 1e-9)]  # csgraph needs non-zero weights
     graph = L.graph.copy()
     graph.data = w[L.graph.data.astype(np.int64) - 1]
@@ -219,3 +232,50 @@ def lattice_route(terrain, start_m, goal_m, limits: LatticeLimits,
     """The cheapest lattice route from ``start_m`` to ``goal_m`` as a polyline ``(k, 3)``, or None."""
     lat = build_lattice(terrain, start_m, goal_m, limits, settings)
     return route(lat, limits.clearance_m, settings.buffer_m, settings.risk_weight)
+
+
+def _chain(pred: np.ndarray, state: int, stop) -> list[int]:
+    out = [state]
+    while not stop(out[-1]):
+        out.append(int(pred[out[-1]]))
+    return out
+
+
+def detour_routes(lattice: Lattice, clearance_m: float, buffer_m: float, factor: np.ndarray | None,
+                  n_routes: int = 6) -> list[np.ndarray]:
+    """Cheapest routes (costs as :func:`route`) forced through nodes of the lattice's middle
+    column (half-way along start -> goal) at ``n_routes`` lateral offsets spread over the
+    flyable area: routes on either side of the obstacles, so the seeds are not all in the
+    straight line's basin.  Two Dijkstra searches (from the start, and from the goal on the
+    reversed graph) give every forced route at once."""
+    L = lattice
+    ok = L.clearance >= clearance_m + np.where(L.at_end, 0.0, buffer_m)
+    cost = L.length * (1.0 if factor is None else factor)
+    w = np.r_[np.where(ok, cost, np.inf), np.full(8, 1e-9)]
+    graph = L.graph.copy()
+    graph.data = w[L.graph.data.astype(np.int64) - 1]
+    d_s, p_s = dijkstra(graph, indices=L.source, return_predecessors=True)
+    d_g, p_g, _ = dijkstra(graph.T.tocsr(), indices=L.goal_states, return_predecessors=True,
+                        min_only=True)
+    nz = len(L.z)
+    node = np.arange(len(d_s) - 1) // 8 // nz
+    through = np.r_[d_s[:-1] + d_g[:-1], np.inf]
+    # middle column: the nodes whose along-track coordinate is half-way (in the lattice's frame)
+    start, goal = L.xy[L.start_states[0] // 8 // nz], L.xy[L.goal_states[0] // 8 // nz]
+    axis = (goal - start) / np.linalg.norm(goal - start)
+    along = (L.xy - start) @ axis
+    mid = np.flatnonzero(np.isclose(along, np.median(np.unique(np.round(along, 6))), atol=1e-6))
+    mid = mid[np.argsort((L.xy[mid] - start) @ np.array([-axis[1], axis[0]]))]
+    picks = np.unique(np.round(np.linspace(0, len(mid) - 1, n_routes)).astype(int))
+    out = []
+    goals = set(L.goal_states.tolist())
+    for n in mid[picks]:
+        states = np.flatnonzero(node == n)
+        s = int(states[np.argmin(through[states])])
+        if not np.isfinite(through[s]):
+            continue
+        head = _chain(p_s, s, lambda x: x == L.source)[::-1][1:]  # source excluded
+        tail = _chain(p_g, s, lambda x: x in goals)[1:]
+        lev = np.array(head + tail) // 8
+        out.append(np.column_stack([L.xy[lev // nz], L.z[lev % nz]]))
+    return out

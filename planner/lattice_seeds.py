@@ -12,7 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.lattice import LatticeLimits, LatticeSettings, build_lattice, route
+from planner.lattice import (LatticeLimits, LatticeSettings, build_lattice, detour_routes,
+                             point_risk_weights, route)
 
 
 def fit_free_points(encoding, route_m: np.ndarray, n_fit: int = 200) -> np.ndarray:
@@ -67,10 +68,19 @@ class LatticeSeeds:
     wall_time_s: float
 
 
+#: Risk trade-off routes: cost length * (1 + c * risk / typical risk) for each c, so the seeds
+#: span the front from the short end towards the low-risk end (f2's own summand, not a proxy).
+RISK_SCALES = (1.0, 4.0, 16.0, 64.0)
+DETOUR_SCALE = 4.0
+
+
 def lattice_seeds(scenario, encoding, settings: LatticeSettings = LatticeSettings(),
-                  routes=SEED_ROUTES) -> LatticeSeeds:
+                  routes=SEED_ROUTES, risk_at=None, risk_scales=RISK_SCALES,
+                  n_detours: int = 0) -> LatticeSeeds:
     """Lattice routes (through the via points leg by leg) fitted to the encoding's free control
-    points, one per ``(buffer_m, risk_weight)`` of ``routes`` that has a route."""
+    points, one per ``(buffer_m, risk_weight)`` of ``routes`` that has a route; with ``risk_at``
+    (points ``(p, 3)`` -> f2's summand ``(p,)``), also one per ``risk_scales`` entry (15 m
+    buffer), the risk normalised by its median over the lattice's points of each leg."""
     t0 = time.perf_counter()
     anchors = [np.asarray(p, float) for p in (scenario.path.start_m, *scenario.path.via_points_m,
                                                 scenario.path.goal_m)]
@@ -89,6 +99,19 @@ def lattice_seeds(scenario, encoding, settings: LatticeSettings = LatticeSetting
         if all(p is not None for p in parts):
             joined = np.vstack([p if k == 0 else p[1:] for k, p in enumerate(parts)])
             seeds += [polygon_free_points(encoding, joined), fit_free_points(encoding, joined)]
+    if risk_at is not None and seeds:
+        base = [point_risk_weights(lat, risk_at, 1.0) - 1.0 for lat in lattices]
+        typical = [max(float(np.median(b)), 1e-12) for b in base]
+        for c in risk_scales:
+            parts = [route(lat, limits.clearance_m, 15.0, 0.0, 1.0 + c * b / t)
+                     for lat, b, t in zip(lattices, base, typical)]
+            if all(p is not None for p in parts):
+                joined = np.vstack([p if k == 0 else p[1:] for k, p in enumerate(parts)])
+                seeds.append(polygon_free_points(encoding, joined))
+        if len(lattices) == 1 and n_detours:
+            f = 1.0 + DETOUR_SCALE * base[0] / typical[0]
+            seeds += [polygon_free_points(encoding, r)
+                      for r in detour_routes(lattices[0], limits.clearance_m, 15.0, f, n_detours)]
     X = np.array(seeds).reshape(-1, encoding.n_var)
     return LatticeSeeds(X, len(seeds) > 0, time.perf_counter() - t0)
 

@@ -52,7 +52,6 @@ from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
-from pymoo.util.misc import find_duplicates
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
 from planner.operators import (
@@ -207,12 +206,22 @@ def _unique_offspring(X, rank, crowd, cv, problem, settings, progress, repair, r
     n, kept = len(X), np.zeros((0, problem.n_var))
     for _ in range(100):
         Q = _offspring(X, rank, crowd, cv, problem, settings, progress, repair, rng)
-        both = np.vstack([X, kept, Q])
-        new = ~find_duplicates(both, epsilon=1e-16)[len(X) + len(kept):]
+        new = ~_repeats(np.vstack([X, kept, Q]))[len(X) + len(kept):]
         kept = np.vstack([kept, Q[new]])[:n]
         if len(kept) == n:
             return kept
     return np.vstack([kept, Q[: n - len(kept)]])
+
+
+def _repeats(A: np.ndarray) -> np.ndarray:
+    """Rows equal to an earlier row (exact equality; pymoo's ``find_duplicates`` with its 1e-16
+    distance tolerance marks the same rows on these coordinates, 18 ms per call against ~0.1 ms)."""
+    A = np.ascontiguousarray(A, dtype=float) + 0.0  # -0.0 -> 0.0, so the bytes compare as values
+    keys = A.view(np.dtype((np.void, A.dtype.itemsize * A.shape[1]))).ravel()
+    _, first = np.unique(keys, return_index=True)
+    out = np.ones(len(A), dtype=bool)
+    out[first] = False
+    return out
 
 
 def run_nsga2(

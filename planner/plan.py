@@ -1,8 +1,31 @@
 """plan(scenario) -> PlanResult: the paper's three steps end to end (section 5).
 
 Step 1 NSGA-II (:mod:`planner.optimize`), step 2 clustering of its feasible non-dominated set to
-``n_clusters`` paths, step 3 a local search from each (:mod:`planner.selection`); the candidates are
-the non-dominated local-search ends, labelled A, B, C, ... by increasing f1 (length).
+``n_clusters`` paths, step 3 a local search from each (:mod:`planner.selection`); candidates are
+labelled A, B, C, ... by increasing f1 (length).
+
+Deviation from the paper (``hybrid=DEFAULT_HYBRID``; ``PAPER_HYBRID`` is the paper's procedure as
+before): (1) NSGA-II gets 2/3 of the total budget 2 x pop_size x generations and the local search
+the rest (paper: the scenario's generations, the local search at most as many evaluations);
+(2) extra lattice seeds: routes of cost length x (1 + c x risk / median risk) for c in
+:data:`planner.lattice_seeds.RISK_SCALES` (f2's own summand at the lattice points) and, on
+scenarios without via points, detours forced through the middle of the map at 8 lateral offsets
+(:func:`planner.lattice.detour_routes`), so the initial population spans the front and both
+sides of the obstacles instead of the straight line's basin; (3) the candidates are the
+``n_clusters`` paths picked greedily for hypervolume from the non-dominated union of the NSGA-II
+front and the local-search ends (paper: the non-dominated local-search ends), so a search that
+ends dominated by a front member does not cost a candidate.  Why: the hybrid's 10 candidates had
+less hypervolume than pymoo's stock NSGA2 at the same total budget (its ~100-point front), and
+the gap was mostly in the middle of the front, not the ends: on paper-p1 seed 1 stock's front
+runs south of the obstacles (f2 529 at f1 3,850 m against 705 for ours) while the seeded
+population stays in the straight line's basin.  The local search only moves within a basin
+(steps and acceptance rule changed the result by +-0.01).  Measured (hybrid HV over stock's at
+30,000 evaluations, one normalisation, seeds 1/2/3, load 2-5): paper-p1 paper 0.911/0.885/0.955,
+default 0.980/0.889/0.974; paper-p4 0.899/0.973/1.325, default (no detours: a via point)
+0.968/0.880/1.319.  Each part alone: the union-hv pick >= the LS ends in every run
+(+0.000..0.015); 2/3 split alone p1 0.945/0.859/0.972, p4 0.970/0.913/1.370; risk routes and
+detours alone with the paper's split p1 0.945/0.893/0.960.  Stock's own seed-to-seed spread is
+as large (p4: 1.067/1.044/0.719 among its three fronts).
 
 Local search: H = ``optimizer.local_search_h`` (default 200; the paper's 10,000 would cost at least
 10 x 10,000 = 100,000 evaluations, about 7 NSGA-II runs), ``LOCAL_SEARCH_BATCH`` perturbations per
@@ -53,6 +76,7 @@ conflicting limits (:func:`planner.lattice_seeds.no_route_reason`).
 
 from __future__ import annotations
 
+import dataclasses
 import string
 import time
 from dataclasses import dataclass
@@ -65,7 +89,8 @@ from planner.lattice_seeds import lattice_seeds, no_route_reason
 from planner.objectives import Evaluator
 from planner.optimize import ArrayProblem, NSGA2Settings, OptimizationResult, ProgressCallback, run_nsga2
 from planner.scenario import Scenario
-from planner.selection import LocalSearchResult, LocalSearchSettings, cluster_front, local_search
+from planner.selection import (LocalSearchResult, LocalSearchSettings, cluster_front, hypervolume_subset,
+                               local_search, non_dominated)
 
 N_SEED_LIFTS = 9
 LOCAL_SEARCH_BATCH = 10
@@ -82,7 +107,7 @@ class PlanResult:
     ``clustered``: indices into the final population of the clustered subset (sorted by f1).
     ``local``: each local search's start and end (``X/F/G_start``, ``X/F/G_end``) -- the arrows of
     the paper's Fig. 5 -- and ``front``, the non-dominated ends.
-    Candidates (m rows, by increasing f1): ``labels``, ``X (m, n_var)``, ``control_points
+    Candidates (m rows, by increasing f1; chosen as :class:`HybridSettings` says): ``labels``, ``X (m, n_var)``, ``control_points
     (m, n_ctrl, 3)``, ``samples (m, n_line, 3)`` (the points of f1, f2 and the turn-angle
     constraint), ``track (m, n_track, 3)`` (the same curves about ``TRACK_SPACING_M`` apart, to
     be flown), ``F (m, 2)``, ``G (m, n_con)``.
@@ -179,6 +204,34 @@ def candidate_labels(m: int) -> tuple[str, ...]:
     return tuple(letters[i % 26] + ("" if i < 26 else str(i // 26 + 1)) for i in range(m))
 
 
+CANDIDATE_RULES = ("local", "union-hv")
+
+
+@dataclass(frozen=True)
+class HybridSettings:
+    """How the three steps share the work and which paths become candidates (module doc).
+
+    ``candidates``: ``"local"`` (the paper: the non-dominated local-search ends) or
+    ``"union-hv"`` (``n_clusters`` paths picked for hypervolume from the non-dominated union of
+    the NSGA-II front and the local-search ends, :func:`planner.selection.hypervolume_subset`).
+    ``nsga2_share``: None (the paper's split as here: NSGA-II runs the scenario's generations,
+    the local search at most as many evaluations), or the share of the total budget
+    (2 x pop_size x generations) NSGA-II gets, the local search the rest.
+    ``risk_seeds``: add lattice routes that trade length against f2 and detours on either side
+    (:data:`planner.lattice_seeds.RISK_SCALES`, :func:`planner.lattice.detour_routes`).
+    """
+
+    candidates: str = "local"
+    nsga2_share: float | None = None
+    risk_seeds: bool = False
+
+    def __post_init__(self):
+        if self.candidates not in CANDIDATE_RULES:
+            raise ValueError(f"candidates must be one of {', '.join(CANDIDATE_RULES)}, got {self.candidates!r}")
+        if self.nsga2_share is not None and not 0.0 < self.nsga2_share <= 1.0:
+            raise ValueError(f"nsga2_share must be in (0, 1] or None, got {self.nsga2_share}")
+
+
 def nsga2_settings(scenario: Scenario) -> NSGA2Settings:
     o = scenario.optimizer
     return NSGA2Settings(pop_size=o.pop_size, generations=o.generations, p_crossover=o.p_crossover,
@@ -193,12 +246,14 @@ def feasible_seed_vectors(scenario: Scenario, evaluator: Evaluator) -> np.ndarra
     return np.array([enc.straight_line_seed(lift) for lift in np.linspace(0.0, top, N_SEED_LIFTS)])
 
 
-def initial_seeds(scenario: Scenario, evaluator: Evaluator):
+def initial_seeds(scenario: Scenario, evaluator: Evaluator, risk_routes: bool = False):
     """``(X (k, n_var), kinds, lattice_found)``: the lattice seeds first (the scarcer kind, kept
     when the population is small), then the lifted straight lines."""
     o, parts, kinds, found = scenario.optimizer, [], [], None
     if o.lattice_seeds:
-        lat = lattice_seeds(scenario, evaluator.encoding)
+        lat = lattice_seeds(scenario, evaluator.encoding,
+                            risk_at=(lambda pts: evaluator.risk(pts[:, None, :])) if risk_routes else None,
+                            n_detours=8 if risk_routes else 0)
         parts.append(lat.X), kinds.extend(["lattice"] * len(lat.X))
         found = lat.found
     if o.feasible_seeds:
@@ -280,14 +335,34 @@ def _diagnosis(scenario: Scenario, n_evaluations: int, never, pairs, lattice_fou
     return f"no feasible path in {n_evaluations} evaluations ({detail})"
 
 
+def _candidates(ga: OptimizationResult, ls: LocalSearchResult, rule: str, k: int):
+    """``(X, F, G)`` of the candidates, by increasing f1 (see :class:`HybridSettings`)."""
+    if rule == "local" or not len(ga.front):
+        i = ls.front
+        return ls.X_end[i], ls.F_end[i], ls.G_end[i]
+    X, F, G = (np.vstack([a[ga.front], b]) for a, b in ((ga.X, ls.X_end), (ga.F, ls.F_end), (ga.G, ls.G_end)))
+    nd = non_dominated(F)
+    _, first = np.unique(F[nd], axis=0, return_index=True)  # identical objectives: one of them
+    nd = nd[np.sort(first)]
+    i = nd[hypervolume_subset(F[nd], k)]
+    return X[i], F[i], G[i]
+
+
+#: The paper's procedure (section 5): seeds as before, its budget split, candidates = LS ends.
+PAPER_HYBRID = HybridSettings()
+#: The default (module doc: measured against stock NSGA2 at the same total budget).
+DEFAULT_HYBRID = HybridSettings(candidates="union-hv", nsga2_share=2.0 / 3.0, risk_seeds=True)
+
+
 def plan(scenario: Scenario, *, callback: ProgressCallback | None = None,
-         evaluator: Evaluator | None = None, settings: NSGA2Settings | None = None) -> PlanResult:
+         evaluator: Evaluator | None = None, settings: NSGA2Settings | None = None,
+         hybrid: HybridSettings = DEFAULT_HYBRID) -> PlanResult:
     """Run the hybrid planner on ``scenario``; never raises for an infeasible scenario.
 
     ``callback(generation, n_generations, n_evaluations, n_feasible)`` reports NSGA-II progress.
     ``evaluator`` may be passed to reuse one already built for this scenario; ``settings``
     replaces the NSGA-II settings made from it (:func:`nsga2_settings`; benchmarks compare
-    operators with it).
+    operators with it); ``hybrid`` the budget split, seeds and candidate rule.
     """
     t_setup = time.perf_counter()
     ev = evaluator if evaluator is not None else Evaluator.from_scenario(scenario)
@@ -295,8 +370,12 @@ def plan(scenario: Scenario, *, callback: ProgressCallback | None = None,
     enc, rec = ev.encoding, _Recorder(ev)
     rng_ga, rng_ls = (np.random.default_rng(s) for s in np.random.SeedSequence(scenario.seed).spawn(2))
     problem = ArrayProblem(rec, enc.xl, enc.xu, 2, ev.n_con)
-    seeds, kinds, found = initial_seeds(scenario, ev)
+    seeds, kinds, found = initial_seeds(scenario, ev, hybrid.risk_seeds)
     settings = settings if settings is not None else nsga2_settings(scenario)
+    total = 2 * settings.pop_size * settings.generations
+    if hybrid.nsga2_share is not None:
+        settings = dataclasses.replace(settings, generations=max(
+            settings.seed_generation, round(hybrid.nsga2_share * 2 * settings.generations)))
     ga = run_nsga2(problem, settings, rng_ga, seeds=seeds if len(seeds) else None,
                    callback=callback)
 
@@ -309,12 +388,14 @@ def plan(scenario: Scenario, *, callback: ProgressCallback | None = None,
     f_max = F_front.max(axis=0) if len(F_front) else np.ones(2)
     ls_settings = LocalSearchSettings(h_max=max(scenario.local_search_h, 1), batch=LOCAL_SEARCH_BATCH,
                                       p_mutation=scenario.optimizer.p_mutation,
-                                      max_evaluations=ga.n_evaluations if scenario.local_search_h > 0 else 0)
+                                      max_evaluations=(0 if scenario.local_search_h <= 0 else ga.n_evaluations
+                                                       if hybrid.nsga2_share is None else total - ga.n_evaluations))
     ls = local_search(rec, enc.xl, enc.xu, ga.X[clustered], ga.F[clustered], ga.G[clustered],
                       f_min, f_max, ls_settings, rng_ls)
     t3 = time.perf_counter()
 
-    X = ls.X_end[ls.front]
+    pick = _candidates(ga, ls, hybrid.candidates, scenario.n_clusters)
+    X, F, G = pick
     never = tuple(n for n, ok in zip(ev.constraint_names, rec.ever_satisfied) if not ok)
     pairs = _never_together(ev.constraint_names, rec.together)
     success = len(ga.front) > 0
@@ -325,8 +406,8 @@ def plan(scenario: Scenario, *, callback: ProgressCallback | None = None,
         scenario_name=scenario.name, seed=scenario.seed, success=success, message=message,
         constraint_names=tuple(ev.constraint_names), nsga2=ga, clustered=clustered, local=ls,
         labels=candidate_labels(len(X)), X=X, control_points=_rows(enc.control_points, X, enc.n_ctrl),
-        samples=_rows(enc.sample, X, enc.n_line), track=_track(enc, X, ls.F_end[ls.front]),
-        F=ls.F_end[ls.front], G=ls.G_end[ls.front], never_satisfied=never, never_together=pairs,
+        samples=_rows(enc.sample, X, enc.n_line), track=_track(enc, X, F),
+        F=F, G=G, never_satisfied=never, never_together=pairs,
         least_violating_X=rec.best_X, least_violating_G=rec.best_G,
         least_violating_samples=enc.sample(rec.best_X)[0], seeds_X=seeds, seed_kinds=kinds,
         lattice_found=found,

@@ -263,3 +263,35 @@ def _trim_to_budget(count: np.ndarray, left: float) -> np.ndarray:
         return count
     cum = np.cumsum(count)
     return np.clip(count - np.maximum(cum - int(left), 0), 0, None)
+
+
+def hypervolume_2d(Z: np.ndarray, ref: np.ndarray) -> float:
+    """Hypervolume of the rows of ``Z (n, 2)`` (minimised) up to ``ref (2,)``; rows not below
+    ``ref`` in both objectives add nothing."""
+    Z = np.asarray(Z, float)
+    Z = Z[np.all(Z < ref, axis=1)]
+    if not len(Z):
+        return 0.0
+    Z = Z[np.lexsort((Z[:, 1], Z[:, 0]))]
+    best = np.minimum.accumulate(Z[:, 1])  # the staircase's height after each point
+    keep = np.r_[True, best[1:] < best[:-1]]
+    x, y = Z[keep, 0], best[keep]
+    return float(np.sum((np.r_[x[1:], ref[0]] - x) * (ref[1] - y)))
+
+
+def hypervolume_subset(F: np.ndarray, k: int, ref_margin: float = 0.1) -> np.ndarray:
+    """Indices (sorted by f1) of ``k`` rows of the non-dominated ``F (n, 2)`` chosen greedily for
+    hypervolume: the two extremes first, then each time the row adding the most, in objectives
+    normalised to [0, 1] over ``F`` with the reference point at ``1 + ref_margin``."""
+    F = np.asarray(F, float)
+    if len(F) <= k:
+        return np.lexsort((F[:, 1], F[:, 0]))
+    Z = _normalise(F, F.min(axis=0), F.max(axis=0))
+    ref = np.full(2, 1.0 + ref_margin)
+    chosen = sorted({int(np.lexsort((Z[:, 1], Z[:, 0]))[0]), int(np.lexsort((Z[:, 0], Z[:, 1]))[0])})[:k]
+    while len(chosen) < k:
+        rest = np.setdiff1d(np.arange(len(F)), chosen)
+        gains = [hypervolume_2d(Z[chosen + [int(j)]], ref) for j in rest]
+        chosen.append(int(rest[int(np.argmax(gains))]))  # ties: the lowest index
+    chosen = np.array(chosen)
+    return chosen[np.lexsort((F[chosen, 1], F[chosen, 0]))]

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from planner import kernels
-from planner.lattice import LatticeSettings, build_lattice, route
+from planner.lattice import LatticeSettings, build_lattice, detour_routes, route
 from planner.lattice_seeds import lattice_seeds, scenario_limits
 from planner.objectives import Evaluator
 from planner.plan import feasible_seed_vectors, plan
@@ -58,6 +58,23 @@ def test_lattice_route_meets_every_limit_on_every_edge(climb_then_glide):
     gamma = np.degrees(np.arctan2(np.diff(r[:, 2]), h))
     assert gamma.max() <= 0.8 * 25.0 + 1e-9 and -gamma.min() <= 0.8 * 3.5 + 1e-9
     assert gamma.max() > 11.0  # it does climb hard
+
+
+def test_detours_pass_the_middle_on_both_sides_within_the_limits(climb_then_glide):
+    sc = climb_then_glide
+    lim = scenario_limits(sc)
+    lat = build_lattice(sc.terrain, sc.path.start_m, sc.path.goal_m, lim, LatticeSettings())
+    routes = detour_routes(lat, lim.clearance_m, 15.0, None, n_routes=5)
+    assert len(routes) >= 3
+    t = sc.terrain
+    sides = []
+    for r in routes:
+        np.testing.assert_allclose(r[0], sc.path.start_m, atol=1e-9)
+        np.testing.assert_allclose(r[-1], sc.path.goal_m, atol=1e-9)
+        assert kernels.min_clearance(r[None], t.x_m, t.y_m, t.z_m)[0] >= lim.clearance_m - 1e-9
+        half = r[np.argmin(np.abs(r[:, 0] - 4000.0)), 1]  # the forced node, half-way along
+        sides.append(np.sign(half - 1000.0))
+    assert -1.0 in sides and 1.0 in sides  # south and north of the straight line
 
 
 def test_climb_then_glide_scenario_is_solved_from_the_lattice_seed(climb_then_glide):

@@ -8,7 +8,8 @@ import pytest
 from pymoo.indicators.hv import HV
 
 from planner.objectives import Evaluator
-from planner.plan import PlanResult, candidate_labels, lowest_crossing_m, plan
+from planner.plan import (PAPER_HYBRID, HybridSettings, PlanResult, candidate_labels, lowest_crossing_m,
+                          plan)
 from planner.scenario import load_scenario
 from planner.selection import non_dominated
 from planner.terrain import terrain_from_grid
@@ -48,7 +49,9 @@ def test_result_is_complete_and_consistent(result, small_p1):
     # the curve starts and ends at the scenario's end points
     np.testing.assert_allclose(r.samples[:, 0], np.tile(small_p1.path.start_m, (m, 1)), atol=1e-9)
     np.testing.assert_allclose(r.samples[:, -1], np.tile(small_p1.path.goal_m, (m, 1)), atol=1e-9)
-    assert r.n_evaluations_nsga2 == 40 * 25 and r.n_evaluations_local_search > 0
+    # the default split: NSGA-II 2/3 of the 2 x 40 x 25 budget (33 generations), the LS the rest
+    assert r.n_evaluations_nsga2 == 40 * 33
+    assert 0 < r.n_evaluations_local_search <= 2 * 40 * 25 - 40 * 33
     for t in (r.wall_time_nsga2_s, r.wall_time_clustering_s, r.wall_time_local_search_s):
         assert 0.0 <= t <= r.wall_time_total_s
 
@@ -96,6 +99,26 @@ def test_hybrid_front_adds_to_the_nsga2_front(result):
     # every search ends at least as good on its own weighted sum, and some improve
     assert np.all(result.local.composite_end <= result.local.composite_start)
     assert np.any(result.local.composite_end < result.local.composite_start)
+
+
+def test_candidates_are_the_hypervolume_pick_of_the_union(result, small_p1):
+    # default "union-hv": every candidate is a row of the NSGA-II front or an LS end, and the set
+    # is at most n_clusters non-dominated rows of that union
+    pool = np.vstack([result.nsga2.F[result.nsga2.front], result.local.F_end])
+    assert all(np.any(np.all(pool == f, axis=1)) for f in result.F)
+    assert 1 <= len(result.F) <= small_p1.n_clusters
+    union = pool[non_dominated(pool)]
+    assert not any(np.any(np.all(union <= f, axis=1) & np.any(union < f, axis=1)) for f in result.F)
+
+
+def test_the_papers_procedure_stays_available(small_p1):
+    r = plan(small_p1, hybrid=PAPER_HYBRID)
+    assert r.n_evaluations_nsga2 == 40 * 25  # the scenario's generations; LS at most as many
+    assert 0 < r.n_evaluations_local_search <= 40 * 25
+    np.testing.assert_array_equal(r.F, r.local.F_end[r.local.front])  # candidates = LS ends
+    assert "lattice" in r.seed_kinds and len(r.seeds_X) < len(plan(small_p1).seeds_X)
+    with pytest.raises(ValueError, match="candidates"):
+        HybridSettings(candidates="best")
 
 
 def test_local_search_keeps_feasibility_and_never_worsens(result):

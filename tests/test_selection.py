@@ -6,7 +6,8 @@ import pytest
 from fronts import zdt1
 from planner.operators import nonuniform_mutation
 from planner.selection import (
-    LocalSearchSettings, cluster_front, composite, composite_weights, local_search, non_dominated,
+    LocalSearchSettings, cluster_front, composite, composite_weights, hypervolume_2d,
+    hypervolume_subset, local_search, non_dominated,
 )
 
 
@@ -159,3 +160,18 @@ def test_recommend_ties_and_empty():
     assert recommend(np.array([[3.0, 3.0]]), np.ones(1, bool)) == 0
     assert recommend(two, np.zeros(2, bool)) is None
     assert recommend(np.zeros((0, 2)), np.zeros(0, bool)) is None
+
+
+def test_hypervolume_2d_by_hand():
+    # staircase of (0, 1), (0.5, 0.5), (1, 0) up to (2, 2): 2*1 + 1.5*0.5 + 1*0.5 = 3.25;
+    # a dominated point and one beyond the reference add nothing
+    Z = np.array([[0.5, 0.5], [0.0, 1.0], [1.0, 0.0], [0.6, 0.6], [2.5, 0.0]])
+    assert hypervolume_2d(Z, np.array([2.0, 2.0])) == pytest.approx(3.25, abs=1e-12)
+    assert hypervolume_2d(np.zeros((0, 2)), np.array([1.0, 1.0])) == 0.0
+
+
+def test_hypervolume_subset_keeps_the_extremes_and_picks_the_knee():
+    # a front with one knee point far below the chord: with k = 3 it joins the two extremes
+    F = np.array([[0.0, 10.0], [1.0, 9.0], [2.0, 2.0], [8.0, 1.0], [10.0, 0.0]])
+    assert hypervolume_subset(F, 3).tolist() == [0, 2, 4]
+    assert hypervolume_subset(F, 9).tolist() == [0, 1, 2, 3, 4]  # fewer rows than k: all, by f1
