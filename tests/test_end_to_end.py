@@ -149,4 +149,5 @@ def test_same_seed_gives_identical_csvs_with_any_worker_count(run, tmp_path):
     assert main([str(TINY), "--out", str(tmp_path), "--workers", "2"]) == 0
     first, second = _csvs(folder), _csvs(tmp_path / "tiny")
     assert first.keys() == second.keys() and len(first) >= 4
-    assert first == second
+    # the names of the files that differ (pytest's diff of whole CSV texts runs for many minutes)
+    assert [name for name in first if first[name] != second[name]] == []
