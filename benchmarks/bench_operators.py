@@ -3,7 +3,8 @@
     python benchmarks/bench_operators.py paper-p1 paper-p4 --seeds 2
     python benchmarks/bench_operators.py paper-p1 --variants paper sbx-pm
 
-Per scenario and seed, stock NSGA2 (pymoo defaults, random start) runs once with twice the NSGA-II
+``hybrid-*`` variants compare :class:`planner.plan.HybridSettings` (the others run the paper's
+procedure, ``PAPER_HYBRID``, as before).  Per scenario and seed, stock NSGA2 (pymoo defaults, random start) runs once with twice the NSGA-II
 budget (what bench_plan gives it: NSGA-II + local search); each variant runs plan(). Printed per
 variant: HV of its NSGA-II front and of its candidates over stock's (one normalisation per
 scenario and seed, over every front shown), and the extremes of each front (min f1, min f2
@@ -23,7 +24,7 @@ from bench_plan import SCENARIOS, hypervolumes, stock_front
 from plan_then_fly.pipeline import envelope, with_derived_limits
 from planner.objectives import Evaluator
 import planner.plan
-from planner.plan import nsga2_settings, plan
+from planner.plan import DEFAULT_HYBRID, PAPER_HYBRID, HybridSettings, nsga2_settings, plan
 import planner.lattice_seeds
 from planner.lattice_seeds import polygon_free_points
 from planner.selection import LocalSearchSettings
@@ -52,6 +53,13 @@ VARIANTS = {
                                                              lattice_seeds=False)),
     "paper-noseed": dict(operators="paper", scenario=dict(feasible_seeds=False,
                                                            lattice_seeds=False)),
+    # plan.HybridSettings (the default hybrid unless given): the paper's procedure and each part
+    "hybrid-paper": dict(hybrid=PAPER_HYBRID),
+    "hybrid-default": dict(hybrid=DEFAULT_HYBRID),
+    "hybrid-union-hv": dict(hybrid=HybridSettings(candidates="union-hv")),
+    "hybrid-risk-seeds": dict(hybrid=HybridSettings(risk_seeds=True)),
+    "hybrid-split": dict(hybrid=HybridSettings(nsga2_share=2.0 / 3.0)),
+    "hybrid-all-split": dict(hybrid=HybridSettings("union-hv", 2.0 / 3.0, True)),
 }
 
 
@@ -99,7 +107,9 @@ def run(name: str, seed_offset: int, variants: list[str], stock_factor: int = 2)
             LATTICE_SEEDS, routes=change.pop("routes", planner.lattice_seeds.SEED_ROUTES))
         planner.plan.feasible_seed_vectors = (_trapezoid_lifts if change.pop("trapezoid_lifts", False)
                                               else FEASIBLE_SEED_VECTORS)
-        r = plan(sc, evaluator=ev, settings=dataclasses.replace(nsga2_settings(sc), **change))
+        hybrid = change.pop("hybrid", PAPER_HYBRID)  # the operator variants: the paper's procedure
+        r = plan(sc, evaluator=ev, settings=dataclasses.replace(nsga2_settings(sc), **change),
+                 hybrid=hybrid)
         fronts[f"{v}/ga"], fronts[f"{v}/hyb"] = r.nsga2.F[r.nsga2.front], r.F
         results[v] = r
     hv = hypervolumes(fronts)

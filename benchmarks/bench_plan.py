@@ -5,6 +5,7 @@
     python benchmarks/bench_plan.py --stock-seeded      # stock NSGA2 also gets our feasible seeds
     python benchmarks/bench_plan.py --seeds 3           # scenario seed, +1, +2; medians at the end
     python benchmarks/bench_plan.py --no-lattice        # NSGA-II seeded with the lifted lines only
+    python benchmarks/bench_plan.py --paper             # the paper's procedure (plan.PAPER_HYBRID)
 
 Per scenario: wall time of each step (NSGA-II, clustering, local search), evaluations, feasible count
 of the final population, hypervolume of the NSGA-II front, of the clustered subset, of the hybrid
@@ -38,7 +39,7 @@ from pymoo.optimize import minimize
 from plan_then_fly.pipeline import envelope, with_derived_limits
 from planner.objectives import Evaluator
 from planner.optimize import feasible_front
-from planner.plan import feasible_seed_vectors, plan
+from planner.plan import DEFAULT_HYBRID, PAPER_HYBRID, feasible_seed_vectors, plan
 from planner.scenario import load_scenario
 from planner.selection import non_dominated
 
@@ -140,14 +141,15 @@ def seed_survivors(r) -> dict[str, int]:
     return out
 
 
-def bench(name: str, stock_seeded: bool, seed_offset: int = 0, lattice: bool = True) -> dict:
+def bench(name: str, stock_seeded: bool, seed_offset: int = 0, lattice: bool = True,
+          paper: bool = False) -> dict:
     scenario = load_scenario(SCENARIOS / f"{name}.toml")
     # the envelope limits as the workflow derives them from the aircraft
     scenario = with_derived_limits(scenario, envelope(scenario))
     scenario = scenario.with_optimizer(seed=scenario.seed + seed_offset, lattice_seeds=lattice)
     evaluator = Evaluator.from_scenario(scenario)
     evaluator(evaluator.encoding.straight_line_seed(0.0)[None])  # numba compile / cache load
-    r = plan(scenario, evaluator=evaluator)
+    r = plan(scenario, evaluator=evaluator, hybrid=PAPER_HYBRID if paper else DEFAULT_HYBRID)
     rate = evaluation_rate(evaluator, r.nsga2.X)
     ga = r.nsga2.F[r.nsga2.front]
     union = np.vstack([ga, r.F])
@@ -171,6 +173,7 @@ def main() -> None:
     parser.add_argument("--stock-seeded", action="store_true")
     parser.add_argument("--seeds", type=int, default=1, help="seeds per scenario (default 1)")
     parser.add_argument("--no-lattice", action="store_true", help="without the lattice seeds")
+    parser.add_argument("--paper", action="store_true", help="the paper's procedure (PAPER_HYBRID)")
     args = parser.parse_args()
     names = args.scenarios or sorted(p.stem for p in SCENARIOS.glob("*.toml"))
     head = (f"{'scenario':10} {'seed':>4} {'NSGA-II s':>9} {'clust s':>7} {'LS s':>6} {'total s':>7} "
@@ -182,7 +185,7 @@ def main() -> None:
     for name in names:
         rows = []
         for k in range(args.seeds):
-            b = bench(name, args.stock_seeded, k, lattice=not args.no_lattice)
+            b = bench(name, args.stock_seeded, k, lattice=not args.no_lattice, paper=args.paper)
             rows.append(b)
             print(_row(b), flush=True)
         summary.append((name, {key: float(np.median([r[key] for r in rows]))

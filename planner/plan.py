@@ -4,28 +4,31 @@ Step 1 NSGA-II (:mod:`planner.optimize`), step 2 clustering of its feasible non-
 ``n_clusters`` paths, step 3 a local search from each (:mod:`planner.selection`); candidates are
 labelled A, B, C, ... by increasing f1 (length).
 
-Deviation from the paper (``hybrid=DEFAULT_HYBRID``; ``PAPER_HYBRID`` is the paper's procedure as
-before): (1) NSGA-II gets 2/3 of the total budget 2 x pop_size x generations and the local search
-the rest (paper: the scenario's generations, the local search at most as many evaluations);
-(2) extra lattice seeds: routes of cost length x (1 + c x risk / median risk) for c in
-:data:`planner.lattice_seeds.RISK_SCALES` (f2's own summand at the lattice points) and, on
-scenarios without via points, detours forced through the middle of the map at 8 lateral offsets
-(:func:`planner.lattice.detour_routes`), so the initial population spans the front and both
-sides of the obstacles instead of the straight line's basin; (3) the candidates are the
-``n_clusters`` paths picked greedily for hypervolume from the non-dominated union of the NSGA-II
-front and the local-search ends (paper: the non-dominated local-search ends), so a search that
-ends dominated by a front member does not cost a candidate.  Why: the hybrid's 10 candidates had
-less hypervolume than pymoo's stock NSGA2 at the same total budget (its ~100-point front), and
-the gap was mostly in the middle of the front, not the ends: on paper-p1 seed 1 stock's front
-runs south of the obstacles (f2 529 at f1 3,850 m against 705 for ours) while the seeded
-population stays in the straight line's basin.  The local search only moves within a basin
-(steps and acceptance rule changed the result by +-0.01).  Measured (hybrid HV over stock's at
-30,000 evaluations, one normalisation, seeds 1/2/3, load 2-5): paper-p1 paper 0.911/0.885/0.955,
-default 0.980/0.889/0.974; paper-p4 0.899/0.973/1.325, default (no detours: a via point)
-0.968/0.880/1.319.  Each part alone: the union-hv pick >= the LS ends in every run
-(+0.000..0.015); 2/3 split alone p1 0.945/0.859/0.972, p4 0.970/0.913/1.370; risk routes and
-detours alone with the paper's split p1 0.945/0.893/0.960.  Stock's own seed-to-seed spread is
-as large (p4: 1.067/1.044/0.719 among its three fronts).
+Deviation from the paper (``hybrid=DEFAULT_HYBRID``; ``PAPER_HYBRID`` is the paper's procedure):
+the candidates are the ``n_clusters`` paths picked greedily for hypervolume
+(:func:`planner.selection.hypervolume_subset`) from the non-dominated union of the NSGA-II front
+and the local-search ends (paper: the non-dominated local-search ends), so a search that ends
+dominated by a front member does not cost a candidate, and a front member where the clustered
+starts left a gap can fill it.  NSGA-II and the local search are the paper's, unchanged.
+Measured against pymoo's stock NSGA2 at the same total budget (``benchmarks/bench_plan.py
+--seeds 3``, ``--paper`` for the paper's rule; A/B in one run with ``bench_operators.py
+--variants hybrid-paper hybrid-union-hv ...``): the pick was >= the local-search ends in every
+run (+0.000..0.015 of stock's HV).
+
+Two further options (:class:`HybridSettings`), measured and left off.  ``risk_seeds``: lattice
+routes of cost length x (1 + c x risk / median risk), c in
+:data:`planner.lattice_seeds.RISK_SCALES` (f2's own summand at the lattice points), and on
+scenarios without via points detours forced through the middle of the map at 8 lateral offsets
+(:func:`planner.lattice.detour_routes`), meant to start the population on both sides of the
+obstacles: stock's front on paper-p1 runs south of them (f2 529 at f1 3,850 m against 705 for
+the paper's hybrid) while the seeded population stays in the straight line's basin.
+``nsga2_share``: NSGA-II gets that share of the total 2 x pop_size x generations, the local search
+the rest.  Medians of hybrid HV / stock's over 3 seeds (jacksboro, paper-p1..p4): paper 0.978,
+0.890, 0.940, 2.810, 0.982; union-hv + risk seeds 0.935, 0.921, 0.940, 2.839, 0.906; union-hv +
+risk seeds + share 2/3 0.972, 0.917, 0.994, 2.873, 0.968 (load 2-2.5).  Neither is better on
+every scenario; stock's own seed-to-seed spread is as large (paper-p4: its three fronts
+1.067/1.044/0.719 in one normalisation).  The gap to stock is in NSGA-II's front itself (GA/stk
+0.87-0.98), not the ends nor the local search (steps and acceptance: +-0.01).
 
 Local search: H = ``optimizer.local_search_h`` (default 200; the paper's 10,000 would cost at least
 10 x 10,000 = 100,000 evaluations, about 7 NSGA-II runs), ``LOCAL_SEARCH_BATCH`` perturbations per
@@ -65,7 +68,8 @@ guides towards the short end, and a late start loses that end (least f1 up to 1.
 paper-p2 1.000 / 0.421, 1.029 / 0.878, 1.557 / 1.290; paper-p4 0.898 / 0.957, 0.978 / 0.618,
 1.176 / 0.947; paper-p1 0.931 / 0.941, 0.989 / 0.932, 0.925 / 0.954. So generation 1 stays.
 
-Lattice seeds (``optimizer.lattice_seeds``, default true): before them, up to six fits of routes of
+Lattice seeds (``optimizer.lattice_seeds``, default true; the default hybrid adds up to four
+risk trade-off routes and eight detours, see above): before them, up to six fits of routes of
 a graph search over a 3-D lattice of the flyable area (:mod:`planner.lattice_seeds`), which reach
 routes the lifted lines miss (climb hard, then glide within the descent limit). 2-4 of the 4-6 are
 feasible on the built-in scenarios; none survives unchanged into the final front (measured with
@@ -351,7 +355,7 @@ def _candidates(ga: OptimizationResult, ls: LocalSearchResult, rule: str, k: int
 #: The paper's procedure (section 5): seeds as before, its budget split, candidates = LS ends.
 PAPER_HYBRID = HybridSettings()
 #: The default (module doc: measured against stock NSGA2 at the same total budget).
-DEFAULT_HYBRID = HybridSettings(candidates="union-hv", nsga2_share=2.0 / 3.0, risk_seeds=True)
+DEFAULT_HYBRID = HybridSettings(candidates="union-hv")
 
 
 def plan(scenario: Scenario, *, callback: ProgressCallback | None = None,

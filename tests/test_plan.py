@@ -49,9 +49,7 @@ def test_result_is_complete_and_consistent(result, small_p1):
     # the curve starts and ends at the scenario's end points
     np.testing.assert_allclose(r.samples[:, 0], np.tile(small_p1.path.start_m, (m, 1)), atol=1e-9)
     np.testing.assert_allclose(r.samples[:, -1], np.tile(small_p1.path.goal_m, (m, 1)), atol=1e-9)
-    # the default split: NSGA-II 2/3 of the 2 x 40 x 25 budget (33 generations), the LS the rest
-    assert r.n_evaluations_nsga2 == 40 * 33
-    assert 0 < r.n_evaluations_local_search <= 2 * 40 * 25 - 40 * 33
+    assert r.n_evaluations_nsga2 == 40 * 25 and 0 < r.n_evaluations_local_search <= 40 * 25
     for t in (r.wall_time_nsga2_s, r.wall_time_clustering_s, r.wall_time_local_search_s):
         assert 0.0 <= t <= r.wall_time_total_s
 
@@ -111,14 +109,20 @@ def test_candidates_are_the_hypervolume_pick_of_the_union(result, small_p1):
     assert not any(np.any(np.all(union <= f, axis=1) & np.any(union < f, axis=1)) for f in result.F)
 
 
-def test_the_papers_procedure_stays_available(small_p1):
+def test_the_papers_procedure_stays_available(small_p1, result):
     r = plan(small_p1, hybrid=PAPER_HYBRID)
     assert r.n_evaluations_nsga2 == 40 * 25  # the scenario's generations; LS at most as many
     assert 0 < r.n_evaluations_local_search <= 40 * 25
     np.testing.assert_array_equal(r.F, r.local.F_end[r.local.front])  # candidates = LS ends
-    assert "lattice" in r.seed_kinds and len(r.seeds_X) < len(plan(small_p1).seeds_X)
+    np.testing.assert_array_equal(r.nsga2.F, result.nsga2.F)  # the default differs in the pick only
+    risky = plan(small_p1, hybrid=HybridSettings(risk_seeds=True))
+    assert risky.seed_kinds.count("lattice") > r.seed_kinds.count("lattice")
     with pytest.raises(ValueError, match="candidates"):
         HybridSettings(candidates="best")
+    # the budget split option: NSGA-II 2/3 of 2 x 40 x 25 (33 generations), the LS the rest
+    s = plan(small_p1, hybrid=HybridSettings(nsga2_share=2.0 / 3.0))
+    assert s.n_evaluations_nsga2 == 40 * 33
+    assert 0 < s.n_evaluations_local_search <= 2 * 40 * 25 - 40 * 33
 
 
 def test_local_search_keeps_feasibility_and_never_worsens(result):
