@@ -68,8 +68,8 @@ guides towards the short end, and a late start loses that end (least f1 up to 1.
 paper-p2 1.000 / 0.421, 1.029 / 0.878, 1.557 / 1.290; paper-p4 0.898 / 0.957, 0.978 / 0.618,
 1.176 / 0.947; paper-p1 0.931 / 0.941, 0.989 / 0.932, 0.925 / 0.954. So generation 1 stays.
 
-Lattice seeds (``optimizer.lattice_seeds``, default true; the default hybrid adds up to four
-risk trade-off routes and eight detours, see above): before them, up to six fits of routes of
+Lattice seeds (``optimizer.lattice_seeds``, default true; ``HybridSettings.risk_seeds`` adds up
+to four risk trade-off routes and eight detours, see above): before them, up to six fits of routes of
 a graph search over a 3-D lattice of the flyable area (:mod:`planner.lattice_seeds`), which reach
 routes the lifted lines miss (climb hard, then glide within the descent limit). 2-4 of the 4-6 are
 feasible on the built-in scenarios; none survives unchanged into the final front (measured with
