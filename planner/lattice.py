@@ -264,7 +264,10 @@ def detour_routes(lattice: Lattice, clearance_m: float, buffer_m: float, factor:
     start, goal = L.xy[L.start_states[0] // 8 // nz], L.xy[L.goal_states[0] // 8 // nz]
     axis = (goal - start) / np.linalg.norm(goal - start)
     along = (L.xy - start) @ axis
-    mid = np.flatnonzero(np.isclose(along, np.median(np.unique(np.round(along, 6))), atol=1e-6))
+    # the nodes nearest the median along-track value (on a lattice not aligned with start -> goal,
+    # e.g. a warped geographic DEM, no node may lie on it exactly)
+    gap = np.abs(along - np.median(np.unique(np.round(along, 6))))
+    mid = np.flatnonzero(gap <= gap.min() + 1e-6)
     mid = mid[np.argsort((L.xy[mid] - start) @ np.array([-axis[1], axis[0]]))]
     picks = np.unique(np.round(np.linspace(0, len(mid) - 1, n_routes)).astype(int))
     out = []

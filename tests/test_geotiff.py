@@ -15,7 +15,7 @@ from affine import Affine
 from matplotlib import cbook
 
 from planner.geotiff import load_geotiff
-from planner.plan import plan
+from planner.plan import HybridSettings, plan
 from planner.scenario import ScenarioError, scenario_from_dict
 from planner.terrain import TerrainError
 
@@ -142,6 +142,9 @@ def test_plans_on_a_geographic_and_a_projected_jacksboro(tmp_path):
         result = plan(sc)
         assert result.success, result.message
         assert result.track[0, 0] == pytest.approx(sc.path.start_m, abs=1e-6)
+    # the detour seeds on a lattice not aligned with start -> goal (no node lies exactly on the
+    # middle column: this raised IndexError)
+    assert plan(sc, hybrid=HybridSettings(risk_seeds=True)).success
 
 
 def test_lat_lon_fields_are_checked(tmp_path):
