@@ -52,7 +52,9 @@ class FlightConfig:
     aircraft: str = "aerosonde"
     cruise_speed_mps: float = 25.0
     bank_limit_deg: float = 40.0
-    bank_guard_deg: float = 6.0         # bank commands stop this far inside the limit: light gusts roll 5-6 deg
+    # bank commands stop this far inside the limit: light gusts roll 5-6 deg.  None: 6 deg, at most
+    # half the limit (the autopilot must still be able to turn), as flightcheck.wind.bank_guard_deg
+    bank_guard_deg: float | None = None
     clearance_margin_m: float = 20.0
     ceiling_m: float = math.inf
     corridor_half_width_m: float = 25.0
@@ -87,6 +89,8 @@ class FlightConfig:
             raise FlightCheckError(f"FlightConfig.waypoint_turn_radius_m must be >= 0, got {self.waypoint_turn_radius_m!r}")
         if not 5.0 <= self.bank_limit_deg <= 75.0:
             raise FlightCheckError(f"FlightConfig.bank_limit_deg must be within 5..75, got {self.bank_limit_deg}")
+        if self.bank_guard_deg is None:
+            object.__setattr__(self, "bank_guard_deg", min(6.0, 0.5 * self.bank_limit_deg))
         g = self.bank_guard_deg
         if not (isinstance(g, (int, float)) and math.isfinite(g) and 0.0 <= g < self.bank_limit_deg - 1.0):
             raise FlightCheckError(f"FlightConfig.bank_guard_deg must be >= 0 and < bank_limit_deg - 1 "
