@@ -111,10 +111,10 @@ def dense_evaluate_reference(P, b_dense, d1_dense, d2_dense, xg, yg, z, slope, x
 
 def evaluate_reference(ev, X: np.ndarray):
     """The previous ``Evaluator.evaluate`` of ``ev`` (a :class:`planner.objectives.Evaluator`)."""
-    from planner.objectives import R_MIN2_M2, Evaluation
+    from planner.objectives import R_MIN2_M2
 
     X = np.atleast_2d(np.asarray(X, float))
-    enc, t, c = ev.encoding, ev.terrain, ev.scenario.constraints
+    enc, t = ev.encoding, ev.terrain
     P = np.ascontiguousarray(enc.control_points(X))
     line = kernels.basis_apply(enc.b_line, P)
     f1, angle = kernels.line_metrics(line).T
@@ -129,21 +129,5 @@ def evaluate_reference(ev, X: np.ndarray):
         P, enc.b_dense, enc.d1_dense, enc.d2_dense, t.x_m, t.y_m, t.z_m, ev.max_slope,
         *ev.flyable_extent_m).T
     max_alt = np.maximum(line[..., 2].max(axis=1), max_alt)
-    climb, descent = np.degrees(climb), np.degrees(descent)
-    L = ev.length_scale_m
-    cols = [(c.planned_clearance_m - clearance) / L,
-            (c.min_segment_angle_deg - angle) / (180.0 - c.min_segment_angle_deg),
-            (max_alt - c.planned_ceiling_m) / L, outside / L]
-    on = ev.constraint_names
-    if "self_crossing" in on:
-        cols.append(kernels.self_crossings(line))
-    if "turn_radius" in on:
-        cols.append(c.min_turn_radius_m * kappa - 1.0)
-    if "climb_angle" in on:
-        cols.append(climb / c.max_climb_angle_deg - 1.0)
-    if "descent_angle" in on:
-        cols.append(descent / c.max_descent_angle_deg - 1.0)
-    with np.errstate(divide="ignore"):
-        radius = np.where(kappa > 0, 1.0 / kappa, np.inf)
-    return Evaluation(np.column_stack([f1, f2]), np.column_stack(cols), clearance, angle,
-                      max_alt, radius, climb, descent)
+    crossings = kernels.self_crossings(line) if "self_crossing" in ev.constraint_names else None
+    return ev.assemble(f1, f2, clearance, angle, max_alt, outside, crossings, kappa, climb, descent)

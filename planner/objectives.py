@@ -131,12 +131,17 @@ class Evaluator:
         clearance, max_alt, outside, kappa, climb, descent = kernels.dense_evaluate(
             P, enc.dense_first, enc.dense_weights, t.x_m, t.y_m, t.z_m, *self._cell_bounds, *box).T
         max_alt = np.maximum(line_top, max_alt)
-        climb, descent = np.degrees(climb), np.degrees(descent)
-        L = self.length_scale_m
+        return self.assemble(f1, f2, clearance, angle, max_alt, outside, crossings, kappa, climb, descent)
+
+    def assemble(self, f1, f2, clearance, angle, max_alt, outside, crossings, kappa, climb_rad,
+                 descent_rad) -> Evaluation:
+        """The :class:`Evaluation` (scaled constraint columns in :attr:`constraint_names` order)
+        from the per-path quantities, one value per path each (angles of climb/descent in rad)."""
+        c, L, on = self.scenario.constraints, self.length_scale_m, self.constraint_names
+        climb, descent = np.degrees(climb_rad), np.degrees(descent_rad)
         cols = [(c.planned_clearance_m - clearance) / L,
                 (c.min_segment_angle_deg - angle) / (180.0 - c.min_segment_angle_deg),
                 (max_alt - c.planned_ceiling_m) / L, outside / L]
-        on = self.constraint_names
         if "self_crossing" in on:
             cols.append(crossings)
         if "turn_radius" in on:
