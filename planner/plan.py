@@ -240,7 +240,7 @@ def nsga2_settings(scenario: Scenario) -> NSGA2Settings:
     o = scenario.optimizer
     return NSGA2Settings(pop_size=o.pop_size, generations=o.generations, p_crossover=o.p_crossover,
                          eta_crossover=o.eta_crossover, mutation_b=o.mutation_b,
-                         p_mutation=o.p_mutation)
+                         p_mutation=o.p_mutation, operators=o.operators)
 
 
 def feasible_seed_vectors(scenario: Scenario, evaluator: Evaluator) -> np.ndarray:
@@ -360,14 +360,17 @@ DEFAULT_HYBRID = HybridSettings(candidates="union-hv")
 
 def plan(scenario: Scenario, *, callback: ProgressCallback | None = None,
          evaluator: Evaluator | None = None, settings: NSGA2Settings | None = None,
-         hybrid: HybridSettings = DEFAULT_HYBRID) -> PlanResult:
+         hybrid: HybridSettings | None = None) -> PlanResult:
     """Run the hybrid planner on ``scenario``; never raises for an infeasible scenario.
 
     ``callback(generation, n_generations, n_evaluations, n_feasible)`` reports NSGA-II progress.
     ``evaluator`` may be passed to reuse one already built for this scenario; ``settings``
     replaces the NSGA-II settings made from it (:func:`nsga2_settings`; benchmarks compare
-    operators with it); ``hybrid`` the budget split, seeds and candidate rule.
+    operators with it); ``hybrid`` the budget split, seeds and candidate rule (None: the default
+    with the scenario's ``optimizer.candidates`` rule).
     """
+    if hybrid is None:
+        hybrid = dataclasses.replace(DEFAULT_HYBRID, candidates=scenario.optimizer.candidates)
     t_setup = time.perf_counter()
     ev = evaluator if evaluator is not None else Evaluator.from_scenario(scenario)
     t0 = time.perf_counter()

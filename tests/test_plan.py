@@ -197,3 +197,18 @@ def test_recorder_finds_the_pairs_never_satisfied_together_and_the_least_violati
     assert _never_together(("a", "b", "c"), rec.together) == (("a", "b"), ("b", "c"))
     np.testing.assert_array_equal(rec.best_G, [0.5, 0.5, -1.0])
     np.testing.assert_array_equal(rec.best_X[:2], [2.0, 2.0])
+
+
+def test_scenario_chooses_the_candidate_rule_and_the_operators(small_p1, result):
+    """``[optimizer] candidates`` and ``operators`` reach plan(): "local" is the paper's pick,
+    "sbx-pm" changes the NSGA-II run; a bad value is an error naming the field."""
+    paper = plan(small_p1, hybrid=PAPER_HYBRID)
+    local = plan(small_p1.with_optimizer(candidates="local"))
+    np.testing.assert_array_equal(local.F, paper.F)
+    pm = plan(small_p1.with_optimizer(operators="sbx-pm"))
+    assert not np.array_equal(pm.nsga2.F, result.nsga2.F)
+    from planner.config import ScenarioError
+    with pytest.raises(ScenarioError, match=r"optimizer\.operators"):
+        small_p1.with_optimizer(operators="pm")
+    with pytest.raises(ScenarioError, match=r"optimizer\.candidates"):
+        small_p1.with_optimizer(candidates="best")
