@@ -32,19 +32,24 @@ def basis_apply(basis, P):
     Compiled rather than a BLAS call: the matrices are tiny, and a threaded BLAS stalls badly
     when the cores are shared (a process pool, or other jobs).
     """
-    n, c = P.shape[0], P.shape[1]
-    s = basis.shape[0]
+    n, s = P.shape[0], basis.shape[0]
     out = np.zeros((n, s, 3))
     for p in nb.prange(n):
         for i in range(s):
-            x = y = z = 0.0
-            for k in range(c):
-                b = basis[i, k]
-                x += b * P[p, k, 0]
-                y += b * P[p, k, 1]
-                z += b * P[p, k, 2]
-            out[p, i, 0], out[p, i, 1], out[p, i, 2] = x, y, z
+            _curve_point(basis, P, p, i, out[p, i])
     return out
+
+
+@nb.njit(cache=True, inline="always")
+def _curve_point(basis, P, p, i, row):
+    """Sample ``i`` of path ``p``: ``row (3,)`` = sum over k of ``basis[i, k] * P[p, k]``."""
+    x = y = z = 0.0
+    for k in range(P.shape[1]):
+        b = basis[i, k]
+        x += b * P[p, k, 0]
+        y += b * P[p, k, 1]
+        z += b * P[p, k, 2]
+    row[0], row[1], row[2] = x, y, z
 
 
 @nb.njit(parallel=True, fastmath=True, cache=True)
@@ -218,20 +223,14 @@ def line_evaluate(P, basis, crossings):
     :func:`line_metrics`, the highest sample and (if ``crossings``) :func:`self_crossings`:
     ``line (n, s, 3)``, ``(n, 4)`` = length (m), least angle (deg), max z (m), crossings.  One
     parallel loop instead of four, the same numbers."""
-    n, c, m = P.shape[0], P.shape[1], basis.shape[0]
+    n, m = P.shape[0], basis.shape[0]
     line = np.empty((n, m, 3))
     out = np.zeros((n, 4))
     for p in nb.prange(n):
         top = -np.inf
         for i in range(m):
-            x = y = z = 0.0
-            for k in range(c):
-                b = basis[i, k]
-                x += b * P[p, k, 0]
-                y += b * P[p, k, 1]
-                z += b * P[p, k, 2]
-            line[p, i, 0], line[p, i, 1], line[p, i, 2] = x, y, z
-            top = max(top, z)
+            _curve_point(basis, P, p, i, line[p, i])
+            top = max(top, line[p, i, 2])
         out[p, 0], out[p, 1] = _line_path(line[p])
         out[p, 2] = top
         if crossings:
