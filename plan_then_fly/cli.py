@@ -77,8 +77,8 @@ def _out_path(text: str) -> Path:
 def parse_args(argv) -> argparse.Namespace:
     import argparse
 
-    from plan_then_fly import outdir
-    from plan_then_fly.pipeline import QUICK_OPTIMIZER
+    from plan_then_fly import outdir  # these three import only standard modules
+    from plan_then_fly.options import QUICK_OPTIMIZER
     from plan_then_fly.workers import cores
 
     class Parser(argparse.ArgumentParser):
@@ -242,13 +242,17 @@ def main(argv: list[str] | None = None) -> int:
         # before any heavy import (SIGINT: Python's own handler raises KeyboardInterrupt)
         if threading.current_thread() is threading.main_thread():
             handlers = {sig: signal.signal(sig, _stop) for sig in (signal.SIGTERM, signal.SIGHUP)}
+        try:  # --help and argument errors answer before the heavy imports (~1 s)
+            args = parse_args(argv)
+        except UsageError as exc:
+            print(f"plan-then-fly: error: {exc}", file=sys.stderr)
+            return 2
         user_errors = _user_errors()  # the first of the heavy imports
         try:
             from plan_then_fly import dask_executor
+            from plan_then_fly.options import RunOptions
             from plan_then_fly.output import write_scenario
-            from plan_then_fly.pipeline import RunOptions
 
-            args = parse_args(argv)
             options = RunOptions(seed=args.seed, quick=args.quick, plan_only=args.plan_only)
             with warnings.catch_warnings():  # the check that follows a numpy overflow note is the message
                 warnings.simplefilter("ignore")

@@ -13,6 +13,8 @@ from typing import Callable
 
 import numpy as np
 
+# --help reads QUICK_OPTIMIZER from plan_then_fly.options (standard library only, no numpy)
+from plan_then_fly.options import QUICK_OPTIMIZER, RunOptions  # noqa: F401 - re-exported
 from planner.objectives import Evaluation, Evaluator
 from planner.plan import PlanResult, plan
 from planner.scenario import Scenario
@@ -21,22 +23,6 @@ from planner.waypoints import waypoints_for
 
 #: ``progress(scenario_name, stage, done, total)``; stage is "plan", "local search" or "flights".
 Progress = Callable[[str, str, int, int], None]
-
-#: ``--quick``: a reduced budget for smoke runs (reported as such in report.html and run.json).
-QUICK_OPTIMIZER = {"pop_size": 20, "generations": 12, "local_search_h": 20}
-
-
-@dataclass(frozen=True)
-class RunOptions:
-    """Command-line choices that change what is computed.  ``seed`` None keeps each file's seed."""
-
-    seed: int | None = None
-    quick: bool = False
-    plan_only: bool = False
-
-    def __post_init__(self):
-        if self.seed is not None and not 0 <= self.seed < 2**63:
-            raise ValueError(f"seed must be a non-negative integer, got {self.seed}")
 
 
 def prepare(scenario: Scenario, options: RunOptions) -> Scenario:

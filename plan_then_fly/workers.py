@@ -7,14 +7,11 @@ deterministic, so which of these runs it does not change the output.
 from __future__ import annotations
 
 import contextlib
-import multiprocessing
 import os
 import warnings
-from concurrent.futures import Future
-from multiprocessing.managers import SyncManager
 
-from plan_then_fly.executor import RetryingPool, watch_parent
-from plan_then_fly.progress import QueueProgress
+# multiprocessing, concurrent.futures and tqdm are imported where used: cores() serves
+# ``plan-then-fly --help``, which should answer at once
 
 
 def cores() -> int:
@@ -38,7 +35,9 @@ def _worker_init(numba_threads: int) -> None:
 class Inline:
     """An executor that runs each job at once in this process (``--workers 1``)."""
 
-    def submit(self, fn, *args) -> Future:
+    def submit(self, fn, *args):
+        from concurrent.futures import Future
+
         future = Future()
         try:
             future.set_result(fn(*args))
@@ -61,6 +60,12 @@ def executor_for(workers: int, bars, dask=None):
     picklable for the pool's jobs; ``queue`` holds their progress messages for ``bars.drain``
     (None inline).  On leaving, the pool is shut down (waiting for its jobs) after a normal end
     and terminated (its jobs stopped now) after an exception, a signal or Ctrl-C."""
+    import multiprocessing
+    from multiprocessing.managers import SyncManager
+
+    from plan_then_fly.executor import RetryingPool, watch_parent
+    from plan_then_fly.progress import QueueProgress
+
     manager = None
     if dask is not None:
         pool, progress, queue = dask, dask.progress, dask.queue

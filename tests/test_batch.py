@@ -72,6 +72,25 @@ def test_cli_subprocess_reports_the_field_and_exits_2(tmp_path):
     assert not (tmp_path / "r").exists()
 
 
+HEAVY = ("numpy", "pandas", "numba", "scipy", "pymoo", "jsbsim", "tqdm", "planner", "flightcheck",
+         "multiprocessing")
+
+
+@pytest.mark.parametrize("argv, code", [(["--help"], 0), (["--workers", "0"], 2), (["--bogus"], 2)])
+def test_help_and_argument_errors_answer_before_the_heavy_imports(argv, code):
+    # --help took 1.3 s when QUICK_OPTIMIZER came from the pipeline (numpy, numba, JSBSim)
+    run = ("import sys\nfrom plan_then_fly.cli import main\ntry:\n    code = main(%r)\n"
+           "except SystemExit as exc:\n    code = exc.code\n"
+           "print(code, sorted({m.split('.')[0] for m in sys.modules if m.split('.')[0] in %r}))") % (argv, HEAVY)
+    done = subprocess.run([sys.executable, "-c", run], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip().splitlines()[-1] == f"{code} []"
+    if code == 0:
+        assert "--quick" in done.stdout and "pop_size 20" in done.stdout
+    else:
+        assert done.stderr.startswith("plan-then-fly: error: ") and done.stderr.count("\n") == 1
+
+
 def test_scenario_files_expand_folders_sorted(tmp_path):
     for name in ("b.toml", "a.toml", "notes.txt"):
         (tmp_path / name).write_text("")
