@@ -145,9 +145,11 @@ class PathSpec:
     ``risk_model`` "radius" sums f2 over the nodes within ``risk_radius_m`` (horizontal distance)
     of each curve point, "paper" over every node (eq. 2).  ``flyable_area`` ``[x_min, x_max,
     y_min, y_max]`` (m) bounds the paths; empty = the terrain inset by ``risk_radius_m`` (radius
-    model) or the whole terrain (paper model).  In the file it may instead be given as
+    model) or the whole terrain (paper model); or a simple polygon ``[[x, y], [x, y], ...]`` (m, >= 3
+    vertices, :mod:`planner.area`).  In the file it may instead be given as
     ``flyable_area_lla = [[lat_min, lon_min], [lat_max, lon_max]]`` (deg, georeferenced terrain):
-    the largest local box inside it (:func:`planner.lla.flyable_box_m`).  ``allow_loops`` lets the ground track cross itself."""
+    the largest local box inside it (:func:`planner.lla.flyable_box_m`); or as a polygon
+    ``[[lat, lon], ...]`` (>= 3 vertices), converted vertex by vertex.  ``allow_loops`` lets the ground track cross itself."""
 
     start_m: tuple[float, ...]
     goal_m: tuple[float, ...]
@@ -158,7 +160,7 @@ class PathSpec:
     r_safe_m: float = 100.0
     risk_model: str = "radius"
     risk_radius_m: float = 200.0
-    flyable_area: tuple[float, ...] = ()
+    flyable_area: tuple[float, ...] | tuple[tuple[float, ...], ...] = ()
     allow_loops: bool = False
 
     def __post_init__(self):
@@ -179,10 +181,16 @@ class PathSpec:
         _require(self.risk_model in RISK_MODELS, "path.risk_model",
                  f"{self.risk_model!r} is not one of {', '.join(RISK_MODELS)}")
         _require(self.risk_radius_m > 0, "path.risk_radius_m", "must be > 0")
-        if self.flyable_area:
+        if self.flyable_area and isinstance(self.flyable_area[0], tuple):  # a polygon
+            from planner.area import polygon_problem
+
+            problem = polygon_problem(self.flyable_area)
+            _require(problem is None, "path.flyable_area", str(problem))
+        elif self.flyable_area:
             a = self.flyable_area
             _require(len(a) == 4 and a[0] < a[1] and a[2] < a[3], "path.flyable_area",
-                     "must be [x_min, x_max, y_min, y_max] in m with min < max")
+                     "must be [x_min, x_max, y_min, y_max] in m with min < max, or a polygon "
+                     "[[x, y], [x, y], ...]")
         _require(math.dist(self.start_m, self.goal_m) > 0, "path.goal_m", "must differ from start_m")
         from planner.limits import check_path  # caps and derived checks (README "Limits")
 
@@ -309,6 +317,9 @@ class AircraftSpec:
 
 
 WIND_TURBULENCE = ("none", "light", "moderate", "severe")
+#: "agl": MIL-F-8785C keyed to the height above the terrain (flightcheck.turbulence); "jsbsim":
+#: JSBSim's own model, keyed to the altitude above sea level (for comparison)
+TURBULENCE_MODELS = ("agl", "jsbsim")
 MAX_WIND_MPS = 60.0      # beyond any small UAV's cruise speed: a typo, not weather
 MAX_WIND_RUNS = 1000     # Monte Carlo flights per candidate: 1000 already gives +-3 % at 95 %
 
@@ -321,7 +332,8 @@ class WindSpec:
     ``from_deg``: meteorological direction it blows from, degrees true, or ``"any"`` (uniform per
     run); ``turbulence``: MIL-spec level; ``runs``: Monte Carlo flights per candidate (0 = none,
     only the calm flight); ``required_success``: the fraction of runs that must be flown-feasible
-    for a candidate to be ``robust_feasible``.
+    for a candidate to be ``robust_feasible``; ``turbulence_model``: a key of
+    :data:`TURBULENCE_MODELS`.
     """
 
     speed_mps: float | tuple[float, ...] = 0.0
@@ -329,6 +341,7 @@ class WindSpec:
     turbulence: str = "none"
     runs: int = 0
     required_success: float = 0.95
+    turbulence_model: str = "agl"
 
     def __post_init__(self):
         lo, hi = self.speed_range_mps
@@ -342,6 +355,8 @@ class WindSpec:
                  f"{self.turbulence!r} is not one of {', '.join(WIND_TURBULENCE)}")
         _require(0 <= self.runs <= MAX_WIND_RUNS, "wind.runs", f"must be in [0, {MAX_WIND_RUNS}]")
         _require(0 < self.required_success <= 1, "wind.required_success", "must be in (0, 1]")
+        _require(self.turbulence_model in TURBULENCE_MODELS, "wind.turbulence_model",
+                 f"{self.turbulence_model!r} is not one of {', '.join(TURBULENCE_MODELS)}")
 
     @property
     def speed_range_mps(self) -> tuple[float, float]:

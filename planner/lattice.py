@@ -7,7 +7,8 @@ them, and the B-spline's free control points are then fitted to it by least squa
 
 Lattice: horizontal nodes on a square grid of spacing ``s = L / n_along`` in a frame whose first
 axis runs from the start to the goal (L apart), so both are nodes; the nodes inside the flyable
-area are kept.  Altitudes: levels from the lowest end point to the planned ceiling, plus the
+area are kept (for a polygon: the nodes at least the corridor inside it, and the moves whose
+midpoint is too, so no move cuts deep across a concave corner).  Altitudes: levels from the lowest end point to the planned ceiling, plus the
 start's and the goal's, spaced so that one straight step can climb or descend one level
 (``n_levels`` to ``MAX_LEVELS`` of them).  A state is (node, level, heading of the last move), one of 8
 headings 45 deg apart; a move goes one step in its heading, turning by at most 45 deg from the
@@ -35,6 +36,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from planner import kernels
+from planner.area import signed_distance_m
 
 _DIRS = np.array([(1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)])
 MAX_LEVELS = 48
@@ -61,7 +63,9 @@ class LatticeSettings:
 @dataclass(frozen=True)
 class LatticeLimits:
     """What every lattice edge must meet: clearance (m above terrain), planned ceiling (m),
-    climb and descent angles (rad, 0 = off), minimum turn radius (m, 0 = off), flyable box."""
+    climb and descent angles (rad, 0 = off), minimum turn radius (m, 0 = off), flyable box (the
+    planned one: less the corridor); a flyable polygon's vertices ``polygon_m`` (m, empty: the box
+    only) and the corridor ``polygon_inset_m`` every node and move midpoint keeps inside it."""
 
     clearance_m: float
     ceiling_m: float
@@ -69,10 +73,20 @@ class LatticeLimits:
     descent_rad: float
     turn_radius_m: float
     box_m: tuple[float, float, float, float]
+    polygon_m: tuple = ()
+    polygon_inset_m: float = 0.0
+
+    def in_polygon(self, xy: np.ndarray) -> np.ndarray:
+        """Which points ``xy (n, 2)`` are at least ``polygon_inset_m`` inside the polygon (all
+        without one)."""
+        if not len(self.polygon_m):
+            return np.ones(len(xy), bool)
+        return signed_distance_m(xy, self.polygon_m) <= -self.polygon_inset_m
 
 
-def _nodes(start, goal, box, n_along):
-    """Horizontal lattice nodes (index pairs and xy) inside the box, in the start->goal frame."""
+def _nodes(start, goal, box, n_along, limits=None):
+    """Horizontal lattice nodes (index pairs and xy) inside the box (and ``limits``' polygon), in
+    the start->goal frame."""
     d = np.subtract(goal[:2], start[:2])
     L = float(np.hypot(*d))
     eu = d / L
@@ -85,6 +99,8 @@ def _nodes(start, goal, box, n_along):
     ij = np.column_stack([ii.ravel(), jj.ravel()])
     xy = start[:2] + s * (ij[:, :1] * eu + ij[:, 1:] * ev)
     inside = (xy[:, 0] >= box[0]) & (xy[:, 0] <= box[1]) & (xy[:, 1] >= box[2]) & (xy[:, 1] <= box[3])
+    if limits is not None:
+        inside &= limits.in_polygon(xy)
     inside |= np.all(ij == 0, axis=1) | np.all(ij == (n_along, 0), axis=1)
     return ij[inside], xy[inside], s
 
@@ -153,7 +169,7 @@ class Lattice:
 def build_lattice(terrain, start_m, goal_m, limits: LatticeLimits, settings: LatticeSettings) -> Lattice:
     """Every edge that meets the angle limits and at least the clearance (module doc)."""
     start, goal = np.asarray(start_m, float), np.asarray(goal_m, float)
-    ij, xy, s = _nodes(start, goal, limits.box_m, settings.n_along)
+    ij, xy, s = _nodes(start, goal, limits.box_m, settings.n_along, limits)
     index = {tuple(p): n for n, p in enumerate(ij.tolist())}
     z = np.unique(np.r_[np.linspace(min(start[2], goal[2]), limits.ceiling_m,
                                     _level_count(limits, settings, s, start, goal)), start[2], goal[2]])
@@ -165,7 +181,10 @@ def build_lattice(terrain, start_m, goal_m, limits: LatticeLimits, settings: Lat
             m = index.get((p[0] + step[0], p[1] + step[1]))
             if m is not None:
                 a.append(n), b.append(m), d.append(k)
-    a, b, d = np.array(a), np.array(b), np.array(d)
+    a, b, d = np.array(a, int), np.array(b, int), np.array(d, int)
+    if len(limits.polygon_m):
+        mid = limits.in_polygon(0.5 * (xy[a] + xy[b]))
+        a, b, d = a[mid], b[mid], d[mid]
     h = s * np.hypot(*_DIRS[d].T)
     dz = z[None, :] - z[:, None]  # (ka, kb)
     ok = np.ones((len(a), nz, nz), bool)

@@ -1,6 +1,8 @@
 """Scenario points given as ``[lat_deg, lon_deg, alt_m]``: ``start_lla``, ``goal_lla``,
 ``via_points_lla`` of the ``[path]`` table, turned into the local ``_m`` fields; and
-``flyable_area_lla`` ``[[lat_min, lon_min], [lat_max, lon_max]]`` turned into ``flyable_area``.
+``flyable_area_lla`` turned into ``flyable_area``: a box ``[[lat_min, lon_min], [lat_max, lon_max]]``
+into the largest local box inside it, a polygon ``[[lat, lon], ...]`` (>= 3 vertices) vertex by
+vertex (its edges are then straight on the terrain's map, not parallels or great circles).
 
 The altitude is above mean sea level (the DEM's vertical datum), so it is z unchanged;
 latitude and longitude are in the datum of the terrain's CRS (:mod:`planner.geodesy`).
@@ -12,6 +14,7 @@ import math
 
 import numpy as np
 
+from planner.area import polygon_problem
 from planner.config import ScenarioError
 from planner.terrain import Terrain
 
@@ -34,7 +37,9 @@ def resolve_lla(table, terrain: Terrain):
     if "flyable_area_lla" in table:
         if "flyable_area" in table:
             raise ScenarioError("path.flyable_area_lla", "give flyable_area_lla or flyable_area, not both")
-        out["flyable_area"] = list(flyable_box_m(table["flyable_area_lla"], terrain))
+        area = table["flyable_area_lla"]
+        polygon = isinstance(area, list) and len(area) >= 3
+        out["flyable_area"] = flyable_polygon_m(area, terrain) if polygon else list(flyable_box_m(area, terrain))
         del out["flyable_area_lla"]
     for lla, metres in LLA_FIELDS:
         if lla not in table:
@@ -106,4 +111,28 @@ def flyable_box_m(box, terrain: Terrain) -> tuple[float, float, float, float]:
     out = (float(np.max(west_x)), float(np.min(east_x)), float(np.max(south_y)), float(np.min(north_y)))
     if not all(math.isfinite(v) for v in out) or not (out[0] < out[1] and out[2] < out[3]):
         raise ScenarioError(where, f"{box!r} has no area on the terrain's map ({crs.name})")
+    return out
+
+
+def flyable_polygon_m(vertices, terrain: Terrain) -> list[list[float]]:
+    """``[[lat, lon], ...]`` (deg) -> ``[[x, y], ...]`` (m) on the terrain's map, each vertex
+    converted exactly (the polygon itself is checked by :class:`planner.config.PathSpec`)."""
+    where = "path.flyable_area_lla"
+    ok = all(isinstance(c, list) and len(c) == 2
+             and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in c)
+             for c in vertices)
+    if not ok:
+        raise ScenarioError(where, f"a polygon must be [[lat, lon], [lat, lon], ...] (deg, finite), got {vertices!r}")
+    lat, lon = (np.array([float(c[k]) for c in vertices]) for k in (0, 1))
+    if not (np.all(np.abs(lat) <= 90.0) and np.all(np.abs(lon) <= 180.0)):
+        raise ScenarioError(where, "polygon vertices need -90 <= lat <= 90 and -180 <= lon <= 180 deg")
+    if terrain.crs is None:
+        raise ScenarioError(where, f"the terrain has no CRS ({terrain.crs_description}); give flyable_area")
+    x, y = (np.atleast_1d(np.asarray(v, float)) for v in terrain.crs.from_latlon(lat, lon))
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+        raise ScenarioError(where, f"a vertex has no position on the terrain's map ({terrain.crs.name})")
+    out = [[float(a), float(b)] for a, b in zip(x, y)]
+    problem = polygon_problem(out)
+    if problem is not None:
+        raise ScenarioError(where, f"on the map: {problem}")
     return out

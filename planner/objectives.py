@@ -20,7 +20,9 @@ Constraints (feasible where ``G <= 0``), each scaled to be dimensionless and com
   planned paths inside the limits by what the autopilot may deviate when flying them.
 * ``extent``      largest horizontal distance outside the flyable area less the flight corridor
   (``Scenario.planned_extent_m``) / L (the curve can leave it between control points, and Type II
-  control points are solved, not bounded).
+  control points are solved, not bounded).  For a box, the distance beyond the farthest side; for
+  a polygon, its signed distance + the corridor (:func:`planner.area.dense_outside`: exact,
+  so the corridor's disc around every dense sample stays inside the polygon).
 * ``self_crossing`` number of crossings of the sampled ground track with itself (a loop), unless
   the scenario sets ``path.allow_loops``.
 * optional envelope: ``turn_radius`` (R_min * max ground-track curvature - 1),
@@ -33,7 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner import kernels
+from planner import area, kernels
 from planner.clearance import cell_bounds
 from planner.path import PathEncoding
 from planner.scenario import Scenario
@@ -77,6 +79,12 @@ class Evaluator:
         rt = scenario.risk_terrain()
         self._risk_grid = (rt.x_m, rt.y_m, rt.z_m)
         self.flyable_extent_m = scenario.planned_extent_m   # less the corridor: see Scenario
+        polygon = scenario.flyable_polygon_m
+        self._polygon = None
+        if polygon is not None:    # vertices, corridor and the bound raster of area.dense_outside
+            v = np.asarray(polygon, float)
+            self._polygon = (np.ascontiguousarray(v[:, 0]), np.ascontiguousarray(v[:, 1]), c.corridor_m,
+                             *area.bound_raster(v))
         self.max_slope = max_terrain_slope(self.terrain)
         # per-cell highest node and slope bound: the clearance check's branch and bound
         self._cell_bounds = cell_bounds(self.terrain.x_m, self.terrain.y_m, self.terrain.z_m)
@@ -127,11 +135,23 @@ class Evaluator:
         line, per_line = kernels.line_evaluate(P, enc.b_line, "self_crossing" in self.constraint_names)
         f1, angle, line_top, crossings = per_line.T
         f2 = self.risk(line)
-        box = self.flyable_extent_m
+        box = self.flyable_extent_m if self._polygon is None else (-np.inf, np.inf, -np.inf, np.inf)
         clearance, max_alt, outside, kappa, climb, descent = kernels.dense_evaluate(
             P, enc.dense_first, enc.dense_weights, t.x_m, t.y_m, t.z_m, *self._cell_bounds, *box).T
+        if self._polygon is not None:
+            outside = area.dense_outside(P, enc.dense_first, enc.dense_weights, *self._polygon)
         max_alt = np.maximum(line_top, max_alt)
         return self.assemble(f1, f2, clearance, angle, max_alt, outside, crossings, kappa, climb, descent)
+
+    def outside_m(self, xy: np.ndarray) -> np.ndarray:
+        """Per point ``xy (..., 2)``: the horizontal distance outside the planned area (the flyable
+        area less the corridor; <= 0 inside), as the ``extent`` constraint measures it."""
+        xy = np.asarray(xy, float)
+        if self._polygon is None:
+            x0, x1, y0, y1 = self.flyable_extent_m
+            x, y = xy[..., 0], xy[..., 1]
+            return np.max([x0 - x, x - x1, y0 - y, y - y1], axis=0)
+        return area.signed_distance_m(xy, self.scenario.flyable_polygon_m) + self._polygon[2]
 
     def assemble(self, f1, f2, clearance, angle, max_alt, outside, crossings, kappa, climb_rad,
                  descent_rad) -> Evaluation:

@@ -284,6 +284,13 @@ def lowest_crossing_m(scenario: Scenario) -> float:
     ny, nx = z.shape[0] - 1, z.shape[1] - 1
     inside = (((t.x_m[1:] >= x0) & (t.x_m[:-1] <= x1))[None, :]
               & ((t.y_m[1:] >= y0) & (t.y_m[:-1] <= y1))[:, None])
+    if scenario.flyable_polygon_m is not None:  # cells the inset polygon reaches (sd is 1-Lipschitz)
+        from planner.area import signed_distance_m
+
+        centres = np.stack(np.meshgrid(0.5 * (t.x_m[1:] + t.x_m[:-1]), 0.5 * (t.y_m[1:] + t.y_m[:-1])), axis=-1)
+        half_diagonal = 0.5 * np.hypot(np.diff(t.x_m)[None, :], np.diff(t.y_m)[:, None])
+        inside &= (signed_distance_m(centres, scenario.flyable_polygon_m) - half_diagonal
+                   <= -scenario.constraints.corridor_m)
     cell = np.arange(ny * nx).reshape(ny, nx)
     edges = [(cell[:, :-1], cell[:, 1:], np.minimum(z[:-1, 1:-1], z[1:, 1:-1])),   # east
              (cell[:-1, :], cell[1:, :], np.minimum(z[1:-1, :-1], z[1:-1, 1:])),   # north

@@ -13,10 +13,13 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from planner.config import (
     AircraftSpec, ConstraintSpec, OptimizerSettings, PathSpec, ScenarioError, SelectionSpec, TerrainSpec,
     WindSpec, ExportSpec,
 )
+from planner.area import bounds_m, closed_open, point_signed_distance_m
 from planner.lla import resolve_lla
 from planner.limits import MAX_SCENARIO_BYTES, check_ceiling, check_terrain
 from planner.terrain import Terrain, TerrainError
@@ -63,6 +66,12 @@ class Scenario:
         return flyable_extent(self.path, self.terrain)
 
     @property
+    def flyable_polygon_m(self) -> tuple[tuple[float, float], ...] | None:
+        """The flyable polygon's vertices (m, as given, without a closing copy of the first), or
+        None when the area is a box (:attr:`flyable_extent_m`)."""
+        return flyable_polygon(self.path)
+
+    @property
     def planned_extent_m(self) -> tuple[float, float, float, float]:
         """The flyable area inset by the flight corridor (``constraints.corridor_m``): the planner
         keeps its paths in it, so a flight that stays in its corridor never leaves the flyable
@@ -100,8 +109,11 @@ def _coerce(value, annotation: str, where: str):
     kind = annotation.replace(" ", "")
     if "|" in kind and "None" not in kind:  # a union: the alternative of the value's own type
         alts = kind.split("|")
-        kind = next((a for a in alts if a.startswith("tuple") == isinstance(value, (list, tuple))
-                     and (a == "str") == isinstance(value, str)), alts[0])
+        fits = [a for a in alts if a.startswith("tuple") == isinstance(value, (list, tuple))
+                and (a == "str") == isinstance(value, str)]
+        # an array of arrays (a polygon's vertices) takes the nested alternative, if there is one
+        nested = bool(value) and isinstance(value, (list, tuple)) and isinstance(value[0], (list, tuple))
+        kind = next((a for a in fits if (a.count("tuple") > 1) == nested), (fits or alts)[0])
     if kind.startswith("float"):
         if value is None and "None" in kind:
             return None
@@ -182,7 +194,7 @@ def scenario_from_dict(data: dict, source: Path | None = None) -> Scenario:
         # A box given in lat/lon is named as the user wrote it.
         if exc.field != "path.flyable_area" or "flyable_area_lla" not in data["path"]:
             raise
-        x0, x1, y0, y1 = parts["path"].flyable_area
+        x0, x1, y0, y1 = flyable_extent(parts["path"], terrain)
         raise ScenarioError("path.flyable_area_lla", f"on the map x [{x0:.1f}, {x1:.1f}], y [{y0:.1f}, "
                             f"{y1:.1f}] m: {exc.problem}") from None
     return Scenario(name=name, terrain_spec=parts.pop("terrain"), terrain=terrain,
@@ -199,9 +211,18 @@ def flyable_extent(path: PathSpec, terrain: Terrain) -> tuple[float, float, floa
     """``path.flyable_area``, or the terrain extent inset by the risk radius (radius model) or
     the whole terrain (paper model): every point inside sees all nodes within its risk radius."""
     if path.flyable_area:
-        return tuple(float(v) for v in path.flyable_area)
+        polygon = flyable_polygon(path)
+        return bounds_m(polygon) if polygon else tuple(float(v) for v in path.flyable_area)
     b = _risk_buffer_m(path)
     return (terrain.x_min_m + b, terrain.x_max_m - b, terrain.y_min_m + b, terrain.y_max_m - b)
+
+
+def flyable_polygon(path: PathSpec) -> tuple[tuple[float, float], ...] | None:
+    """``path.flyable_area`` given as a polygon: its vertices (a closing copy dropped); else None."""
+    a = path.flyable_area
+    if not a or not isinstance(a[0], tuple):
+        return None
+    return tuple((float(x), float(y)) for x, y in closed_open(np.asarray(a, float)))
 
 
 def _check_flyable(path: PathSpec, terrain: Terrain) -> tuple[float, float, float, float]:
@@ -237,7 +258,13 @@ def _check_geometry(path: PathSpec, con: ConstraintSpec, terrain: Terrain) -> No
     if not (x0 < x1 and y0 < y1):
         raise ScenarioError("constraints.corridor_half_width_m", f"{corridor:g} m leaves no room inside the "
                             f"flyable area x [{box[0]:g}, {box[1]:g}], y [{box[2]:g}, {box[3]:g}] m")
+    polygon = flyable_polygon(path)
     for where, (x, y, z) in points:
+        sd = point_signed_distance_m(x, y, polygon) if polygon else -math.inf
+        if sd > -corridor:
+            raise ScenarioError(where, f"({x:g}, {y:g}) is not {corridor:g} m (the flight corridor) inside the "
+                                f"flyable polygon (path.flyable_area): {abs(sd):.1f} m "
+                                f"{'inside' if sd < 0 else 'outside'} its boundary")
         if not (x0 <= x <= x1 and y0 <= y <= y1):
             raise ScenarioError(where, f"({x:g}, {y:g}) is not {corridor:g} m (the flight corridor) inside the "
                                 f"flyable area x [{box[0]:g}, {box[1]:g}], y [{box[2]:g}, {box[3]:g}] m "
