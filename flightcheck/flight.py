@@ -25,6 +25,7 @@ from flightcheck.model import TrimPoint, control_derivatives, prepare, trim
 from flightcheck.simulate import SERIES, LoopSettings, run_loop
 from flightcheck.start import TrimmedStart, restore
 from flightcheck.terrain_lookup import TerrainLookup
+from flightcheck.turbulence import gusts_for
 from flightcheck.verdict import Check, Extrema, FlightLimits, judge
 
 __all__ = ["SERIES", "FlightConfig", "FlightResult", "TerrainLookup", "TrimmedStart", "fly", "prepare_start"]
@@ -222,7 +223,8 @@ def fly(path_xyz_m, terrain, config: FlightConfig, envelope: FlightEnvelope | No
                             config.timeout_factor * guide.length_m / slowest + 30.0, config.cruise_speed_mps,
                             config.divergence_xtrack_m, config.capture_radius_m, config.capture_height_m,
                             limits.flyable_extent_m, envelope.stall_speed_mps)
-    loop = run_loop(fdm, frame, ground, guide, reference, autopilot, settings)
+    loop = run_loop(fdm, frame, ground, guide, reference, autopilot, settings,
+                    gusts_for(wind, round(config.rate_hz / config.control_hz) / config.rate_hz))
     planned_clear = float(np.min(reference.xyz[:, 2] - terrain.height_m(reference.xyz[:, 0], reference.xyz[:, 1])))
     return _result(config, limits, start, loop, planned_clear)
 

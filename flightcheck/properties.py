@@ -72,6 +72,10 @@ RHO_SLUGFT3 = "atmosphere/rho-slugs_ft3"
 WIND_NORTH_FPS = "atmosphere/wind-north-fps"
 WIND_EAST_FPS = "atmosphere/wind-east-fps"
 WIND_DOWN_FPS = "atmosphere/wind-down-fps"
+# Gust velocity added to the wind every step (flightcheck.turbulence), NED, ft/s.
+GUST_NORTH_FPS = "atmosphere/gust-north-fps"
+GUST_EAST_FPS = "atmosphere/gust-east-fps"
+GUST_DOWN_FPS = "atmosphere/gust-down-fps"
 TURB_TYPE = "atmosphere/turb-type"              # 0 none, 3 MIL-spec Dryden, 4 Tustin
 TURB_WINDSPEED_20FT_FPS = "atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"
 TURB_SEVERITY = "atmosphere/turbulence/milspec/severity"  # probability-of-exceedance row

@@ -3,7 +3,7 @@
 JSBSim steps at ``rate_hz``; the autopilot runs every ``rate_hz / control_hz`` steps.  At *every*
 step the judged quantities are read and their running extrema kept (clearance, altitude, bank,
 load factor, stall ratio, airspeed, cross-track and vertical deviation from the reference path,
-distance outside the flyable extent, en-route clearance), together with the whole recorded row
+distance outside the flyable extent or polygon, en-route clearance), together with the whole recorded row
 of the step where each occurred.  Rows are recorded every ``rate_hz / output_hz`` steps
 (``sampled`` = 1), at the final state (also sampled), and at every extremal step (``event`` names
 the extrema; ``sampled`` = 0 unless it is also a regular sample), so every metric of the flight is
@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from flightcheck import properties as P
+from planner.area import point_signed_distance_m as polygon_sd
 
 #: Recorded columns of one flight, in order (``event`` is text, the rest numbers).
 SERIES = ("t_s", "x_m", "y_m", "z_m", "agl_m", "airspeed_mps", "roll_deg", "pitch_deg", "heading_deg",
@@ -50,6 +51,7 @@ class LoopSettings:
     capture_height_m: float
     flyable_extent_m: tuple[float, float, float, float]
     stall_speed_sl_mps: float
+    flyable_polygon_m: tuple = ()   # vertices ((x, y), ...): judged instead of the extent when given
 
 
 @dataclass(frozen=True)
@@ -95,8 +97,10 @@ class _Reference:
         return tr.offset(s, e), h - tr.at(self.k, s)[1], tr.clamp(s)
 
 
-def run_loop(fdm, frame, ground, guide, reference, autopilot, st: LoopSettings) -> LoopResult:
-    """Fly until the goal is captured or passed, a crash, divergence or the timeout."""
+def run_loop(fdm, frame, ground, guide, reference, autopilot, st: LoopSettings, gusts=None) -> LoopResult:
+    """Fly until the goal is captured or passed, a crash, divergence or the timeout.  ``gusts``:
+    a :class:`flightcheck.turbulence.DrydenGusts` stepped at the autopilot rate (at the height
+    above the terrain under the aircraft and the airspeed), or None."""
     # Property nodes read and written directly: a by-name access costs twice a node call, and
     # this loop is the flight check's cost (120 Hz x every flight).
     pm = fdm.get_property_manager()
@@ -116,6 +120,8 @@ def run_loop(fdm, frame, ground, guide, reference, autopilot, st: LoopSettings) 
     set_aileron, set_elevator, set_rudder, set_throttle, set_terrain = (
         node(n).set_double_value for n in (P.AILERON_CMD, P.ELEVATOR_CMD, P.RUDDER_CMD, P.THROTTLE_CMD,
                                            P.TERRAIN_ASL_FT))
+    set_gn, set_ge, set_gd = (node(n).set_double_value for n in (P.GUST_NORTH_FPS, P.GUST_EAST_FPS, P.GUST_DOWN_FPS))
+    gust_step = gusts.step if gusts is not None else None
     run, to_map, ap_step, sqrt, inf = fdm.run, frame.to_map, autopilot.step, math.sqrt, math.inf
     ft, dt = P.FT_M, 1.0 / st.rate_hz
     n_ctl = round(st.rate_hz / st.control_hz)
@@ -133,6 +139,11 @@ def run_loop(fdm, frame, ground, guide, reference, autopilot, st: LoopSettings) 
     lo_agl = lo_enroute = lo_vt = lo_stall = inf
     hi_h = hi_bank = hi_nz = hi_xtrack = hi_vertical = -inf
     hi_outside = 0.0
+    # A polygon's signed distance is computed only when the aircraft leaves the safe square: the
+    # square inscribed (x 0.7071 < 1/sqrt 2) in the disc of radius hi_outside - sd around the last
+    # exact point, where sd (1-Lipschitz) cannot exceed hi_outside.  Far inside: once in ~0.5 s.
+    polygon = tuple(st.flyable_polygon_m) or None
+    qx0 = qx1 = qy0 = qy1 = math.nan
     at_row = [None] * len(EXTREMA)
     rows = []
     energy_j, termination, crash = 0.0, "timeout", (math.nan, math.nan, math.nan)
@@ -160,6 +171,11 @@ def run_loop(fdm, frame, ground, guide, reference, autopilot, st: LoopSettings) 
             set_elevator(elevator)
             set_rudder(rudder)
             set_throttle(throttle)
+            if gust_step is not None:       # held for the n_ctl steps to the next update
+                gn, ge, gd = gust_step(get_agl() * ft, get_vt() * ft)
+                set_gn(gn / ft)
+                set_ge(ge / ft)
+                set_gd(gd / ft)
             energy_j += P.hp_to_w(get_power()) * n_ctl * dt
         # -- every step: the judged quantities and their extrema ---------------------------------
         h, agl, vt, nz, phi = get_h() * ft, get_agl() * ft, get_vt() * ft, get_nz(), get_phi()
@@ -191,8 +207,15 @@ def run_loop(fdm, frame, ground, guide, reference, autopilot, st: LoopSettings) 
             hi_xtrack, moved = abs(xtrack), moved | 128
         if abs(vertical) > hi_vertical:
             hi_vertical, moved = abs(vertical), moved | 256
-        if x0m - x > hi_outside or x - x1m > hi_outside or y0m - y > hi_outside or y - y1m > hi_outside:
-            hi_outside, moved = max(x0m - x, x - x1m, y0m - y, y - y1m), moved | 512   # > hi_outside >= 0
+        if polygon is None:
+            if x0m - x > hi_outside or x - x1m > hi_outside or y0m - y > hi_outside or y - y1m > hi_outside:
+                hi_outside, moved = max(x0m - x, x - x1m, y0m - y, y - y1m), moved | 512  # > hi_outside >= 0
+        elif not (qx0 <= x <= qx1 and qy0 <= y <= qy1):
+            d = polygon_sd(x, y, polygon)
+            if d > hi_outside:
+                hi_outside, moved = d, moved | 512
+            r = 0.7071 * (hi_outside - d)
+            qx0, qx1, qy0, qy1 = x - r, x + r, y - r, y + r
         row = None
         if moved:                           # raw (angles in rad), converted once at the end
             row = (t, x, y, h, agl, vt, phi, get_theta(), get_psi(), get_thr(), nz, vs_local, xtrack, vertical,

@@ -15,7 +15,11 @@ JSBSim (1.3.3, checked by its effect on a flight):
   does nothing), scaled by the wind speed at 20 ft and a severity row (probability of
   exceedance).  `atmosphere/randomseed` gives it its own generator, so one seed reproduces a
   flight bit for bit; seed 0 equals seed 1, hence seeds start at 1.  JSBSim keys the
-  turbulence to the altitude above sea level, not above the terrain.
+  turbulence to the altitude above sea level, not above the terrain: over a DEM above ~600 m
+  it flies the spec's high-altitude form 50 m above the ground.  So by default (``model`` =
+  "agl") the turbulence is :mod:`flightcheck.turbulence`, the spec keyed to the height above the
+  terrain under the aircraft, injected by the flight loop as ``atmosphere/gust-*-fps`` with
+  JSBSim's turbulence off; ``model`` = "jsbsim" keeps JSBSim's own, for comparison.
 """
 from __future__ import annotations
 
@@ -46,6 +50,8 @@ TURBULENCE = {
 #: default run: 2-5 deg past the cap, so 6 deg holds for every level.  Re-measure when the
 #: autopilot changes; a level that needs more gets it here.
 BANK_GUARD_DEG = {"none": 6.0, "light": 6.0, "moderate": 6.0, "severe": 6.0}
+#: "agl": flightcheck.turbulence (height above the terrain); "jsbsim": JSBSim's (above sea level)
+TURBULENCE_MODELS = ("agl", "jsbsim")
 MAX_SEED = 2**31 - 1          # JSBSim's seed is a C int
 MAX_WIND_MPS = 60.0           # beyond any small UAV's cruise speed; a typo rather than weather
 
@@ -56,13 +62,15 @@ class WindCondition:
 
     speed_mps: mean horizontal wind; from_deg: meteorological direction it blows *from*,
     degrees true (270 = a westerly, blowing towards the east); turbulence: a key of
-    `TURBULENCE`; seed: the turbulence generator's seed, 1..2**31-1.
+    `TURBULENCE`; seed: the turbulence generator's seed, 1..2**31-1; model: a key of
+    `TURBULENCE_MODELS`.
     """
 
     speed_mps: float = 0.0
     from_deg: float = 0.0
     turbulence: str = "none"
     seed: int = 1
+    model: str = "agl"
 
     def __post_init__(self):
         if not (isinstance(self.speed_mps, (int, float)) and 0.0 <= self.speed_mps <= MAX_WIND_MPS):
@@ -74,6 +82,9 @@ class WindCondition:
                                    f"got {self.turbulence!r}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or not 1 <= self.seed <= MAX_SEED:
             raise FlightCheckError(f"WindCondition.seed must be an integer in [1, {MAX_SEED}], got {self.seed!r}")
+        if self.model not in TURBULENCE_MODELS:
+            raise FlightCheckError(f"WindCondition.model must be one of {', '.join(TURBULENCE_MODELS)}, "
+                                   f"got {self.model!r}")
 
     @property
     def north_east_mps(self) -> tuple[float, float]:
@@ -87,9 +98,10 @@ class WindCondition:
 
 
 def inject_wind(fdm, wind: WindCondition) -> None:
-    """Give a trimmed FDM the mean wind and turbulence of `wind`, keeping its air-relative
-    state (airspeed, alpha, beta, attitude, body rates) as trimmed.  Call after the last
-    `run_ic` (trim, control derivatives); see the module docstring."""
+    """Give a trimmed FDM the mean wind and, for ``model`` "jsbsim", JSBSim's turbulence of
+    `wind`, keeping its air-relative state (airspeed, alpha, beta, attitude, body rates) as
+    trimmed.  Call after the last `run_ic` (trim, control derivatives); see the module
+    docstring.  The "agl" turbulence is the flight loop's (flightcheck.turbulence.gusts_for)."""
     wn, we = wind.north_east_mps
     # Air velocity = ground velocity - the wind already there (zero after a calm trim).
     air = [fdm[v] - fdm[w] for v, w in ((P.V_NORTH_FPS, P.WIND_NORTH_FPS), (P.V_EAST_FPS, P.WIND_EAST_FPS),
@@ -100,7 +112,8 @@ def inject_wind(fdm, wind: WindCondition) -> None:
     fdm[P.IC_VE_FPS] = air[1] + P.m_to_ft(we)
     fdm[P.IC_VD_FPS] = air[2]
     fdm.run_ic()
-    if wind.turbulent:
+    fdm[P.TURB_TYPE] = 0
+    if wind.turbulent and wind.model == "jsbsim":
         speed_20ft_mps, severity = TURBULENCE[wind.turbulence]
         fdm[P.TURB_RANDOM_SEED] = wind.seed
         fdm[P.TURB_TYPE] = MILSPEC_DRYDEN

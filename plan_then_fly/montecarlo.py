@@ -52,7 +52,7 @@ def conditions(wind: WindSpec, scenario_seed: int, candidate: int):
         speed = float(rng.uniform(lo, hi)) if hi > lo else lo
         from_deg = float(rng.uniform(0.0, 360.0)) if wind.from_deg == "any" else float(wind.from_deg)
         seed = int(rng.integers(1, MAX_SEED, endpoint=True))
-        out.append(WindCondition(speed, from_deg % 360.0, wind.turbulence, seed))
+        out.append(WindCondition(speed, from_deg % 360.0, wind.turbulence, seed, wind.turbulence_model))
     return out
 
 

@@ -22,6 +22,11 @@ def test_conditions_are_seeded_per_scenario_candidate_and_run():
     assert np.all((dirs >= 0.0) & (dirs < 360.0)) and np.ptp(dirs) > 180.0
     fixed = conditions(WindSpec(speed_mps=5.0, from_deg=90.0, runs=3), 7, 0)
     assert [(c.speed_mps, c.from_deg, c.turbulence) for c in fixed] == [(5.0, 90.0, "none")] * 3
+    # The turbulence model goes with every run; the weather drawn does not depend on it.
+    assert {c.model for c in a} == {"agl"}
+    jsb = conditions(WindSpec(speed_mps=(2.0, 8.0), turbulence="light", runs=50, turbulence_model="jsbsim"), 7, 3)
+    assert {c.model for c in jsb} == {"jsbsim"}
+    assert [(c.speed_mps, c.from_deg, c.seed) for c in jsb] == [(c.speed_mps, c.from_deg, c.seed) for c in a]
 
 
 def test_wilson_lower_bound_known_values():

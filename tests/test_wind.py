@@ -69,20 +69,21 @@ def airspeed_trace(wind, seconds=10.0):
     return np.array(out)
 
 
-def test_same_turbulence_seed_reproduces_bit_for_bit_and_another_does_not():
-    a = airspeed_trace(WindCondition(5.0, 90.0, "light", 7))
-    b = airspeed_trace(WindCondition(5.0, 90.0, "light", 7))
-    c = airspeed_trace(WindCondition(5.0, 90.0, "light", 8))
+def test_same_jsbsim_turbulence_seed_reproduces_bit_for_bit_and_another_does_not():
+    # JSBSim's own model (kept for comparison); the default one: tests/test_turbulence.py.
+    a = airspeed_trace(WindCondition(5.0, 90.0, "light", 7, "jsbsim"))
+    b = airspeed_trace(WindCondition(5.0, 90.0, "light", 7, "jsbsim"))
+    c = airspeed_trace(WindCondition(5.0, 90.0, "light", 8, "jsbsim"))
     assert np.array_equal(a, b)
     assert not np.array_equal(a, c)
     # Light turbulence really moves the air: airspeed varies by more than a few tenths of a knot.
     assert np.std(P.ft_to_m(a[:, 0])) > 0.1
 
 
-def test_severe_turbulence_is_rougher_than_light():
+def test_severe_jsbsim_turbulence_is_rougher_than_light():
     # MIL-spec intensity grows with the 20 ft wind (15 -> 45 kt) and the exceedance row.
-    light = airspeed_trace(WindCondition(5.0, 90.0, "light", 3))
-    severe = airspeed_trace(WindCondition(5.0, 90.0, "severe", 3))
+    light = airspeed_trace(WindCondition(5.0, 90.0, "light", 3, "jsbsim"))
+    severe = airspeed_trace(WindCondition(5.0, 90.0, "severe", 3, "jsbsim"))
     for col in (1, 2):              # alpha and sideslip from vertical and lateral gusts
         assert np.std(severe[:, col]) > 1.5 * np.std(light[:, col])
 
@@ -90,7 +91,7 @@ def test_severe_turbulence_is_rougher_than_light():
 @pytest.mark.parametrize("kwargs, field", [
     ({"speed_mps": -1.0}, "speed_mps"), ({"speed_mps": 100.0}, "speed_mps"),
     ({"from_deg": math.nan}, "from_deg"), ({"turbulence": "strong"}, "turbulence"),
-    ({"seed": 0}, "seed"), ({"seed": 2**31}, "seed"), ({"seed": 1.5}, "seed"),
+    ({"seed": 0}, "seed"), ({"seed": 2**31}, "seed"), ({"seed": 1.5}, "seed"), ({"model": "asl"}, "model"),
 ])
 def test_bad_wind_conditions_are_named(kwargs, field):
     with pytest.raises(FlightCheckError, match=f"WindCondition.{field}"):

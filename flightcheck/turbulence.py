@@ -1,0 +1,130 @@
+"""MIL-F-8785C Dryden turbulence keyed to the height above the terrain under the aircraft.
+
+JSBSim's own MIL-spec model (``atmosphere/turb-type`` 3) reads its scale lengths and
+intensities at the altitude above *sea level*, so over any terrain above ~600 m it flies the
+high-altitude form (L = 1750 ft, sigma ~2.1 m/s in light turbulence) even 50 m above the ground.
+The spec defines its low-altitude model on the height above the *ground*; this module does that
+and the flight loop injects the gust velocity through ``atmosphere/gust-{north,east,down}-fps``
+with JSBSim's own turbulence off.
+
+Spec (h in ft above the ground, clamped to >= 10 ft, the model's lower end; W20 = wind at 20 ft):
+
+* h <= 1000 ft: sigma_w = 0.1 W20, sigma_u = sigma_v = sigma_w / (0.177 + 0.000823 h)^0.4;
+  L_w = h, L_u = L_v = h / (0.177 + 0.000823 h)^1.2; u along the mean wind, v across, w down.
+* h >= 2000 ft: sigma from the probability-of-exceedance table (Fig. 7), L = 1750 ft, isotropic.
+* between: sigma and L linear from their 1000 ft values to their 2000 ft values.
+
+Light / moderate / severe are W20 = 15 / 30 / 45 kt and exceedance 1e-2 / 1e-3 / 1e-5.
+
+Each component is an exact discrete first-order Gauss-Markov process at the autopilot rate:
+a = exp(-V dt / L), z <- a z + sqrt(1 - a^2) n, gust = sigma(h) z with z of unit variance, so the
+gust has the spec's sigma at the current height at once (the terrain changes h quickly) and the
+spec's correlation exp(-V tau / L) for any dt.  For u this is Dryden's form exactly; for v and w
+Dryden's spectrum is second order with the same sigma and L: the first-order form has twice its
+power at the lowest frequencies and less above V / L, so the slow height and track errors the
+allowance covers come out larger (conservative) and the airframe, which filters the fast part,
+loses little.  Lost against JSBSim's model: its turbulence angular rates p, q, r (the gust
+gradients over the span, ~3 m for the Aerosonde, small against scale lengths of 15-530 m); their
+share of the bank excursions is not in the measured bank guard.
+"""
+from __future__ import annotations
+
+import math
+from bisect import bisect_right
+
+import numpy as np
+
+FT_M = 0.3048
+KT_MPS = 1852.0 / 3600.0
+#: level -> wind speed at 20 ft (kt) and the exceedance-table row's sigma (ft/s) at TABLE_ALT_FT
+W20_KT = {"light": 15.0, "moderate": 30.0, "severe": 45.0}
+TABLE_ALT_FT = (500.0, 1750.0, 3750.0, 7500.0, 15000.0, 25000.0, 35000.0, 45000.0, 55000.0, 65000.0,
+                75000.0, 80000.0)
+SIGMA_TABLE_FPS = {
+    "light": (6.6, 6.9, 7.4, 6.7, 4.6, 2.7, 0.4, 0.0, 0.0, 0.0, 0.0, 0.0),        # 1e-2
+    "moderate": (8.6, 9.6, 10.6, 10.1, 8.0, 6.6, 5.0, 4.2, 2.7, 0.0, 0.0, 0.0),   # 1e-3
+    "severe": (15.6, 17.6, 23.0, 23.6, 22.1, 20.0, 16.0, 15.1, 12.1, 7.9, 6.2, 5.1),  # 1e-5
+}
+LOW_FT, HIGH_FT, MIN_FT = 1000.0, 2000.0, 10.0
+HIGH_SCALE_FT = 1750.0
+NOISE_BLOCK = 4096          # normal draws made at once (x 3 components)
+
+
+def _table_sigma_fps(level: str, h_ft: float) -> float:
+    """The exceedance table's sigma at h (linear, end values outside)."""
+    alt, sig = TABLE_ALT_FT, SIGMA_TABLE_FPS[level]
+    if h_ft <= alt[0]:
+        return sig[0]
+    i = bisect_right(alt, h_ft)
+    if i >= len(alt):
+        return sig[-1]
+    f = (h_ft - alt[i - 1]) / (alt[i] - alt[i - 1])
+    return sig[i - 1] + f * (sig[i] - sig[i - 1])
+
+
+def _low_fps_ft(w20_fps: float, h_ft: float) -> tuple[float, float, float, float]:
+    """(sigma_u = sigma_v, sigma_w, L_u = L_v, L_w) of the low-altitude form, ft/s and ft."""
+    k = 0.177 + 0.000823 * h_ft
+    sigma_w = 0.1 * w20_fps
+    return sigma_w / k ** 0.4, sigma_w, h_ft / k ** 1.2, h_ft
+
+
+def scales(level: str, h_agl_m: float) -> tuple[float, float, float, float, float, float]:
+    """(sigma_u, sigma_v, sigma_w) in m/s and (L_u, L_v, L_w) in m at ``h_agl_m`` above the
+    ground (clamped to >= 10 ft); "none": zero sigmas (scale lengths 1 m)."""
+    if level == "none":
+        return 0.0, 0.0, 0.0, 1.0, 1.0, 1.0
+    h = max(h_agl_m / FT_M, MIN_FT)
+    w20 = W20_KT[level] * KT_MPS / FT_M
+    if h <= LOW_FT:
+        su, sw, lu, lw = _low_fps_ft(w20, h)
+    else:
+        high_sigma = _table_sigma_fps(level, max(h, HIGH_FT))
+        if h >= HIGH_FT:
+            su = sw = high_sigma
+            lu = lw = HIGH_SCALE_FT
+        else:
+            f = (h - LOW_FT) / (HIGH_FT - LOW_FT)
+            su0, sw0, lu0, lw0 = _low_fps_ft(w20, LOW_FT)
+            su, sw = su0 + f * (high_sigma - su0), sw0 + f * (high_sigma - sw0)
+            lu, lw = lu0 + f * (HIGH_SCALE_FT - lu0), lw0 + f * (HIGH_SCALE_FT - lw0)
+    return su * FT_M, su * FT_M, sw * FT_M, lu * FT_M, lu * FT_M, lw * FT_M
+
+
+class DrydenGusts:
+    """The gust velocity of one flight, stepped every ``dt_s``: ``step(h_agl_m, airspeed_mps)``
+    -> (north, east, down) m/s.  u blows along the mean wind (towards ``from_deg`` + 180), v
+    to its right, w down.  Normal draws come from ``rng`` in blocks of :data:`NOISE_BLOCK`; the
+    state starts from its stationary distribution (turbulent from t = 0)."""
+
+    def __init__(self, level: str, from_deg: float, dt_s: float, rng: np.random.Generator):
+        towards = math.radians(from_deg) + math.pi
+        self.level, self.dt_s, self.rng = level, dt_s, rng
+        self.c, self.s = math.cos(towards), math.sin(towards)
+        self._noise, self._i = [], 0
+        self.z = self._draw()
+
+    def _draw(self) -> list:
+        if self._i == len(self._noise):
+            self._noise, self._i = self.rng.standard_normal((NOISE_BLOCK, 3)).tolist(), 0
+        self._i += 1
+        return self._noise[self._i - 1]
+
+    def step(self, h_agl_m: float, airspeed_mps: float) -> tuple[float, float, float]:
+        su, sv, sw, lu, lv, lw = scales(self.level, h_agl_m)
+        vdt = max(airspeed_mps, 1.0) * self.dt_s
+        n, z, exp, sqrt = self._draw(), self.z, math.exp, math.sqrt
+        au, av, aw = exp(-vdt / lu), exp(-vdt / lv), exp(-vdt / lw)
+        z = [au * z[0] + sqrt(1.0 - au * au) * n[0], av * z[1] + sqrt(1.0 - av * av) * n[1],
+             aw * z[2] + sqrt(1.0 - aw * aw) * n[2]]
+        self.z = z
+        u, v = su * z[0], sv * z[1]
+        return u * self.c - v * self.s, u * self.s + v * self.c, sw * z[2]
+
+
+def gusts_for(wind, dt_s: float) -> DrydenGusts | None:
+    """The gust source of a :class:`flightcheck.wind.WindCondition` (None: calm, or JSBSim's
+    own model), its generator made from the condition's seed."""
+    if wind is None or not wind.turbulent or wind.model != "agl":
+        return None
+    return DrydenGusts(wind.turbulence, wind.from_deg, dt_s, np.random.default_rng(wind.seed))
