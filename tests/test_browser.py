@@ -114,3 +114,24 @@ def test_index_lists_both_runs_newest_first_with_thumbnails(reports, browser):
     thumbs = browser.execute_script(
         "return [...document.querySelectorAll('table img')].map(i => i.getAttribute('src'))")
     assert thumbs == ["walled/thumb.png", "tiny/thumb.png"]
+
+
+def test_the_violations_table_stacks_to_fit_a_phone(reports, browser, tmp_path):
+    # its seven columns scrolled sideways at 390 px; stacked, each cell names its column
+    for width_px, stacked in ((1400, False), (390, True)):
+        _show(browser, reports / "walled" / "report.html", width_px)
+        box = browser.execute_script(
+            "const t = document.querySelector('table.violations'), s = t.parentElement;"
+            "return [s.scrollWidth, s.clientWidth, getComputedStyle(t).display,"
+            " [...t.querySelectorAll('td[data-label]')].filter(d => d.offsetParent !== null)"
+            "   .map(d => getComputedStyle(d, '::before').content)]")
+        scroll_w, client_w, display, labels = box
+        assert scroll_w <= client_w, f"violations table scrolls at {width_px} px ({scroll_w} > {client_w})"
+        assert (display == "block") == stacked
+        assert labels
+        if stacked:  # every shown cell is labelled with its column heading
+            assert all(c.startswith('"') and c.rstrip('"').endswith(": ") for c in labels), labels
+            assert any("worst value" in c for c in labels)
+        else:
+            assert all(c in ("none", "normal") for c in labels)
+    _screenshot(browser, tmp_path / "walled-violations-390.png", 390)

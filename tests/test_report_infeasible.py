@@ -2,6 +2,7 @@
 limit (hand-worked on flat terrain), its figures and its page (issue 11 item 5)."""
 
 import dataclasses
+import html
 import re
 from pathlib import Path
 
@@ -143,6 +144,17 @@ def test_the_page_names_the_conflict_and_tables_the_worst_violations(flat_report
         assert f">{number(c.worst)}<" in row and number(c.limit) in row and f">{number(c.beyond_m)}<" in row
 
 
+def test_the_conflict_box_says_what_the_planner_says(flat_report):
+    # 100 m of flat terrain + 20 m margin + 5 m allowance = 125 m > ceiling 110 - 5 m: the planner's
+    # message names clearance against the ceiling, and so must the box (it named clearance only)
+    out, folder = flat_report
+    said = re.search(r"clearance conflicts with the ceiling: [^;]*\(105\.0 m\)", out.plan.message)
+    assert said, out.plan.message
+    box = re.search(r"<b>Conflicting constraints</b>: (.*?)</p>", (folder / "report.html").read_text()).group(1)
+    assert box.startswith(html.escape(said.group(0)))
+    assert "125.0 m" in box and "no evaluated path met <code>clearance</code>" in box
+
+
 def test_the_page_table_of_the_level_path_shows_the_hand_worked_numbers():
     from types import SimpleNamespace
 
@@ -151,7 +163,8 @@ def test_the_page_table_of_the_level_path_shows_the_hand_worked_numbers():
     plan = SimpleNamespace(never_satisfied=(), never_together=(("clearance", "ceiling"),))
     page = diagnosis_section(plan, find_violations(flat_conflict(), level(115.0)), flat_conflict())
     assert "met these pairs together: <code>clearance</code>, <code>ceiling</code>" in page
-    rows = dict(re.findall(r"<code>(\w+)</code>(.*?)</tr>", page))
+    # each cell carries its heading for narrow screens (data-label): not part of these numbers
+    rows = dict(re.findall(r"<code>(\w+)</code>(.*?)</tr>", re.sub(r" data-label='[^']*'", "", page)))
     # clearance 15 m against 20 + 5, altitude 115 m against 110 - 5: 10 m beyond each, all along
     assert "<td class='bad'>15.00</td><td>&ge; 25.00</td><td>m</td><td>10.00</td>" in rows["clearance"]
     assert "<td class='bad'>115.0</td><td>&le; 105.0</td><td>m ASL</td><td>10.00</td>" in rows["ceiling"]

@@ -39,6 +39,11 @@ img{max-width:100%;height:auto;border:1px solid #ddd}img.thumb{max-width:none;wi
 .decision{background:#eef4ff;border:1px solid #9bb6e6;padding:0.6em 1em}
 pre{background:#f6f6f6;padding:0.7em;font-size:0.8em;white-space:pre-wrap}
 summary{cursor:pointer;font-weight:bold}.neg{color:#b00000;font-weight:bold}
+@media (max-width:600px){table.stack,table.stack tbody,table.stack tr,table.stack td{display:block}
+table.stack{border-left:1px solid #ccc}table.stack tr.head{display:none}
+table.stack tr>td{position:static;text-align:left;border-left:0;border-top:0}
+table.stack tr>td:first-child{border-top:1px solid #ccc}table.stack td:empty{display:none}
+table.stack td[data-label]::before{content:attr(data-label) ": ";color:#555}}
 """
 
 CAPTIONS = {
