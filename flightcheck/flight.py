@@ -41,7 +41,9 @@ class FlightConfig:
     ``structural_load_factor`` and ``load_factor_margin / cos(bank limit)``, so a bank the
     limit allows never fails on load factor alone), ``stall_margin`` (airspeed >= margin x
     the 1 g stall speed at the local density x sqrt(n)), ``flyable_extent_m`` (None: the
-    terrain's extent) and the goal capture cylinder (``capture_radius_m``, ``capture_height_m``).
+    terrain's extent, or the polygon's bounds), ``flyable_polygon_m`` (vertices ``((x, y), ...)``;
+    None: the extent is the area; given, ``left_map`` is the greatest distance outside it) and
+    the goal capture cylinder (``capture_radius_m``, ``capture_height_m``).
     ``divergence_xtrack_m`` only abandons a flight that is lost (reason ``diverged``).
     Guidance, not a limit: ``bank_guard_deg`` is the margin the autopilot's bank commands keep
     inside ``bank_limit_deg`` (gusts roll the aircraft past its command); the verdict still
@@ -60,6 +62,7 @@ class FlightConfig:
     ceiling_m: float = math.inf
     corridor_half_width_m: float = 25.0
     flyable_extent_m: tuple | None = None
+    flyable_polygon_m: tuple | None = None
     rate_hz: float = 120.0
     control_hz: float = 20.0            # autopilot rate; contact forces are checked at this rate
     output_hz: float = 10.0
@@ -96,6 +99,8 @@ class FlightConfig:
         if not (isinstance(g, (int, float)) and math.isfinite(g) and 0.0 <= g < self.bank_limit_deg - 1.0):
             raise FlightCheckError(f"FlightConfig.bank_guard_deg must be >= 0 and < bank_limit_deg - 1 "
                                    f"({self.bank_limit_deg - 1.0:g}), got {g!r}")
+        if self.flyable_polygon_m is not None:
+            self._set_polygon()
         if self.flyable_extent_m is not None:
             e = tuple(float(v) for v in self.flyable_extent_m)
             if len(e) != 4 or not (e[0] < e[1] and e[2] < e[3]):
@@ -107,6 +112,20 @@ class FlightConfig:
             if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
                 raise FlightCheckError(f"FlightConfig.{name} must divide {base} Hz evenly")
 
+    def _set_polygon(self) -> None:
+        from planner.area import bounds_m, polygon_problem
+
+        problem = polygon_problem(self.flyable_polygon_m)
+        if problem is not None:
+            raise FlightCheckError(f"FlightConfig.flyable_polygon_m: {problem}")
+        v = tuple((float(x), float(y)) for x, y in self.flyable_polygon_m)
+        object.__setattr__(self, "flyable_polygon_m", v)
+        if self.flyable_extent_m is None:
+            object.__setattr__(self, "flyable_extent_m", bounds_m(v))
+        elif tuple(float(c) for c in self.flyable_extent_m) != bounds_m(v):
+            raise FlightCheckError(f"FlightConfig.flyable_extent_m must be the polygon's bounds {bounds_m(v)} "
+                                   f"(or None), got {self.flyable_extent_m!r}")
+
     @property
     def max_load_factor(self) -> float:
         return max(self.structural_load_factor,
@@ -117,7 +136,8 @@ class FlightConfig:
         extent = self.flyable_extent_m or (terrain.x_min_m, terrain.x_max_m, terrain.y_min_m, terrain.y_max_m)
         return FlightLimits(self.clearance_margin_m, self.ceiling_m, self.corridor_half_width_m,
                             self.bank_limit_deg, self.max_load_factor, self.stall_margin,
-                            tuple(float(v) for v in extent), self.capture_radius_m, self.capture_height_m)
+                            tuple(float(v) for v in extent), self.capture_radius_m, self.capture_height_m,
+                            self.flyable_polygon_m or ())
 
 
 @dataclass(frozen=True)
@@ -222,7 +242,7 @@ def fly(path_xyz_m, terrain, config: FlightConfig, envelope: FlightEnvelope | No
     settings = LoopSettings(config.rate_hz, config.control_hz, config.output_hz,
                             config.timeout_factor * guide.length_m / slowest + 30.0, config.cruise_speed_mps,
                             config.divergence_xtrack_m, config.capture_radius_m, config.capture_height_m,
-                            limits.flyable_extent_m, envelope.stall_speed_mps)
+                            limits.flyable_extent_m, envelope.stall_speed_mps, limits.flyable_polygon_m)
     loop = run_loop(fdm, frame, ground, guide, reference, autopilot, settings,
                     gusts_for(wind, round(config.rate_hz / config.control_hz) / config.rate_hz))
     planned_clear = float(np.min(reference.xyz[:, 2] - terrain.height_m(reference.xyz[:, 0], reference.xyz[:, 1])))

@@ -11,7 +11,8 @@ Reasons, in the order they are listed:
 - ``crash``: ground contact (AGL <= 0 or a contact force).
 - ``diverged``: the flight was abandoned as physically out of control (airspeed outside
   ``[0.3, 3] x cruise``, cross-track beyond the abort distance, a non-finite JSBSim state).
-- ``left_map``: any part of the flight outside the flyable extent (the terrain is unknown there).
+- ``left_map``: any part of the flight outside the flyable area (the extent box, or the polygon
+  when one is given; the terrain is unknown there, or flying is not allowed).
 - ``goal_not_reached``: not captured within ``capture_radius_m`` horizontally and
   ``capture_height_m`` vertically of the goal (``goal_miss_*`` say by how much).
 - ``clearance_below_margin``, ``ceiling_exceeded``, ``corridor_exceeded``,
@@ -34,7 +35,8 @@ TERMINATIONS = ("goal", "missed_goal", "crash", "timeout", "diverged")
 class FlightLimits:
     """Every number the verdict compares against (SI; the bank limit in degrees, at the edge).
 
-    ``flyable_extent_m`` is (x_min, x_max, y_min, y_max) in map metres.  ``max_load_factor`` and
+    ``flyable_extent_m`` is (x_min, x_max, y_min, y_max) in map metres; ``flyable_polygon_m``
+    (vertices ``((x, y), ...)``, empty: none) is the area when given, the extent its bounds.  ``max_load_factor`` and
     ``stall_margin`` are derived in :class:`flightcheck.flight.FlightConfig`; here they are plain
     numbers.  The stall check is airspeed >= stall_margin * Vs * sqrt(max(n, 1)) with Vs the 1 g
     stall speed at the local air density.
@@ -49,6 +51,7 @@ class FlightLimits:
     flyable_extent_m: tuple[float, float, float, float]
     capture_radius_m: float
     capture_height_m: float
+    flyable_polygon_m: tuple = ()
 
     def __post_init__(self):
         for name in ("corridor_half_width_m", "bank_limit_deg", "max_load_factor", "stall_margin",
@@ -60,6 +63,12 @@ class FlightLimits:
         if not (x0 < x1 and y0 < y1):
             raise ValueError(f"FlightLimits.flyable_extent_m must be (x_min, x_max, y_min, y_max), "
                              f"got {self.flyable_extent_m}")
+        if self.flyable_polygon_m:
+            from planner.area import polygon_problem
+
+            problem = polygon_problem(self.flyable_polygon_m)
+            if problem is not None:
+                raise ValueError(f"FlightLimits.flyable_polygon_m: {problem}")
 
 
 @dataclass(frozen=True)
@@ -67,7 +76,8 @@ class Extrema:
     """What one flight reached, each over every JSBSim step (``simulate`` fills it).
 
     ``min_stall_ratio``: least airspeed / (Vs_local * sqrt(max(n, 1))).  ``max_outside_m``:
-    greatest horizontal distance outside the flyable extent (0 when always inside).
+    greatest horizontal distance outside the flyable extent, or the polygon's signed distance
+    when there is one (0 when always inside).
     ``goal_miss_*``: at the capture, or at the closest horizontal approach when missed.
     """
 

@@ -140,6 +140,7 @@ def flight_config(scenario: Scenario):
                         clearance_margin_m=c.clearance_margin_m,
                         ceiling_m=c.ceiling_m, corridor_half_width_m=c.corridor_m,
                         flyable_extent_m=scenario.flyable_extent_m,
+                        flyable_polygon_m=scenario.flyable_polygon_m,
                         waypoint_turn_radius_m=c.min_turn_radius_m or 0.0)
 
 

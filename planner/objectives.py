@@ -21,7 +21,7 @@ Constraints (feasible where ``G <= 0``), each scaled to be dimensionless and com
 * ``extent``      largest horizontal distance outside the flyable area less the flight corridor
   (``Scenario.planned_extent_m``) / L (the curve can leave it between control points, and Type II
   control points are solved, not bounded).  For a box, the distance beyond the farthest side; for
-  a polygon, its signed distance + the corridor (:func:`planner.area.dense_outside`: exact,
+  a polygon, its signed distance + the corridor (:func:`planner.area_kernel.dense_outside`: exact,
   so the corridor's disc around every dense sample stays inside the polygon).
 * ``self_crossing`` number of crossings of the sampled ground track with itself (a loop), unless
   the scenario sets ``path.allow_loops``.
@@ -35,7 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner import area, kernels
+from planner import area, area_kernel, kernels
 from planner.clearance import cell_bounds
 from planner.path import PathEncoding
 from planner.scenario import Scenario
@@ -81,7 +81,7 @@ class Evaluator:
         self.flyable_extent_m = scenario.planned_extent_m   # less the corridor: see Scenario
         polygon = scenario.flyable_polygon_m
         self._polygon = None
-        if polygon is not None:    # vertices, corridor and the bound raster of area.dense_outside
+        if polygon is not None:    # vertices, corridor and the bound raster of area_kernel.dense_outside
             v = np.asarray(polygon, float)
             self._polygon = (np.ascontiguousarray(v[:, 0]), np.ascontiguousarray(v[:, 1]), c.corridor_m,
                              *area.bound_raster(v))
@@ -139,7 +139,7 @@ class Evaluator:
         clearance, max_alt, outside, kappa, climb, descent = kernels.dense_evaluate(
             P, enc.dense_first, enc.dense_weights, t.x_m, t.y_m, t.z_m, *self._cell_bounds, *box).T
         if self._polygon is not None:
-            outside = area.dense_outside(P, enc.dense_first, enc.dense_weights, *self._polygon)
+            outside = area_kernel.dense_outside(P, enc.dense_first, enc.dense_weights, *self._polygon)
         max_alt = np.maximum(line_top, max_alt)
         return self.assemble(f1, f2, clearance, angle, max_alt, outside, crossings, kappa, climb, descent)
 

@@ -112,7 +112,9 @@ def test_kml_parses_and_its_coordinates_round_trip(report):
     assert root.tag == f"{KML}kml"
     folders = root.findall(f"{KML}Document/{KML}Folder")
     assert [f.findtext(f"{KML}name") for f in folders] == [f"candidate {lb}" for lb in outcome.plan.labels]
-    assert {m.text for m in root.iter(f"{KML}altitudeMode")} == {"absolute"}
+    # the tracks above mean sea level; the flyable area's outline on the ground
+    assert {m.text for m in root.iter(f"{KML}altitudeMode")} == {"absolute", "clampToGround"}
+    assert [m.text for m in root.iter(f"{KML}altitudeMode")].count("clampToGround") == 1
     crs = outcome.scenario.terrain.crs
     for f, wp in zip(folders, outcome.plan_stage.waypoints):
         names = [p.findtext(f"{KML}name") for p in f.findall(f"{KML}Placemark")]
@@ -125,7 +127,7 @@ def test_kml_parses_and_its_coordinates_round_trip(report):
     flown = [f for f in folders if len(f.findall(f"{KML}Placemark")) == 3]
     assert len(flown) == len(outcome.flights) == 1
     marks = [p.findtext(f"{KML}name") for p in root.findall(f"{KML}Document/{KML}Placemark")]
-    assert marks == ["start", "goal", "via 1"]
+    assert marks == ["start", "goal", "via 1", "flyable area"]
 
 
 def test_csvs_gain_lat_lon_and_the_report_links_the_missions(report):

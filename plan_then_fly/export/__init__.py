@@ -3,7 +3,8 @@
 Each candidate's waypoints (:mod:`planner.waypoints`, the legs the flight check flew) become
 ``<label>.plan`` (QGroundControl Plan JSON, :mod:`.qgc_plan`) and ``<label>.waypoints`` (the
 plain-text ``QGC WPL 110`` format, :mod:`.wpl`); ``candidates.kml`` (:mod:`.kml`) holds every
-candidate's planned and flown track with start, goal and via points.  All coordinates are
+candidate's planned and flown track with start, goal and via points, and the flyable area (a
+polygon: the box's corners or the polygon's vertices, which are also the ``.plan`` geofence).  All coordinates are
 latitude/longitude in the terrain CRS's datum and altitude above mean sea level (MAV_FRAME_GLOBAL,
 KML ``absolute``), so nothing is written for a terrain without a CRS.
 """
@@ -37,8 +38,7 @@ def write_missions(outcome, flights: dict, folder: Path) -> dict:
         return {"files": [], "note": "no mission files: no candidates"}
     out = Path(folder) / "missions"
     out.mkdir()
-    x0, x1, y0, y1 = scenario.flyable_extent_m
-    fence = _latlon_alt(terrain, [[x0, y0, 0], [x1, y0, 0], [x1, y1, 0], [x0, y1, 0]])[:, :2]
+    fence = _latlon_alt(terrain, [[x, y, 0.0] for x, y in area_vertices_m(scenario)])[:, :2]
     start = _latlon_alt(terrain, scenario.path.start_m)[0]
     home = np.r_[start[:2], float(terrain.height_m(*scenario.path.start_m[:2]))]
     files, tracks = [], []
@@ -54,10 +54,19 @@ def write_missions(outcome, flights: dict, folder: Path) -> dict:
     marks = {"start": start, "goal": _latlon_alt(terrain, scenario.path.goal_m)[0]}
     for i, v in enumerate(scenario.path.via_points_m):
         marks[f"via {i + 1}"] = _latlon_alt(terrain, v)[0]
-    (out / "candidates.kml").write_text(kml.kml_text(scenario.name, tracks, marks), encoding="utf-8")
+    (out / "candidates.kml").write_text(kml.kml_text(scenario.name, tracks, marks, fence), encoding="utf-8")
     files.append("missions/candidates.kml")
     return {"files": files, "note": f"latitude/longitude in {terrain.crs.geodetic_name}, altitude "
                                     "above mean sea level"}
+
+
+def area_vertices_m(scenario) -> tuple[tuple[float, float], ...]:
+    """The flyable area's vertices (m): the polygon's as given, or the box's 4 corners
+    anticlockwise from (x_min, y_min).  Vertex by vertex to lat/lon: its edges are straight on the
+    terrain's map (for a box given as lat/lon, inside the lat/lon box)."""
+    from planner.area import box_corners
+
+    return scenario.flyable_polygon_m or box_corners(scenario.flyable_extent_m)
 
 
 def missions_html(info: dict | None) -> str:

@@ -2,7 +2,8 @@
 
 A folder per candidate with its waypoints (the mission), its planned curve and, when flown, the
 flown track as ``LineString``s with ``altitudeMode`` absolute (above mean sea level); the
-start, the goal and the via points as ``Point``s.  Coordinates are ``lon,lat,alt``.
+start, the goal and the via points as ``Point``s; the flyable area as a ``Polygon`` on the ground
+(its vertices, the ring closed).  Coordinates are ``lon,lat,alt``.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from xml.sax.saxutils import escape
 import numpy as np
 
 KML_NS = "http://www.opengis.net/kml/2.2"
-STYLES = {"waypoints": "ff0000ff", "planned": "ffff0000", "flown": "ff00aa00"}  # aabbggrr
+STYLES = {"waypoints": "ff0000ff", "planned": "ffff0000", "flown": "ff00aa00", "area": "ff000000"}  # aabbggrr
 
 
 @dataclass(frozen=True)
@@ -41,8 +42,19 @@ def _point(name: str, point: np.ndarray) -> str:
             f"<coordinates>{_coords(np.asarray(point)[None])}</coordinates></Point></Placemark>")
 
 
-def kml_text(name: str, candidates: list[Candidate], marks: dict) -> str:
-    styles = "".join(f"<Style id='{k}'><LineStyle><color>{c}</color><width>2</width></LineStyle></Style>"
+def _area(area: np.ndarray) -> str:
+    """The flyable area ``(k, 2)`` latitude/longitude as an outline on the ground (no fill)."""
+    ring = np.vstack([area, area[:1]])
+    coords = " ".join(f"{lo:.9f},{la:.9f},0" for la, lo in ring)
+    return ("<Placemark><name>flyable area</name><styleUrl>#area</styleUrl><Polygon>"
+            "<altitudeMode>clampToGround</altitudeMode><outerBoundaryIs><LinearRing>"
+            f"<coordinates>{coords}</coordinates></LinearRing></outerBoundaryIs></Polygon></Placemark>")
+
+
+def kml_text(name: str, candidates: list[Candidate], marks: dict, area: np.ndarray | None = None) -> str:
+    """The document; ``area (k, 2)``: the flyable area's latitude/longitude vertices, or None."""
+    styles = "".join(f"<Style id='{k}'><LineStyle><color>{c}</color><width>2</width></LineStyle>"
+                     + ("<PolyStyle><fill>0</fill></PolyStyle>" if k == "area" else "") + "</Style>"
                      for k, c in STYLES.items())
     folders = []
     for c in candidates:
@@ -51,7 +63,7 @@ def kml_text(name: str, candidates: list[Candidate], marks: dict) -> str:
         if c.flown is not None:
             parts.append(_line(f"{c.label} flown", "flown", c.flown))
         folders.append(f"<Folder><name>candidate {escape(c.label)}</name>{''.join(parts)}</Folder>")
-    points = "".join(_point(k, v) for k, v in marks.items())
+    points = "".join(_point(k, v) for k, v in marks.items()) + ("" if area is None else _area(np.asarray(area)))
     return ("<?xml version='1.0' encoding='UTF-8'?>\n"
             f"<kml xmlns='{KML_NS}'><Document><name>{escape(name)}</name>{styles}{points}"
             + "".join(folders) + "</Document></kml>\n")

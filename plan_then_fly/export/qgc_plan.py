@@ -30,7 +30,8 @@ def _item(seq: int, lat: float, lon: float, alt: float) -> dict:
 
 def plan_dict(points: np.ndarray, home: np.ndarray, cruise_speed_mps: float, fence: np.ndarray) -> dict:
     """``points (k, 3)`` latitude, longitude (deg), altitude AMSL (m); ``home (3,)``;
-    ``fence (n, 2)`` latitude/longitude corners of the flyable area."""
+    ``fence (n, 2)`` latitude/longitude vertices of the flyable area (a box's corners or the
+    polygon's vertices), the inclusion geofence."""
     items = [_item(i + 1, float(la), float(lo), float(al)) for i, (la, lo, al) in enumerate(points)]
     return {
         "fileType": "Plan", "version": 1, "groundStation": "uav-plan-then-fly",

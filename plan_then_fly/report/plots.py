@@ -107,6 +107,7 @@ def _no_fly(ax, scenario) -> list:
     """Shade terrain above ceiling - margin (no path fits there) and outside the flyable area;
     returns legend handles for what was shaded."""
     from matplotlib.patches import Patch, Rectangle
+    from matplotlib.patches import Polygon as MplPolygon
 
     t, c = scenario.terrain, scenario.constraints
     handles = []
@@ -119,7 +120,11 @@ def _no_fly(ax, scenario) -> list:
         handles.append(Patch(facecolor="none", edgecolor="darkred", hatch="xxx",
                              label="terrain above ceiling - margin"))
     area = tuple(scenario.flyable_extent_m)
-    if area != (t.x_min_m, t.x_max_m, t.y_min_m, t.y_max_m):
+    polygon = scenario.flyable_polygon_m
+    if polygon is not None:
+        ax.add_patch(MplPolygon(np.asarray(polygon) / KM, closed=True, fill=False, ec="k", lw=1.2, ls="-."))
+        handles.append(Line2D([], [], color="k", ls="-.", label="flyable area"))
+    elif area != (t.x_min_m, t.x_max_m, t.y_min_m, t.y_max_m):
         x0, x1, y0, y1 = (v / KM for v in area)
         ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, ec="k", lw=1.2, ls="-."))
         handles.append(Line2D([], [], color="k", ls="-.", label="flyable area"))

@@ -16,6 +16,7 @@ import numpy as np
 import pandas as pd
 
 from plan_then_fly import montecarlo
+from plan_then_fly.export import area_vertices_m as _area_vertices  # the box's corners or the polygon
 from plan_then_fly.pipeline import ScenarioOutcome
 from planner import kernels
 
@@ -226,6 +227,7 @@ def run_metadata(outcome: ScenarioOutcome) -> dict:
         "plan_only": o.plan_only, "seed_override": o.seed, "success": p.success, "message": p.message,
         "labels": list(p.labels), "constraint_names": list(p.constraint_names),
         "flyable_extent_m": list(outcome.scenario.flyable_extent_m),
+        "flyable_polygon_m": [list(v) for v in _area_vertices(outcome.scenario)],
         "terrain_crs": outcome.scenario.terrain.crs_description,
         "terrain_cell_m": [float(np.diff(outcome.scenario.terrain.x_m).mean()),
                            float(np.diff(outcome.scenario.terrain.y_m).mean())],
