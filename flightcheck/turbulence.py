@@ -17,15 +17,17 @@ Spec (h in ft above the ground, clamped to >= 10 ft, the model's lower end; W20 
 Light / moderate / severe are W20 = 15 / 30 / 45 kt and exceedance 1e-2 / 1e-3 / 1e-5.
 
 Each component is an exact discrete first-order Gauss-Markov process at the autopilot rate:
-a = exp(-V dt / L), z <- a z + sqrt(1 - a^2) n, gust = sigma(h) z with z of unit variance, so the
+a = exp(-V dt / T), z <- a z + sqrt(1 - a^2) n, gust = sigma(h) z with z of unit variance, so the
 gust has the spec's sigma at the current height at once (the terrain changes h quickly) and the
-spec's correlation exp(-V tau / L) for any dt.  For u this is Dryden's form exactly; for v and w
-Dryden's spectrum is second order with the same sigma and L: the first-order form has twice its
-power at the lowest frequencies and less above V / L, so the slow height and track errors the
-allowance covers come out larger (conservative) and the airframe, which filters the fast part,
-loses little.  Lost against JSBSim's model: its turbulence angular rates p, q, r (the gust
-gradients over the span, ~3 m for the Aerosonde, small against scale lengths of 15-530 m); their
-share of the bank excursions is not in the measured bank guard.
+correlation exp(-V tau / T) for any dt.  For u, T = L_u: Dryden's u spectrum exactly.  Dryden's
+v and w spectra are second order, sigma^2 (L / pi) (1 + 3 (L W)^2) / (1 + (L W)^2)^2 (W the spatial
+frequency), with integral scale L / 2; the first-order process with T = L / 2 has the same sigma,
+the same integral scale and zero-frequency level (the slow gusts that make the height and track
+errors the allowance covers) and 4/3 of Dryden's level at high frequencies (which the airframe
+filters); with T = L it would have twice the slow power (measured: light turbulence at 600 m
+AGL then gave a 44 m p95 vertical error).  Lost against JSBSim's model: its turbulence angular
+rates p, q, r (the gust gradients over the span, ~3 m for the Aerosonde, small against scale
+lengths of 15-530 m); their share of the bank excursions is not in the measured bank guard.
 """
 from __future__ import annotations
 
@@ -114,7 +116,7 @@ class DrydenGusts:
         su, sv, sw, lu, lv, lw = scales(self.level, h_agl_m)
         vdt = max(airspeed_mps, 1.0) * self.dt_s
         n, z, exp, sqrt = self._draw(), self.z, math.exp, math.sqrt
-        au, av, aw = exp(-vdt / lu), exp(-vdt / lv), exp(-vdt / lw)
+        au, av, aw = exp(-vdt / lu), exp(-2.0 * vdt / lv), exp(-2.0 * vdt / lw)   # T = L_u, L_v / 2, L_w / 2
         z = [au * z[0] + sqrt(1.0 - au * au) * n[0], av * z[1] + sqrt(1.0 - av * av) * n[1],
              aw * z[2] + sqrt(1.0 - aw * aw) * n[2]]
         self.z = z

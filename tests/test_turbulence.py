@@ -65,7 +65,8 @@ def autocorrelation(x, lag):
 
 
 def test_the_gust_has_the_specs_sigma_and_first_order_correlation():
-    # 60 m above the ground at 25 m/s, 20 Hz: L_w = 60 m (48 steps), L_u = L_v = 220 m (176 steps);
+    # 60 m above the ground at 25 m/s, 20 Hz: L_w = 60 m, L_u = L_v = 220 m; correlation length
+    # T = L_u for u (Dryden's), L / 2 for v and w (the integral scale of Dryden's v, w spectra);
     # 300 000 steps are ~1700 correlation lengths of u: its sample sigma within ~3 %.
     h, v, dt = 60.0, 25.0, 0.05
     su, sv, sw, lu, lv, lw = scales("light", h)
@@ -75,20 +76,24 @@ def test_the_gust_has_the_specs_sigma_and_first_order_correlation():
     assert np.std(east) == pytest.approx(sv, rel=0.05)
     assert np.std(down) == pytest.approx(sw, rel=0.05)
     assert abs(np.mean(down)) < 0.05 * sw
-    for x, L in ((north, lu), (east, lv), (down, lw)):
-        for tau_s in (0.5 * L / v, L / v):
+    for x, T in ((north, lu), (east, 0.5 * lv), (down, 0.5 * lw)):
+        for tau_s in (0.5 * T / v, T / v):
             lag = round(tau_s / dt)
-            assert autocorrelation(x, lag) == pytest.approx(math.exp(-v * lag * dt / L), abs=0.04)
+            assert autocorrelation(x, lag) == pytest.approx(math.exp(-v * lag * dt / T), abs=0.04)
+    # Dryden's v and w have integral scale L / 2: the sum of the correlations x V dt.
+    lags = np.arange(1, round(6.0 * lw / (v * dt)))
+    integral = (0.5 + sum(autocorrelation(down, k) for k in lags)) * v * dt
+    assert integral == pytest.approx(0.5 * lw, rel=0.1)
     # The components are independent.
     assert abs(np.corrcoef(north, down)[0, 1]) < 0.03
 
 
 def test_the_correlation_does_not_depend_on_the_step():
-    # Exact discretisation: the correlation over 2 s is exp(-V tau / L) at 20 Hz and at 5 Hz.
+    # Exact discretisation: the correlation over 2 s is exp(-V tau / T), T = L_w / 2, at 20 Hz and at 5 Hz.
     h, v, lw = 60.0, 25.0, scales("light", 60.0)[5]
     for dt in (0.05, 0.2):
         down = gust_series("light", 0.0, h, v, dt, 200_000)[:, 2]
-        assert autocorrelation(down, round(2.0 / dt)) == pytest.approx(math.exp(-v * 2.0 / lw), abs=0.04)
+        assert autocorrelation(down, round(2.0 / dt)) == pytest.approx(math.exp(-v * 2.0 / (0.5 * lw)), abs=0.04)
 
 
 def test_bad_turbulence_models_are_named():
