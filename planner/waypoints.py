@@ -1,11 +1,16 @@
 """Waypoints: the straight legs an autopilot flies instead of the B-spline.
 
-A candidate's dense track (``PlanResult.track``, ~10 m apart) is reduced to the fewest of its
-own points whose polyline stays within ``tolerance_m`` (3-D distance of every track point to
-its leg) of the curve: for each point the farthest point a valid leg can reach is found
-(doubling, then bisection), and the fewest legs over those reaches are chosen (a minimum-jump
-search; a shorter leg it picks is checked again); legs of equal length along the track replace
-them when those are within tolerance too.  The polyline is then re-checked exactly:
+A candidate's dense track (``PlanResult.track``, ~10 m apart) is reduced to few legs that stay
+within ``tolerance_m`` (3-D distance of every track point to its leg) of the curve.  The breaks
+between legs are track points: for each point the farthest point a chord can reach within a
+tolerance is found (doubling, then bisection), and the fewest chords over those reaches are
+chosen (a minimum-jump search; a shorter chord it picks is checked again); chords of equal
+length along the track replace them when those are within tolerance too.  The waypoints are
+then moved off the curve towards the least-squares fit of the polyline with those breaks
+(:func:`fit_legs`, as far as the legs stay within the tolerance): a chord lies wholly inside a
+bend, the fitted legs straddle it, so the RMS distance to the curve falls from about 0.65 x the
+tolerance to 0.3 x with the same waypoints (the built-ins' tracks; in calm air the flown error
+against the curve is mostly this distance: ``benchmarks/bench_tracking.py``).  The polyline is then re-checked exactly:
 clearance above the bilinear terrain along every leg (the planner's kernel), the highest
 waypoint against the ceiling, each leg's climb or descent angle, and the largest turn radius
 whose arcs, tangent to both legs at every waypoint, fit in half of each leg (the turns the
@@ -27,6 +32,9 @@ from planner import kernels
 from planner.terrain import Terrain
 
 MAX_HALVINGS = 3
+#: How far the waypoints move from the chords' to the fitted legs' (1: all the way), in turn,
+#: until the legs are within the tolerance (the fit minimises the mean, not the largest error).
+FIT_STEPS = (1.0, 0.5, 0.25)
 
 
 @dataclass(frozen=True)
@@ -47,8 +55,9 @@ class WaypointLimits:
 
 @dataclass(frozen=True, eq=False)
 class Waypoints:
-    """One candidate's waypoints ``xyz_m (k, 3)``, their ``indices`` into the dense track, the
-    tolerance used and the exact re-check of the polyline; ``problems`` names each broken limit."""
+    """One candidate's waypoints ``xyz_m (k, 3)``, their ``indices`` into the dense track (the
+    breaks between legs: the track points the waypoints were fitted to), the tolerance used and
+    the exact re-check of the polyline; ``problems`` names each broken limit."""
 
     xyz_m: np.ndarray
     indices: np.ndarray
@@ -128,6 +137,65 @@ def _balanced(track: np.ndarray, n_legs: int, tol: float):
     return idx
 
 
+def fit_legs(track_xyz_m, indices) -> np.ndarray:
+    """The waypoints ``(len(indices), 3)`` of the polyline with breaks at ``indices`` that is
+    nearest the track in least squares, start and goal kept: every track point is compared with
+    the polyline's point at the same fraction of its leg (by 3-D arc length), so the normal
+    equations are tridiagonal in the waypoints (x, y and z solved together)."""
+    track, idx = np.asarray(track_xyz_m, float), np.asarray(indices)
+    s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(track, axis=0), axis=1))]
+    n = len(idx)
+    if n <= 2:
+        return track[idx].copy()
+    j = np.arange(idx[0], idx[-1] + 1)
+    leg = np.clip(np.searchsorted(idx, j, side="right") - 1, 0, n - 2)
+    lam = (s[j] - s[idx[leg]]) / (s[idx[leg + 1]] - s[idx[leg]])
+    a = np.zeros((n, n))
+    np.add.at(a, (leg, leg), (1.0 - lam) ** 2)
+    np.add.at(a, (leg + 1, leg + 1), lam ** 2)
+    np.add.at(a, (leg, leg + 1), (1.0 - lam) * lam)
+    np.add.at(a, (leg + 1, leg), (1.0 - lam) * lam)
+    b = np.zeros((n, 3))
+    np.add.at(b, leg, (1.0 - lam)[:, None] * track[j])
+    np.add.at(b, leg + 1, lam[:, None] * track[j])
+    ends = track[[idx[0], idx[-1]]]
+    rhs = b[1:-1] - a[1:-1, [0, -1]] @ ends        # start and goal are not free
+    return np.vstack([ends[:1], np.linalg.solve(a[1:-1, 1:-1], rhs), ends[1:]])
+
+
+@nb.njit(cache=True)
+def _fit_deviation(track, idx, xyz) -> float:
+    """Largest 3-D distance of the track points of each leg (its end points included) to it."""
+    worst = 0.0
+    for k in range(len(idx) - 1):
+        ax, ay, az = xyz[k, 0], xyz[k, 1], xyz[k, 2]
+        bx, by, bz = xyz[k + 1, 0] - ax, xyz[k + 1, 1] - ay, xyz[k + 1, 2] - az
+        bb = max(bx * bx + by * by + bz * bz, 1e-300)
+        for i in range(idx[k], idx[k + 1] + 1):
+            px, py, pz = track[i, 0] - ax, track[i, 1] - ay, track[i, 2] - az
+            t = min(max((px * bx + py * by + pz * bz) / bb, 0.0), 1.0)
+            dx, dy, dz = px - t * bx, py - t * by, pz - t * bz
+            worst = max(worst, math.sqrt(dx * dx + dy * dy + dz * dz))
+    return worst
+
+
+def legs_within(track_xyz_m, tolerance_m: float, fit: bool = True) -> tuple[np.ndarray, np.ndarray, float]:
+    """(indices, waypoints, largest deviation) of the fewest chords within ``tolerance_m`` of
+    the track, their waypoints moved towards the fitted legs (:data:`FIT_STEPS`) while the legs
+    stay within it; the chords themselves when none does or ``fit`` is False."""
+    track = np.asarray(track_xyz_m, float)
+    idx = simplify(track, tolerance_m)
+    chords = track[idx]
+    if fit:
+        towards = fit_legs(track, idx) - chords
+        for step in FIT_STEPS:
+            xyz = chords + step * towards
+            dev = _fit_deviation(track, idx, xyz)
+            if dev <= tolerance_m:
+                return idx, xyz, float(dev)
+    return idx, chords, float(_fit_deviation(track, idx, chords))
+
+
 def fillet_radius_m(xyz: np.ndarray) -> float:
     """Largest turn radius R whose arc at every waypoint fits in half of each adjacent leg,
     R tan(a / 2) <= leg / 2 (a the heading change), as the flight check's turns
@@ -142,9 +210,7 @@ def fillet_radius_m(xyz: np.ndarray) -> float:
         return float(np.min(np.where(half > 0, room / half, np.inf), initial=np.inf))
 
 
-def _recheck(track, idx, terrain: Terrain, lim: WaypointLimits, tol: float) -> Waypoints:
-    xyz = track[idx]
-    dev = max([0.0] + [float(deviations_m(track, i, j).max()) for i, j in zip(idx[:-1], idx[1:]) if j - i > 1])
+def _recheck(idx, xyz, dev, terrain: Terrain, lim: WaypointLimits, tol: float) -> Waypoints:
     clearance = float(kernels.min_clearance(np.ascontiguousarray(xyz[None]), terrain.x_m, terrain.y_m,
                                             terrain.z_m)[0])
     d = np.diff(xyz, axis=0)
@@ -165,13 +231,15 @@ def _recheck(track, idx, terrain: Terrain, lim: WaypointLimits, tol: float) -> W
 
 
 def waypoints_for(track_xyz_m, terrain: Terrain, limits: WaypointLimits) -> Waypoints:
-    """The waypoints of one dense track, re-checked; the tolerance halved while a limit breaks."""
+    """The waypoints of one dense track, re-checked: fitted legs, else the chords at the same
+    tolerance (they cut no corner outwards), the tolerance halved while both break a limit."""
     track = np.asarray(track_xyz_m, float)
     tol = limits.tolerance_m
     for _ in range(MAX_HALVINGS + 1):
-        result = _recheck(track, simplify(track, tol), terrain, limits, tol)
-        if result.ok:
-            break
+        for fit in (True, False):
+            result = _recheck(*legs_within(track, tol, fit), terrain, limits, tol)
+            if result.ok:
+                return result
         tol /= 2.0
     return result
 
