@@ -174,6 +174,25 @@ def test_a_flight_leaving_the_polygon_gets_left_map_at_the_distance_to_the_slant
     assert r.limits.flyable_polygon_m == polygon
 
 
+def test_a_flight_through_the_missing_corner_of_an_l_gets_left_map(flat, envelope):
+    # Inside the bounding box all the way, but from y = 600 m on it is in the L's missing corner
+    # x > -200, 600 < y < 1600, where sd = min(x + 200, y - 600) (the two inner edges).
+    from flightcheck import FlightConfig, fly
+
+    polygon = ((-500.0, -100.0), (500.0, -100.0), (500.0, 600.0), (-200.0, 600.0), (-200.0, 1600.0), (-500.0, 1600.0))
+    config = FlightConfig(clearance_margin_m=20.0, ceiling_m=2000.0, flyable_polygon_m=polygon)
+    s = np.linspace(0.0, 1500.0, 600)
+    r = fly(np.c_[np.zeros_like(s), s, np.full_like(s, 300.0)], flat, config, envelope)
+    assert r.reached_goal and r.flown_reasons == ["left_map"]
+    assert np.all(r.x_m > -200.0) and r.y_m.max() < 1600.0    # the formula's region
+    assert r.max_outside_map_m == pytest.approx(np.max(np.minimum(r.x_m + 200.0, r.y_m - 600.0)), abs=1e-9)
+    assert 190.0 < r.max_outside_map_m < 210.0
+    boxed = fly(np.c_[np.zeros_like(s), s, np.full_like(s, 300.0)], flat,
+                FlightConfig(clearance_margin_m=20.0, ceiling_m=2000.0, flyable_extent_m=config.flyable_extent_m),
+                envelope)
+    assert boxed.flown_feasible                               # the bounding box alone would pass it
+
+
 def test_the_flight_config_refuses_a_bad_polygon():
     from flightcheck import FlightConfig
     from flightcheck.errors import FlightCheckError
