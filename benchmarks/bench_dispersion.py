@@ -1,11 +1,12 @@
 """Tracking dispersion in turbulence: what the planner's tracking allowance must cover (run by hand).
 
-    python benchmarks/bench_dispersion.py [--runs N] [--heights H ...] [level ...]
+    python benchmarks/bench_dispersion.py [--runs N] [--heights H ...] [--model agl|jsbsim] [level ...]
 
 Flies each benchmark curve (bench_flight.py: straight, circle, S-curve, climbing helix, climb then
-descend; ~3 km each; turns and slopes the planner could plan in 5 m/s) at heights above sea
-level (JSBSim keys its turbulence to it; default 300, 400, 600 m as the paper scenarios, 1000 m as
-Jacksboro) `runs` times (default 20) in 5 m/s of wind from a
+descend; ~3 km each; turns and slopes the planner could plan in 5 m/s) over flat ground at 0 m,
+starting at heights above it (default 50, 150, 300, 600 m: the turbulence, flightcheck.turbulence,
+is keyed to the height above the terrain; with ``--model jsbsim`` JSBSim's own, keyed to the same
+numbers as heights above sea level) `runs` times (default 20) in 5 m/s of wind from a
 direction drawn per run and each turbulence `level` (default none light moderate severe), the
 weather drawn as the workflow draws it (plan_then_fly.montecarlo.conditions).  Prints per level
 and height the p50 / p95 / p99 over flights of the largest |vertical error| and the largest
@@ -30,11 +31,11 @@ from planner.terrain import flat_terrain
 sys.path.insert(0, str(Path(__file__).parent))
 from bench_flight import curves  # noqa: E402
 
-HEIGHTS_M = (300.0, 400.0, 600.0, 1000.0)
+HEIGHTS_M = (50.0, 150.0, 300.0, 600.0)
 
 
-def _fly_level(level: str, runs: int, height_m: float, env, terrain, config) -> dict:
-    spec = WindSpec(speed_mps=5.0, from_deg="any", turbulence=level, runs=runs)
+def _fly_level(level: str, runs: int, height_m: float, env, terrain, config, model: str = "agl") -> dict:
+    spec = WindSpec(speed_mps=5.0, from_deg="any", turbulence=level, runs=runs, turbulence_model=model)
     vmax, xmax, vall, xall, bank, ok, fails = [], [], [], [], [], 0, []
     # Curves the planner could plan in this wind (its limits, flightcheck.wind.limits_in_wind).
     lim = limits_in_wind(env.planner_limits(0.8), 25.0, 5.0)
@@ -57,17 +58,20 @@ def _fly_level(level: str, runs: int, height_m: float, env, terrain, config) -> 
             "bank": max(bank), "fails": sorted(set(fails))}
 
 
-def main(runs: int, levels, heights) -> None:
+def main(runs: int, levels, heights, model: str = "agl") -> None:
     env = flight_envelope("aerosonde", 25.0, 40.0)
     terrain = flat_terrain(0.0, 30_000.0, 11)
-    config = FlightConfig(clearance_margin_m=50.0, corridor_half_width_m=200.0)
-    print(f"{runs} runs per curve and height, 5 m/s from any direction; per-flight maxima: p50/p95/p99")
-    print(f"{'level':9s} {'h ASL':>6s} {'n':>4s} {'ok':>4s} {'|v| max p50/p95/p99 m':>22s} "
+    # A margin below every start height: the clearance check stays in the verdict (a flight into
+    # the ground fails), the dispersion is what is measured.
+    config = FlightConfig(clearance_margin_m=min(20.0, 0.5 * min(heights)), corridor_half_width_m=200.0)
+    print(f"{runs} runs per curve and height, 5 m/s from any direction, turbulence model {model}; "
+          f"per-flight maxima: p50/p95/p99")
+    print(f"{'level':9s} {'h':>6s} {'n':>4s} {'ok':>4s} {'|v| max p50/p95/p99 m':>22s} "
           f"{'xt max p50/p95/p99 m':>21s} {'|v| p99':>7s} {'xt p99':>6s} {'bank':>5s} {'wall s':>6s}")
     for level in levels:
         for h in heights:
             t0 = time.perf_counter()
-            s = _fly_level(level, runs if level != "none" else 1, h, env, terrain, config)
+            s = _fly_level(level, runs if level != "none" else 1, h, env, terrain, config, model)
             v, x = "/".join(f"{a:.1f}" for a in s["v"]), "/".join(f"{a:.1f}" for a in s["x"])
             print(f"{level:9s} {h:6.0f} {s['n']:4d} {s['ok']:4d} {v:>22s} {x:>21s} {s['v_all99']:7.1f} "
                   f"{s['x_all99']:6.1f} {s['bank']:5.1f} {time.perf_counter() - t0:6.1f} {','.join(s['fails'])}", flush=True)
@@ -78,5 +82,6 @@ if __name__ == "__main__":
     parser.add_argument("levels", nargs="*", default=["none", "light", "moderate", "severe"])
     parser.add_argument("--runs", type=int, default=20)
     parser.add_argument("--heights", type=float, nargs="+", default=list(HEIGHTS_M))
+    parser.add_argument("--model", choices=("agl", "jsbsim"), default="agl")
     a = parser.parse_args()
-    main(a.runs, a.levels, a.heights)
+    main(a.runs, a.levels, a.heights, a.model)

@@ -49,38 +49,64 @@ import numpy as np
 CALM_ALLOWANCE_M = 5.0
 #: The legs' share of the allowance: the waypoint tolerance is at most this (ExportSpec).
 WAYPOINT_SHARE_M = 0.5 * CALM_ALLOWANCE_M
-#: level -> ((height above sea level m, p95 of the per-flight largest |vertical error| m), ...)
+#: level -> ((height above the terrain m, p95 of the per-flight largest |vertical error| m), ...):
+#: the default turbulence ([wind] turbulence_model = "agl", flightcheck.turbulence)
 VERTICAL_DISPERSION_M = {
+    "light": ((50.0, 1.3), (150.0, 1.3), (300.0, 3.1), (600.0, 37.6)),
+    "moderate": ((50.0, 5.2), (150.0, 9.5), (300.0, 20.0), (600.0, 103.0)),
+    "severe": ((50.0, 43.6), (150.0, 68.8), (300.0, 173.9), (600.0, 309.7)),
+}
+#: the same for JSBSim's own turbulence (turbulence_model = "jsbsim"), keyed to the height above
+#: sea level (measured on the TECS autopilot of 2026-12-14 with --model jsbsim --runs 12)
+VERTICAL_DISPERSION_ASL_M = {
     "light": ((300.0, 1.5), (400.0, 5.7), (600.0, 15.4), (1000.0, 17.5)),
     "moderate": ((300.0, 12.0), (400.0, 21.6), (600.0, 48.0), (1000.0, 56.4)),
     "severe": ((300.0, 43.6), (400.0, 68.8), (600.0, 173.9), (1000.0, 309.7)),
 }
 #: level -> p95 of the per-flight largest cross-track error (m), the largest over the heights
+#: and both models
 CROSS_TRACK_DISPERSION_M = {"light": 5.4, "moderate": 5.4, "severe": 11.4}
 
 
-def vertical_dispersion_m(turbulence: str, height_asl_m: float) -> float:
-    """The measured p95 vertical dispersion of ``turbulence`` at ``height_asl_m`` (0 when calm)."""
+def vertical_dispersion_m(turbulence: str, height_m: float, model: str = "agl") -> float:
+    """The measured p95 vertical dispersion of ``turbulence`` at ``height_m`` (above the
+    terrain for ``model`` "agl", above sea level for "jsbsim"; 0 when calm)."""
     if turbulence == "none":
         return 0.0
-    h, d = np.array(VERTICAL_DISPERSION_M[turbulence]).T
-    return float(np.interp(height_asl_m, h, d))
+    table = VERTICAL_DISPERSION_M if model == "agl" else VERTICAL_DISPERSION_ASL_M
+    h, d = np.array(table[turbulence]).T
+    return float(np.interp(height_m, h, d))
 
 
-def tracking_allowance_m(turbulence: str, ceiling_m: float) -> float:
-    """The derived ``tracking_allowance_m``: calm value, or dispersion + the legs' share."""
+def tracking_allowance_m(turbulence: str, height_m: float, model: str = "agl") -> float:
+    """The allowance a path flying at ``height_m`` needs: the calm value, or the dispersion
+    there + the legs' share, whichever is larger."""
     if turbulence == "none":
         return CALM_ALLOWANCE_M
-    return max(CALM_ALLOWANCE_M, round(vertical_dispersion_m(turbulence, ceiling_m) + WAYPOINT_SHARE_M, 1))
+    return max(CALM_ALLOWANCE_M, round(vertical_dispersion_m(turbulence, height_m, model) + WAYPOINT_SHARE_M, 1))
 
 
-def clearance_allowance_m(turbulence: str, ceiling_m: float, highest_at_margin_m: float) -> float:
-    """The derived allowance above terrain + margin: the dispersion at the highest a path at
-    the clearance limit flies, terrain max + margin + this allowance (solved by iterating, the
-    table rising slower than 1:1), at most the ceiling."""
-    a = tracking_allowance_m(turbulence, min(ceiling_m, highest_at_margin_m))
-    for _ in range(3):
-        a = tracking_allowance_m(turbulence, min(ceiling_m, highest_at_margin_m + a))
+def ceiling_allowance_m(turbulence: str, ceiling_m: float, terrain_min_m: float, model: str = "agl") -> float:
+    """The derived ``tracking_allowance_m`` below the ceiling: at the ceiling's largest height
+    above the terrain, ceiling - the lowest terrain (conservative: the path may never cross it),
+    or at the ceiling above sea level for JSBSim's model."""
+    return tracking_allowance_m(turbulence, ceiling_m - terrain_min_m if model == "agl" else ceiling_m, model)
+
+
+def clearance_allowance_m(turbulence: str, ceiling_m: float, margin_m: float, terrain_min_m: float,
+                          terrain_max_m: float, model: str = "agl") -> float:
+    """The derived allowance above terrain + margin: the dispersion where a path at the clearance
+    limit flies, margin + this allowance above the ground (JSBSim's model: terrain max + margin +
+    allowance above sea level), at most the ceiling; solved by iterating (the table rises slower
+    than 1:1)."""
+    def height(a):
+        if model == "agl":
+            return min(ceiling_m - terrain_min_m, margin_m + a)
+        return min(ceiling_m, terrain_max_m + margin_m + a)
+
+    a = tracking_allowance_m(turbulence, height(0.0), model)
+    for _ in range(4):
+        a = tracking_allowance_m(turbulence, height(a), model)
     return a
 
 

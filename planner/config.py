@@ -253,19 +253,21 @@ class ConstraintSpec:
         return tuple(n for n in ("min_turn_radius_m", "max_climb_angle_deg", "max_descent_angle_deg")
                      if getattr(self, n) is None)
 
-    def for_turbulence(self, turbulence: str, terrain_max_m: float) -> "ConstraintSpec":
+    def for_turbulence(self, turbulence: str, terrain_min_m: float, terrain_max_m: float,
+                       model: str = "agl") -> "ConstraintSpec":
         """A copy with the allowances and corridor left out (None) derived for ``turbulence``
-        (a ``[wind]`` level) over terrain no higher than ``terrain_max_m`` (:mod:`planner.allowance`)."""
+        (a ``[wind]`` level, its ``turbulence_model``) over terrain between ``terrain_min_m`` and
+        ``terrain_max_m`` (:mod:`planner.allowance`)."""
         from planner import allowance
 
         a, ac, corridor = self.tracking_allowance_m, self.clearance_allowance_m, self.corridor_half_width_m
         if corridor is None:
             corridor = allowance.corridor_half_width_m(turbulence, a)
         if a is None:
-            a = allowance.tracking_allowance_m(turbulence, self.ceiling_m)
+            a = allowance.ceiling_allowance_m(turbulence, self.ceiling_m, terrain_min_m, model)
             if ac is None:
-                ac = allowance.clearance_allowance_m(turbulence, self.ceiling_m,
-                                                     terrain_max_m + self.clearance_margin_m)
+                ac = allowance.clearance_allowance_m(turbulence, self.ceiling_m, self.clearance_margin_m,
+                                                     terrain_min_m, terrain_max_m, model)
         if ac == a:
             ac = None
         return dataclasses.replace(self, tracking_allowance_m=a, clearance_allowance_m=ac,

@@ -51,7 +51,8 @@ class Scenario:
     def __post_init__(self):
         # The allowance and corridor left out follow the declared turbulence (planner.allowance).
         object.__setattr__(self, "constraints",
-                           self.constraints.for_turbulence(self.wind.turbulence, self.terrain.z_max_m))
+                           self.constraints.for_turbulence(self.wind.turbulence, self.terrain.z_min_m,
+                                                           self.terrain.z_max_m, self.wind.turbulence_model))
 
     # Short names used across the pipeline.
     n_clusters = property(lambda self: self.optimizer.n_clusters)
@@ -180,7 +181,8 @@ def scenario_from_dict(data: dict, source: Path | None = None) -> Scenario:
         raise ScenarioError("terrain", str(exc)) from None
     check_terrain(terrain)
     check_ceiling(parts["constraints"].ceiling_m)
-    parts["constraints"] = parts["constraints"].for_turbulence(parts["wind"].turbulence, terrain.z_max_m)
+    parts["constraints"] = parts["constraints"].for_turbulence(parts["wind"].turbulence, terrain.z_min_m,
+                                                               terrain.z_max_m, parts["wind"].turbulence_model)
     # After the terrain: [lat, lon, alt] points need its CRS.
     parts["path"] = _build(_TABLES["path"], resolve_lla(data["path"], terrain), "path")
     try:

@@ -235,17 +235,25 @@ def test_omitted_allowance_follows_the_turbulence_at_the_ceiling(tmp_path):
     from planner import allowance
 
     text = GOOD.format(path_extra="", constraints_extra="", optimizer_extra="") + WIND.format(level="light")
-    c = load_scenario(write(tmp_path, text=text)).constraints
-    # Ceiling 500 m lies between the measured 400 and 600 m: linear between their values.
-    (h0, d0), (h1, d1) = [p for p in allowance.VERTICAL_DISPERSION_M["light"] if p[0] in (400.0, 600.0)]
-    expected = d0 + (d1 - d0) * (500.0 - h0) / (h1 - h0) + allowance.WAYPOINT_SHARE_M
-    assert c.tracking_allowance_m == pytest.approx(round(expected, 1))
-    assert c.tracking_allowance_m > 5.0
-    # Above terrain + margin the path flies lower than the ceiling, in weaker turbulence.
-    assert 5.0 <= c.clearance_allowance_m < c.tracking_allowance_m
-    assert c.planned_clearance_m == 30.0 + c.clearance_allowance_m
+    s = load_scenario(write(tmp_path, text=text))
+    c = s.constraints
+    # The turbulence is keyed to the height above the terrain: the ceiling's largest, 500 m - the
+    # lowest terrain, lies between two measured heights: linear between their values.
+    h = 500.0 - s.terrain.z_min_m
+    pts = allowance.VERTICAL_DISPERSION_M["light"]
+    (h0, d0), (h1, d1) = next((p, q) for p, q in zip(pts, pts[1:]) if p[0] <= h < q[0])
+    expected = d0 + (d1 - d0) * (h - h0) / (h1 - h0) + allowance.WAYPOINT_SHARE_M
+    assert c.tracking_allowance_m == pytest.approx(max(5.0, round(expected, 1)))
+    # Above terrain + margin the path flies at margin + allowance above the ground (30 + ~5 m),
+    # at or below the lowest measured height, where the table's first value holds.
+    assert pts[0][0] >= 30.0 + c.ground_allowance_m
+    assert c.ground_allowance_m == max(5.0, round(pts[0][1] + allowance.WAYPOINT_SHARE_M, 1))
+    assert c.planned_clearance_m == 30.0 + c.ground_allowance_m
     assert c.planned_ceiling_m == pytest.approx(500.0 - c.tracking_allowance_m)
     assert c.corridor_half_width_m == 5.0 * max(5.0, allowance.CROSS_TRACK_DISPERSION_M["light"])
+    # The same file with JSBSim's model: keyed to 500 m above sea level instead.
+    jsb = load_scenario(write(tmp_path, text=text + 'turbulence_model = "jsbsim"\n')).constraints
+    assert jsb.tracking_allowance_m == allowance.tracking_allowance_m("light", 500.0, "jsbsim")
     # Stronger turbulence, larger allowance (the same ceiling).
     mod = load_scenario(write(tmp_path, text=text.replace('"light"', '"moderate"'))).constraints
     assert mod.tracking_allowance_m > c.tracking_allowance_m
