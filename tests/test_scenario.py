@@ -259,6 +259,20 @@ def test_omitted_allowance_follows_the_turbulence_at_the_ceiling(tmp_path):
     assert mod.tracking_allowance_m > c.tracking_allowance_m
 
 
+def test_derived_allowances_follow_the_height_above_the_terrain_not_sea_level(tmp_path):
+    # The same scenario 500 m higher (terrain, ceiling, start and goal): the same allowances;
+    # JSBSim's model (keyed to the altitude above sea level) gives a larger one up there.
+    text = GOOD.format(path_extra="", constraints_extra="", optimizer_extra="") + WIND.format(level="light")
+    up = (text.replace("vertical_offset_m = 100.0", "vertical_offset_m = 600.0").replace("ceiling_m = 500.0", "ceiling_m = 1000.0")
+          .replace("1000.0, 300.0]", "1000.0, 800.0]"))
+    low, high = (load_scenario(write(tmp_path, text=t)).constraints for t in (text, up))
+    assert high.ceiling_m == 1000.0
+    assert (high.tracking_allowance_m, high.ground_allowance_m) == (low.tracking_allowance_m, low.ground_allowance_m)
+    jsb = 'turbulence_model = "jsbsim"\n'
+    jl, jh = (load_scenario(write(tmp_path, text=t + jsb)).constraints for t in (text, up))
+    assert jh.tracking_allowance_m > jl.tracking_allowance_m
+
+
 def test_explicit_allowance_wins_over_the_turbulence(tmp_path):
     text = GOOD.format(path_extra="", constraints_extra="tracking_allowance_m = 3.0", optimizer_extra="")
     c = load_scenario(write(tmp_path, text=text + WIND.format(level="moderate"))).constraints
