@@ -53,7 +53,7 @@ WAYPOINT_SHARE_M = 0.5 * CALM_ALLOWANCE_M
 #: the default turbulence ([wind] turbulence_model = "agl", flightcheck.turbulence)
 VERTICAL_DISPERSION_M = {
     "light": ((50.0, 1.3), (150.0, 1.3), (300.0, 3.1), (600.0, 37.6)),
-    "moderate": ((50.0, 5.2), (150.0, 9.5), (300.0, 20.0), (600.0, 103.0)),
+    "moderate": ((50.0, 3.6), (150.0, 5.1), (300.0, 18.9), (600.0, 87.0)),
     "severe": ((50.0, 43.6), (150.0, 68.8), (300.0, 173.9), (600.0, 309.7)),
 }
 #: the same for JSBSim's own turbulence (turbulence_model = "jsbsim"), keyed to the height above
