@@ -430,14 +430,22 @@ class SelectionSpec:
                      "must be [w_length, w_risk], both >= 0, not both 0")
 
 
+#: The default waypoint tolerance.  The calm flight along the legs is judged against the curve:
+#: at 2.5 m the legs alone were 1.5-1.6 m RMS from it, at 1 m (fitted legs) 0.3 m, the flights
+#: 0.26-0.36 m (issue 9's target 0.6 m) for ~1.6x the waypoints, at most 162 on the built-ins
+#: (benchmarks/bench_tracking.py).
+DEFAULT_WAYPOINT_TOLERANCE_M = 1.0
+
+
 @dataclass(frozen=True)
 class ExportSpec:
-    """Mission files (:mod:`plan_then_fly.export`): each candidate becomes the fewest waypoints
-    whose straight legs stay within ``waypoint_tolerance_m`` of its curve (None: half the tracking
-    allowance, at most ``planner.allowance.WAYPOINT_SHARE_M`` = 2.5 m, or 1 m when the allowance
-    is 0; :mod:`planner.waypoints`).  The legs must keep the allowance minus that tolerance above
-    terrain + margin and below the ceiling: the rest is the autopilot's (a larger allowance, for
-    turbulence, is all the autopilot's, not coarser legs)."""
+    """Mission files (:mod:`plan_then_fly.export`): each candidate becomes few waypoints whose
+    straight legs stay within ``waypoint_tolerance_m`` of its curve (None: half the tracking
+    allowance, at most :data:`DEFAULT_WAYPOINT_TOLERANCE_M` = 1 m, or 1 m when the allowance is 0;
+    :mod:`planner.waypoints`).  The legs must keep the allowance minus
+    ``planner.allowance.WAYPOINT_SHARE_M`` (2.5 m, at most half) above terrain + margin and below
+    the ceiling: the rest is the autopilot's (a larger allowance, for turbulence, is all the
+    autopilot's, not coarser legs)."""
 
     waypoint_tolerance_m: float | None = None
 
@@ -451,4 +459,5 @@ class ExportSpec:
             return self.waypoint_tolerance_m
         from planner.allowance import WAYPOINT_SHARE_M
 
-        return min(0.5 * tracking_allowance_m, WAYPOINT_SHARE_M) if tracking_allowance_m > 0 else 1.0
+        cap = min(DEFAULT_WAYPOINT_TOLERANCE_M, WAYPOINT_SHARE_M)
+        return min(0.5 * tracking_allowance_m, cap) if tracking_allowance_m > 0 else 1.0

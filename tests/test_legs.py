@@ -53,3 +53,25 @@ def test_a_waypoint_without_heading_change_keeps_its_height():
     s = np.hypot(p[:, 0], p[:, 1])
     expected = np.interp(s, np.hypot(w[:, 0], w[:, 1]), w[:, 2])
     assert p[:, 2] == pytest.approx(expected, abs=1e-9)
+
+
+def test_calm_flight_of_a_mission_tracks_the_planned_curve(envelope, flat):
+    # Issue 9's calm-air target (cross-track RMS <= 0.6 m, vertical <= 0.5 m against the planned
+    # curve) on a curve like the built-ins' (an S over flat ground, bends of 380 m radius,
+    # climbing and descending 20 m): the mission's waypoints at the default tolerance flown as
+    # legs and 150 m turns.  The chords at the former 2.5 m default fail it (1.6 m, as the
+    # built-ins did): the legs' own distance from the curve was most of the error.
+    from flightcheck import FlightConfig, fly
+    from planner.config import ExportSpec
+    from planner.waypoints import WaypointLimits, legs_within, waypoints_for
+
+    s = np.linspace(0.0, 3000.0, 301)
+    curve = np.c_[s, 150.0 * np.sin(2 * math.pi * s / 1500.0), 300.0 + 20.0 * np.sin(2 * math.pi * s / 3000.0)]
+    wp = waypoints_for(curve, flat, WaypointLimits(ExportSpec().tolerance_m(5.0), 20.0, 1000.0, 150.0))
+    assert wp.ok and len(wp.xyz_m) > 2
+    config = FlightConfig(clearance_margin_m=20.0, waypoint_turn_radius_m=150.0)
+    r = fly(wp.xyz_m, flat, config, envelope, reference_xyz_m=curve)
+    assert r.reached_goal and r.flown_feasible
+    assert r.xtrack_rms_m <= 0.6 and r.vertical_rms_m <= 0.5
+    old = fly(legs_within(curve, 2.5, fit=False)[1], flat, config, envelope, reference_xyz_m=curve)
+    assert old.xtrack_rms_m > 1.0

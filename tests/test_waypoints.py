@@ -113,18 +113,19 @@ def test_turn_check_allows_the_chords_of_a_circle_at_the_limit():
 
 
 def test_legs_keep_the_autopilots_share_of_the_allowance():
-    # Calm 5 m: legs within 2.5 m of the curve and 2.5 m above terrain + margin (half each); a
-    # 12 m allowance (turbulence) is the autopilot's beyond the legs' 2.5 m: legs keep 9.5 m.
+    # Calm 5 m: legs within 1 m of the curve (the default tolerance, below the legs' 2.5 m share)
+    # and 2.5 m above terrain + margin (half); a 12 m allowance (turbulence) is the autopilot's
+    # beyond the legs' 2.5 m: legs keep 9.5 m; a 1.5 m allowance: tolerance and keep are half.
     from types import SimpleNamespace
 
     from planner.config import ConstraintSpec, ExportSpec
     from planner.waypoints import scenario_limits
 
-    for allowance, tolerance, keep in ((5.0, 2.5, 2.5), (2.0, 1.0, 1.0), (12.0, 2.5, 9.5)):
+    for allowance, tolerance, keep in ((5.0, 1.0, 2.5), (2.0, 1.0, 1.0), (12.0, 1.0, 9.5), (1.5, 0.75, 0.75)):
         c = ConstraintSpec(ceiling_m=500.0, clearance_margin_m=30.0, tracking_allowance_m=allowance)
         lim = scenario_limits(SimpleNamespace(constraints=c, export=ExportSpec()))
         assert (lim.tolerance_m, lim.clearance_margin_m, lim.ceiling_m) == (tolerance, 30.0 + keep, 500.0 - keep)
     # A smaller allowance above the terrain than below the ceiling: each side keeps its own.
     c = ConstraintSpec(ceiling_m=600.0, clearance_margin_m=30.0, tracking_allowance_m=17.9, clearance_allowance_m=11.4)
     lim = scenario_limits(SimpleNamespace(constraints=c, export=ExportSpec()))
-    assert (lim.tolerance_m, lim.clearance_margin_m, lim.ceiling_m) == pytest.approx((2.5, 38.9, 584.6))
+    assert (lim.tolerance_m, lim.clearance_margin_m, lim.ceiling_m) == pytest.approx((1.0, 38.9, 584.6))
