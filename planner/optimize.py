@@ -48,7 +48,7 @@ implementation. ``generations`` counts evaluated populations including the initi
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Callable
 
 import numpy as np
@@ -307,3 +307,50 @@ def _evaluate(problem: ArrayProblem, X: np.ndarray):
     F = np.asarray(F, dtype=float).reshape(len(X), problem.n_obj)
     G = np.asarray(G, dtype=float).reshape(len(X), -1) if problem.n_con else np.zeros((len(X), 0))
     return F, G
+
+
+def run_nsga2_pair(
+    problem: ArrayProblem,
+    settings: NSGA2Settings,
+    rng: np.random.Generator,
+    rng_random: np.random.Generator,
+    *,
+    seeds: np.ndarray | None = None,
+    random_share: float = 0.0,
+    random_settings: NSGA2Settings | None = None,
+    callback: ProgressCallback | None = None,
+) -> OptimizationResult:
+    """NSGA-II as two populations of ``pop_size``: one started from ``seeds`` for the first
+    ``1 - random_share`` of the generations, then one started at random (no seeds, ``rng_random``)
+    for the rest, so the budget is unchanged.  The seeded population holds the feasible seeds'
+    basin; the random one, like stock NSGA2, finds route families the seeds never lead to.  The
+    result is the elitist survival of both final populations to ``pop_size``.  ``callback`` sees
+    one run of ``settings.generations`` generations; ``random_share = 0`` is :func:`run_nsga2`.
+    ``random_settings`` (None: ``settings``) are the random population's operators.
+    """
+    n_random = int(round(random_share * settings.generations))
+    if n_random < 1 or n_random >= settings.generations:
+        return run_nsga2(problem, settings, rng, seeds=seeds, callback=callback)
+    n_seeded = settings.generations - n_random
+
+    def shifted(offset, evaluations):
+        if callback is None:
+            return None
+        return lambda g, _n, n_eval, n_feas: callback(offset + g, settings.generations,
+                                                      evaluations + n_eval, n_feas)
+
+    first = run_nsga2(problem, replace(settings, generations=n_seeded), rng, seeds=seeds,
+                      callback=shifted(0, 0))
+    if first.stopped_early:
+        return first
+    second = run_nsga2(problem, replace(random_settings or settings, generations=n_random, seed_generation=1,
+                                        island_generations=0), rng_random,
+                       callback=shifted(n_seeded, first.n_evaluations))
+    X, F, G = (np.vstack([getattr(first, a), getattr(second, a)]) for a in "XFG")
+    keep = survive(F, constraint_violation(G), settings.pop_size)[0]
+    X, F, G = X[keep], F[keep], G[keep]
+    return OptimizationResult(
+        X=X, F=F, G=G, cv=constraint_violation(G), front=feasible_front(F, G),
+        n_evaluations=first.n_evaluations + second.n_evaluations,
+        n_generations=first.n_generations + second.n_generations,
+        wall_time_s=first.wall_time_s + second.wall_time_s, stopped_early=second.stopped_early)

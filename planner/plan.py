@@ -89,9 +89,10 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
+from planner.archive import Archive
 from planner.lattice_seeds import lattice_seeds, no_route_reason
 from planner.objectives import Evaluator
-from planner.optimize import ArrayProblem, NSGA2Settings, OptimizationResult, ProgressCallback, run_nsga2
+from planner.optimize import ArrayProblem, NSGA2Settings, OptimizationResult, ProgressCallback, run_nsga2_pair
 from planner.scenario import Scenario
 from planner.selection import (LocalSearchResult, LocalSearchSettings, cluster_front, hypervolume_subset,
                                local_search, non_dominated)
@@ -126,6 +127,8 @@ class PlanResult:
     path with the smallest sum of positive constraint values (feasible when ``success``).
     Initial seeds: ``seeds_X (k, n_var)`` with ``seed_kinds`` ("lattice" or "lifted") per row;
     ``lattice_found``: the lattice search found a route (None: not run).
+    ``archive_F (a, 2)``: objectives of every feasible non-dominated path evaluated, NSGA-II and
+    local search (:class:`planner.archive.Archive`), by increasing f1.
     """
 
     scenario_name: str
@@ -151,6 +154,7 @@ class PlanResult:
     seeds_X: np.ndarray
     seed_kinds: tuple[str, ...]
     lattice_found: bool | None
+    archive_F: np.ndarray
     n_evaluations_nsga2: int
     n_evaluations_local_search: int
     wall_time_nsga2_s: float
@@ -208,7 +212,7 @@ def candidate_labels(m: int) -> tuple[str, ...]:
     return tuple(letters[i % 26] + ("" if i < 26 else str(i // 26 + 1)) for i in range(m))
 
 
-CANDIDATE_RULES = ("local", "union-hv")
+CANDIDATE_RULES = ("local", "union-hv", "archive-hv")
 
 
 @dataclass(frozen=True)
@@ -223,17 +227,24 @@ class HybridSettings:
     (2 x pop_size x generations) NSGA-II gets, the local search the rest.
     ``risk_seeds``: add lattice routes that trade length against f2 and detours on either side
     (:data:`planner.lattice_seeds.RISK_SCALES`, :func:`planner.lattice.detour_routes`).
+    ``"archive-hv"``: ``n_clusters`` paths picked for hypervolume from every feasible
+    non-dominated path evaluated (:class:`planner.archive.Archive`).  ``random_share``: that
+    share of NSGA-II's generations goes to a second population started at random
+    (:func:`planner.optimize.run_nsga2_pair`).
     """
 
     candidates: str = "local"
     nsga2_share: float | None = None
     risk_seeds: bool = False
+    random_share: float = 0.0
 
     def __post_init__(self):
         if self.candidates not in CANDIDATE_RULES:
             raise ValueError(f"candidates must be one of {', '.join(CANDIDATE_RULES)}, got {self.candidates!r}")
         if self.nsga2_share is not None and not 0.0 < self.nsga2_share <= 1.0:
             raise ValueError(f"nsga2_share must be in (0, 1] or None, got {self.nsga2_share}")
+        if not 0.0 <= self.random_share < 1.0:
+            raise ValueError(f"random_share must be in [0, 1), got {self.random_share}")
 
 
 def nsga2_settings(scenario: Scenario) -> NSGA2Settings:
@@ -346,8 +357,11 @@ def _diagnosis(scenario: Scenario, n_evaluations: int, never, pairs, lattice_fou
     return f"no feasible path in {n_evaluations} evaluations ({detail})"
 
 
-def _candidates(ga: OptimizationResult, ls: LocalSearchResult, rule: str, k: int):
+def _candidates(ga: OptimizationResult, ls: LocalSearchResult, rule: str, k: int, archive: Archive):
     """``(X, F, G)`` of the candidates, by increasing f1 (see :class:`HybridSettings`)."""
+    if rule == "archive-hv" and len(ga.front):
+        i = hypervolume_subset(archive.F, k)
+        return archive.X[i], archive.F[i], archive.G[i]
     if rule == "local" or not len(ga.front):
         i = ls.front
         return ls.X_end[i], ls.F_end[i], ls.G_end[i]
@@ -381,17 +395,19 @@ def plan(scenario: Scenario, *, callback: ProgressCallback | None = None,
     t_setup = time.perf_counter()
     ev = evaluator if evaluator is not None else Evaluator.from_scenario(scenario)
     t0 = time.perf_counter()
-    enc, rec = ev.encoding, _Recorder(ev)
-    rng_ga, rng_ls = (np.random.default_rng(s) for s in np.random.SeedSequence(scenario.seed).spawn(2))
-    problem = ArrayProblem(rec, enc.xl, enc.xu, 2, ev.n_con)
+    enc, rec, archive = ev.encoding, _Recorder(ev), Archive(ev.n_var, ev.n_con)
+    evaluate = archive.wrap(rec)
+    # spawn(3)'s first two children are spawn(2)'s: the third (random population) changes neither
+    rng_ga, rng_ls, rng_random = (np.random.default_rng(s) for s in np.random.SeedSequence(scenario.seed).spawn(3))
+    problem = ArrayProblem(evaluate, enc.xl, enc.xu, 2, ev.n_con)
     seeds, kinds, found = initial_seeds(scenario, ev, hybrid.risk_seeds)
     settings = settings if settings is not None else nsga2_settings(scenario)
     total = 2 * settings.pop_size * settings.generations
     if hybrid.nsga2_share is not None:
         settings = dataclasses.replace(settings, generations=max(
             settings.seed_generation, round(hybrid.nsga2_share * 2 * settings.generations)))
-    ga = run_nsga2(problem, settings, rng_ga, seeds=seeds if len(seeds) else None,
-                   callback=callback)
+    ga = run_nsga2_pair(problem, settings, rng_ga, rng_random, seeds=seeds if len(seeds) else None,
+                        random_share=hybrid.random_share, callback=callback)
 
     t1 = time.perf_counter()
     clustered = ga.front[cluster_front(ga.F[ga.front], scenario.n_clusters)]
@@ -404,11 +420,11 @@ def plan(scenario: Scenario, *, callback: ProgressCallback | None = None,
                                       p_mutation=scenario.optimizer.p_mutation,
                                       max_evaluations=(0 if scenario.local_search_h <= 0 else ga.n_evaluations
                                                        if hybrid.nsga2_share is None else total - ga.n_evaluations))
-    ls = local_search(rec, enc.xl, enc.xu, ga.X[clustered], ga.F[clustered], ga.G[clustered],
+    ls = local_search(evaluate, enc.xl, enc.xu, ga.X[clustered], ga.F[clustered], ga.G[clustered],
                       f_min, f_max, ls_settings, rng_ls)
     t3 = time.perf_counter()
 
-    pick = _candidates(ga, ls, hybrid.candidates, scenario.n_clusters)
+    pick = _candidates(ga, ls, hybrid.candidates, scenario.n_clusters, archive)
     X, F, G = pick
     never = tuple(n for n, ok in zip(ev.constraint_names, rec.ever_satisfied) if not ok)
     pairs = _never_together(ev.constraint_names, rec.together)
@@ -424,7 +440,7 @@ def plan(scenario: Scenario, *, callback: ProgressCallback | None = None,
         F=F, G=G, never_satisfied=never, never_together=pairs,
         least_violating_X=rec.best_X, least_violating_G=rec.best_G,
         least_violating_samples=enc.sample(rec.best_X)[0], seeds_X=seeds, seed_kinds=kinds,
-        lattice_found=found,
+        lattice_found=found, archive_F=archive.F,
         n_evaluations_nsga2=ga.n_evaluations, n_evaluations_local_search=ls.n_evaluations,
         wall_time_nsga2_s=t1 - t0, wall_time_clustering_s=t2 - t1, wall_time_local_search_s=t3 - t2,
         wall_time_total_s=t3 - t_setup,

@@ -291,7 +291,18 @@ def hypervolume_subset(F: np.ndarray, k: int, ref_margin: float = 0.1) -> np.nda
     chosen = sorted({int(np.lexsort((Z[:, 1], Z[:, 0]))[0]), int(np.lexsort((Z[:, 0], Z[:, 1]))[0])})[:k]
     while len(chosen) < k:
         rest = np.setdiff1d(np.arange(len(F)), chosen)
-        gains = [hypervolume_2d(Z[chosen + [int(j)]], ref) for j in rest]
+        gains = _staircase_gains(Z[chosen], Z[rest], ref)
         chosen.append(int(rest[int(np.argmax(gains))]))  # ties: the lowest index
     chosen = np.array(chosen)
     return chosen[np.lexsort((F[chosen, 1], F[chosen, 0]))]
+
+
+def _staircase_gains(S: np.ndarray, P: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    """Hypervolume each row of ``P (m, 2)`` adds to the staircase of ``S (s, 2)`` (together
+    non-dominated): the box from the point to its right neighbour in S (or ref) along f1 and up
+    to its left neighbour (or ref) along f2."""
+    S = S[np.argsort(S[:, 0], kind="stable")]
+    pos = np.searchsorted(S[:, 0], P[:, 0])
+    x_right = np.r_[S[:, 0], ref[0]][pos]
+    y_left = np.r_[ref[1], S[:, 1]][pos]
+    return np.maximum(x_right - P[:, 0], 0.0) * np.maximum(y_left - P[:, 1], 0.0)

@@ -219,3 +219,28 @@ def test_islands_deterministic_budget_and_front():
     b = run_nsga2(_zdt1_problem(), settings, np.random.default_rng(4))
     assert np.array_equal(a.F, b.F) and a.n_evaluations == 15_000 and len(a.X) == 100
     assert hypervolume_ratio(a.F[a.front], PROBLEMS["ZDT1"].front()) >= 0.985
+
+
+def test_seeded_and_random_populations_share_the_budget():
+    # 10 seeded + 15 random generations of 20: 25 x 20 evaluations, one run as the callback
+    # sees it, the same answer for the same generators; share 0 is the plain run
+    from planner.optimize import run_nsga2_pair
+
+    settings = NSGA2Settings(pop_size=20, generations=25)
+    seeds = np.full((3, 30), 0.01)
+    calls = []
+
+    def run(cb=None):
+        return run_nsga2_pair(_zdt1_problem(), settings, np.random.default_rng(1), np.random.default_rng(2),
+                              seeds=seeds, random_share=0.6, callback=cb)
+
+    a = run(lambda g, n, e, f: calls.append((g, n, e)))
+    assert calls == [(g, 25, 20 * g) for g in range(1, 26)]
+    assert a.n_evaluations == 500 and a.n_generations == 25 and len(a.X) == 20
+    b = run()
+    assert np.array_equal(a.X, b.X) and np.array_equal(a.F, b.F)
+    plain = run_nsga2(_zdt1_problem(), settings, np.random.default_rng(1), seeds=seeds)
+    zero = run_nsga2_pair(_zdt1_problem(), settings, np.random.default_rng(1), np.random.default_rng(2),
+                          seeds=seeds, random_share=0.0)
+    assert np.array_equal(plain.X, zero.X)
+    assert len(a.front) >= 1 and np.all(a.cv[a.front] == 0)

@@ -175,3 +175,18 @@ def test_hypervolume_subset_keeps_the_extremes_and_picks_the_knee():
     F = np.array([[0.0, 10.0], [1.0, 9.0], [2.0, 2.0], [8.0, 1.0], [10.0, 0.0]])
     assert hypervolume_subset(F, 3).tolist() == [0, 2, 4]
     assert hypervolume_subset(F, 9).tolist() == [0, 1, 2, 3, 4]  # fewer rows than k: all, by f1
+
+
+def test_greedy_gains_are_hypervolume_differences():
+    # the closed-form gain of adding one point to a staircase equals the difference of the
+    # hypervolumes computed from scratch
+    from planner.selection import _staircase_gains
+    from planner.archive import non_dominated_2d
+
+    rng = np.random.default_rng(11)
+    Z = rng.random((60, 2))
+    Z = Z[non_dominated_2d(Z)]
+    ref = np.array([1.1, 1.1])
+    S, P = Z[::3], np.delete(Z, np.arange(0, len(Z), 3), axis=0)
+    want = [hypervolume_2d(np.vstack([S, p]), ref) - hypervolume_2d(S, ref) for p in P]
+    np.testing.assert_allclose(_staircase_gains(S, P, ref), want, rtol=0, atol=1e-12)
