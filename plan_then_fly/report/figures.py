@@ -43,9 +43,13 @@ def save_png(fig: Figure, path: Path, keep=()) -> None:
     from matplotlib.colors import to_rgb
     from PIL import Image
 
+    # the RGBA pixels as drawn, without a round trip through a PNG file that is decoded at once
+    # (its zlib work thrown away); the same pixels either way
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", facecolor="white")
-    image = Image.open(buf).convert("RGB")
+    fig.savefig(buf, format="raw", facecolor="white")
+    renderer = fig.canvas.get_renderer()
+    image = Image.frombuffer("RGBA", (int(renderer.width), int(renderer.height)), buf.getvalue(),
+                             "raw", "RGBA", 0, 1).convert("RGB")
     exact = list(dict.fromkeys(tuple(round(255 * v) for v in to_rgb(c))
                                for c in (*keep, *FLAT_COLOURS)))
     counts = sorted(image.getcolors(maxcolors=image.width * image.height), reverse=True)
