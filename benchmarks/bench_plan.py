@@ -12,7 +12,10 @@ of the final population, hypervolume of the NSGA-II front, of the clustered subs
 candidates and of the non-dominated union (NSGA-II front + candidates), and of pymoo's stock NSGA2
 (its defaults: SBX eta 15 p 0.9, PM eta 20, duplicate elimination, random initial population) given
 the hybrid's total number of evaluations. All hypervolumes of one scenario share one normalisation
-(ideal and nadir of all fronts shown), reference point (1.1, 1.1). Then: full-evaluation rate
+(ideal and nadir of all fronts shown), reference point (1.1, 1.1). Two fairness checks, in a
+normalisation of their own: ``all/all`` the HV of every feasible non-dominated path the hybrid
+evaluated (its archive) over that of everything stock evaluated (not only its final population),
+``hyb/sta`` the candidates over stock's archive. Then: full-evaluation rate
 (paths/s, on the final NSGA-II population), the largest relative difference of the candidates' f2
 against a direct numpy sum, how many candidates run along the map's or the flyable area's edge
 (> 10 % of their samples within one terrain cell of it), the number of lattice seeds, and how many
@@ -37,6 +40,7 @@ from pymoo.operators.sampling.rnd import FloatRandomSampling
 from pymoo.optimize import minimize
 
 from plan_then_fly.pipeline import envelope, with_derived_limits
+from planner.archive import Archive
 from planner.objectives import Evaluator
 from planner.optimize import feasible_front
 from planner.plan import DEFAULT_HYBRID, PAPER_HYBRID, feasible_seed_vectors, plan
@@ -49,11 +53,11 @@ SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 class _PymooProblem(Problem):
     """The evaluator as a pymoo problem, for the stock NSGA2 yardstick."""
 
-    def __init__(self, evaluator) -> None:
+    def __init__(self, evaluator, evaluate=None) -> None:
         enc = evaluator.encoding
         super().__init__(n_var=len(enc.xl), n_obj=2, n_ieq_constr=evaluator.n_con, xl=enc.xl,
                          xu=enc.xu, elementwise=False)
-        self._f = evaluator
+        self._f = evaluator if evaluate is None else evaluate
 
     def _evaluate(self, X, out, *args, **kwargs):
         out["F"], out["G"] = self._f(np.asarray(X, dtype=float))
@@ -73,8 +77,11 @@ class _SeededSampling(FloatRandomSampling):
         return X
 
 
-def stock_front(scenario, evaluator, n_eval: int, seeded: bool) -> tuple[np.ndarray, float]:
-    problem = _PymooProblem(evaluator)
+def stock_front(scenario, evaluator, n_eval: int, seeded: bool, archive: Archive | None = None
+                ) -> tuple[np.ndarray, float]:
+    """Stock NSGA2's final feasible front and its wall time; ``archive`` (optional) collects
+    every feasible non-dominated path it evaluated."""
+    problem = _PymooProblem(evaluator, None if archive is None else archive.wrap(evaluator))
     kwargs = {}
     if seeded:
         kwargs["sampling"] = _SeededSampling(feasible_seed_vectors(scenario, evaluator))
@@ -153,15 +160,21 @@ def bench(name: str, stock_seeded: bool, seed_offset: int = 0, lattice: bool = T
     rate = evaluation_rate(evaluator, r.nsga2.X)
     ga = r.nsga2.F[r.nsga2.front]
     union = np.vstack([ga, r.F])
-    stock, stock_s = stock_front(scenario, evaluator, r.n_evaluations, stock_seeded)
+    stock_all = Archive(evaluator.n_var, evaluator.n_con)
+    stock, stock_s = stock_front(scenario, evaluator, r.n_evaluations, stock_seeded, stock_all)
     hv = hypervolumes({"nsga2": ga, "clustered": r.local.F_start, "hybrid": r.F,
                        "union": union[non_dominated(union)], "stock": stock})
+    # fairness checks in their own box: everything feasible either run evaluated
+    every = hypervolumes({"archive": r.archive_F, "stock_archive": stock_all.F, "stock": stock,
+                          "hybrid": r.F})
     return dict(
         name=name, seed=scenario.seed, nsga2_s=r.wall_time_nsga2_s, cluster_s=r.wall_time_clustering_s,
         ls_s=r.wall_time_local_search_s, total_s=r.wall_time_total_s, ev_ga=r.n_evaluations_nsga2,
         ev_ls=r.n_evaluations_local_search,
         feasible=int(np.sum(r.nsga2.cv <= 0)), n_front=len(ga), n_cand=len(r.F), stock_s=stock_s,
         n_stock=len(stock), **{f"hv_{k}": v for k, v in hv.items()}, rate=rate,
+        arc_ratio=_ratio(every["archive"], every["stock_archive"]),
+        hyb_stock_archive=_ratio(every["hybrid"], every["stock_archive"]),
         f2_err=exact_f2_error(scenario, r.samples), edge=edge_share(scenario, r.samples),
         survivors=seed_survivors(r), n_lattice=r.seed_kinds.count("lattice"),
     )
@@ -178,7 +191,7 @@ def main() -> None:
     names = args.scenarios or sorted(p.stem for p in SCENARIOS.glob("*.toml"))
     head = (f"{'scenario':10} {'seed':>4} {'NSGA-II s':>9} {'clust s':>7} {'LS s':>6} {'total s':>7} "
             f"{'evals GA+LS':>12} {'feas':>4} {'front':>5} {'cand':>4} | {'HV GA':>6} {'HV clu':>6} "
-            f"{'HV hyb':>6} {'HV uni':>6} {'HV stk':>6} | {'hyb/stk':>7} {'uni/stk':>7} {'GA/stk':>6}"
+            f"{'HV hyb':>6} {'HV uni':>6} {'HV stk':>6} | {'hyb/stk':>7} {'uni/stk':>7} {'GA/stk':>6} {'all/all':>7} {'hyb/sta':>7}"
             f" {'stock s':>7} | {'paths/s':>7} {'f2 err':>7} {'edge':>4} {'lat':>3} {'surv lat/lift':>13}")
     print(head)
     summary = []
@@ -189,22 +202,28 @@ def main() -> None:
             rows.append(b)
             print(_row(b), flush=True)
         summary.append((name, {key: float(np.median([r[key] for r in rows]))
-                               for key in ("total_s", "hyb_ratio", "uni_ratio", "ga_ratio", "rate")}))
+                               for key in ("total_s", "hyb_ratio", "uni_ratio", "ga_ratio", "rate",
+                                           "arc_ratio", "hyb_stock_archive")}))
         summary[-1][1]["max_f2_err"] = max(r["f2_err"] for r in rows)
     print("medians over seeds: " + "; ".join(
         f"{n} total {m['total_s']:.2f} s, hyb/stk {m['hyb_ratio']:.3f}, uni/stk "
-        f"{m['uni_ratio']:.3f}, GA/stk {m['ga_ratio']:.3f}, {m['rate']:.0f} paths/s, "
+        f"{m['uni_ratio']:.3f}, GA/stk {m['ga_ratio']:.3f}, all/all {m['arc_ratio']:.3f}, "
+        f"hyb/stock-all {m['hyb_stock_archive']:.3f}, {m['rate']:.0f} paths/s, "
         f"f2 rel. err <= {m['max_f2_err']:.1e}" for n, m in summary))
+
+
+def _ratio(a: float, b: float) -> float:
+    return a / b if b > 0 else float("inf")
 
 
 def _row(b: dict) -> str:
     for key, hv in (("hyb_ratio", "hv_hybrid"), ("uni_ratio", "hv_union"), ("ga_ratio", "hv_nsga2")):
-        b[key] = b[hv] / b["hv_stock"] if b["hv_stock"] > 0 else float("inf")
+        b[key] = _ratio(b[hv], b["hv_stock"])
     return (f"{b['name']:10} {b['seed']:4} {b['nsga2_s']:9.2f} {b['cluster_s']:7.3f} {b['ls_s']:6.2f} "
             f"{b['total_s']:7.2f} {b['ev_ga']:>6}+{b['ev_ls']:<5} {b['feasible']:4} {b['n_front']:5} "
             f"{b['n_cand']:4} | {b['hv_nsga2']:6.3f} {b['hv_clustered']:6.3f} {b['hv_hybrid']:6.3f} "
             f"{b['hv_union']:6.3f} {b['hv_stock']:6.3f} | {b['hyb_ratio']:7.3f} {b['uni_ratio']:7.3f} "
-            f"{b['ga_ratio']:6.3f} {b['stock_s']:7.2f} | {b['rate']:7.0f} {b['f2_err']:7.1e} {b['edge']:4} "
+            f"{b['ga_ratio']:6.3f} {b['arc_ratio']:7.3f} {b['hyb_stock_archive']:7.3f} {b['stock_s']:7.2f} | {b['rate']:7.0f} {b['f2_err']:7.1e} {b['edge']:4} "
             f"{b['n_lattice']:3} {b['survivors']['lattice']:6}/{b['survivors']['lifted']:<6}")
 
 

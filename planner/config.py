@@ -376,9 +376,12 @@ class OptimizerSettings:
     ``p_mutation`` None means 1 / n_var (the paper's choice).  ``feasible_seeds``: lifted straight
     lines in the initial population; ``lattice_seeds``: routes of a lattice search
     (:mod:`planner.lattice`) too.  ``operators``: ``"paper"`` (SBX + the non-uniform mutation of
-    eq. 4) or ``"sbx-pm"`` (SBX + polynomial mutation).  ``candidates``: ``"union-hv"`` (picked for
-    hypervolume from the NSGA-II front and the local-search results) or ``"local"`` (the paper:
-    the local-search results); :class:`planner.plan.HybridSettings`."""
+    eq. 4) or ``"sbx-pm"`` (SBX + polynomial mutation).  ``candidates``: ``"archive-hv"`` (picked
+    for hypervolume from every feasible non-dominated path evaluated), ``"union-hv"`` (from the
+    NSGA-II front and the local-search results) or ``"local"`` (the paper: the local-search
+    results, and the paper's whole procedure); ``random_share``: the share of NSGA-II's
+    generations run by a second population started at random (None: 0 with ``"local"``, else
+    :data:`planner.plan.DEFAULT_HYBRID`'s); :class:`planner.plan.HybridSettings`."""
 
     pop_size: int = 100
     generations: int = 150
@@ -392,13 +395,16 @@ class OptimizerSettings:
     n_clusters: int = 10
     local_search_h: int = 200
     operators: str = "paper"
-    candidates: str = "union-hv"
+    candidates: str = "archive-hv"
+    random_share: float | None = None
 
     def __post_init__(self):
         _require(self.operators in ("paper", "sbx-pm"), "optimizer.operators",
                  f"must be \"paper\" or \"sbx-pm\", got {self.operators!r}")
-        _require(self.candidates in ("union-hv", "local"), "optimizer.candidates",
-                 f"must be \"union-hv\" or \"local\", got {self.candidates!r}")
+        _require(self.candidates in ("archive-hv", "union-hv", "local"), "optimizer.candidates",
+                 f"must be \"archive-hv\", \"union-hv\" or \"local\", got {self.candidates!r}")
+        if self.random_share is not None:
+            _require(0 <= self.random_share < 1, "optimizer.random_share", "must be in [0, 1)")
         _require(self.pop_size >= 4 and self.pop_size % 2 == 0, "optimizer.pop_size", "must be an even number >= 4")
         _require(self.generations >= 1, "optimizer.generations", "must be >= 1")
         _require(0 <= self.p_crossover <= 1, "optimizer.p_crossover", "must be in [0, 1]")

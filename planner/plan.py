@@ -4,16 +4,34 @@ Step 1 NSGA-II (:mod:`planner.optimize`), step 2 clustering of its feasible non-
 ``n_clusters`` paths, step 3 a local search from each (:mod:`planner.selection`); candidates are
 labelled A, B, C, ... by increasing f1 (length).
 
-Deviation from the paper (``hybrid=DEFAULT_HYBRID``; ``PAPER_HYBRID`` is the paper's procedure):
-the candidates are the ``n_clusters`` paths picked greedily for hypervolume
-(:func:`planner.selection.hypervolume_subset`) from the non-dominated union of the NSGA-II front
-and the local-search ends (paper: the non-dominated local-search ends), so a search that ends
-dominated by a front member does not cost a candidate, and a front member where the clustered
-starts left a gap can fill it.  NSGA-II and the local search are the paper's, unchanged.
-Measured against pymoo's stock NSGA2 at the same total budget (``benchmarks/bench_plan.py
---seeds 3``, ``--paper`` for the paper's rule; A/B in one run with ``bench_operators.py
---variants hybrid-paper hybrid-union-hv ...``): the pick was >= the local-search ends in every
-run (+0.000..0.015 of stock's HV).
+Deviations from the paper (``hybrid=DEFAULT_HYBRID``; ``PAPER_HYBRID`` is the paper's procedure,
+also ``[optimizer] candidates = "local"``), same budget:
+
+* Two NSGA-II populations (``random_share = 0.75``, :func:`planner.optimize.run_nsga2_pair`):
+  the seeded one runs the first quarter of the generations, then one started at random (as
+  stock NSGA2) the rest; the final population is the elitist survival of both.  The feasible
+  seeds hold a single population near the straight line's basin (paper-p1: f2 ~ 700 at 3.85 km),
+  a random start reaches the route family stock finds (f2 ~ 530) in most seeds.
+* Candidates ``"archive-hv"``: the ``n_clusters`` paths picked greedily for hypervolume
+  (:func:`planner.selection.hypervolume_subset`) from every feasible non-dominated path evaluated,
+  NSGA-II and local search (:class:`planner.archive.Archive`; ``"union-hv"``: from the final
+  NSGA-II front and the local-search ends only; paper: the non-dominated local-search ends).
+
+Hybrid candidates' HV over stock NSGA2's at the same total evaluations (``bench_plan``'s
+normalisation), medians of 5 seeds (scenario seed + 0..4; 3-seed medians in brackets), paper-p1 /
+p2 / p4 / jacksboro: union-hv, one population 0.966 (0.897) / 0.940 / 1.364 (0.990) / 0.984
+(0.984); archive-hv 0.953 (0.902) / 0.952 / 1.365 (0.992) / 0.988; + random_share 0.33, 0.5,
+0.67, 0.75, 0.9: p1 0.974, 0.959, 0.920, 0.983, 0.952 (3-seed 0.911, 0.959, 0.901, 0.983,
+0.952); p2 0.976, 0.981, 0.988, 0.975, 0.997; p4 1.392 (0.946), 1.365 (0.977), 1.175 (0.966),
+1.371 (0.985), 1.056 (0.984); jacksboro 0.990, 0.991, 0.993, 0.990, 0.997 (load 9-11).
+Stock's seed-to-seed spread is as large as these differences (paper-p1 0.85-1.00 for one variant).
+Measured and left off (5-seed medians p1 / p2 / p4 / jacksboro): the random population with
+stock's operators (SBX 15 / 0.9, PM 20, duplicate elimination) 0.964 / 0.986 / 1.130 / 0.994;
+20 local searches instead of ``n_clusters`` (``n_local_searches``) 0.970 / 0.968 / - / -;
+NSGA-II 2/3 of the total, 80 % of it random, 0.928 / 0.991 / 1.241 / 1.007; no local search
+(NSGA-II the whole budget, half random) 0.903 / 0.961 / 1.169 / 0.994: the local search adds
+0.03-0.13 of stock's HV over the NSGA-II front; exact HV-optimal subsets (dynamic programming)
+instead of the greedy pick: +-0.007.
 
 Two further options (:class:`HybridSettings`), measured and left off.  ``risk_seeds``: lattice
 routes of cost length x (1 + c x risk / median risk), c in
@@ -237,6 +255,7 @@ class HybridSettings:
     nsga2_share: float | None = None
     risk_seeds: bool = False
     random_share: float = 0.0
+    n_local_searches: int | None = None
 
     def __post_init__(self):
         if self.candidates not in CANDIDATE_RULES:
@@ -245,6 +264,8 @@ class HybridSettings:
             raise ValueError(f"nsga2_share must be in (0, 1] or None, got {self.nsga2_share}")
         if not 0.0 <= self.random_share < 1.0:
             raise ValueError(f"random_share must be in [0, 1), got {self.random_share}")
+        if self.n_local_searches is not None and self.n_local_searches < 1:
+            raise ValueError(f"n_local_searches must be >= 1 or None, got {self.n_local_searches}")
 
 
 def nsga2_settings(scenario: Scenario) -> NSGA2Settings:
@@ -376,7 +397,15 @@ def _candidates(ga: OptimizationResult, ls: LocalSearchResult, rule: str, k: int
 #: The paper's procedure (section 5): seeds as before, its budget split, candidates = LS ends.
 PAPER_HYBRID = HybridSettings()
 #: The default (module doc: measured against stock NSGA2 at the same total budget).
-DEFAULT_HYBRID = HybridSettings(candidates="union-hv")
+DEFAULT_HYBRID = HybridSettings(candidates="archive-hv", random_share=0.75)
+
+
+def hybrid_settings(scenario: Scenario) -> HybridSettings:
+    """The scenario's hybrid: ``candidates = "local"`` is the paper's procedure (:data:`PAPER_HYBRID`),
+    another rule the default with that rule; ``random_share``, when given, replaces the share."""
+    o = scenario.optimizer
+    base = PAPER_HYBRID if o.candidates == "local" else dataclasses.replace(DEFAULT_HYBRID, candidates=o.candidates)
+    return base if o.random_share is None else dataclasses.replace(base, random_share=o.random_share)
 
 
 def plan(scenario: Scenario, *, callback: ProgressCallback | None = None,
@@ -387,11 +416,11 @@ def plan(scenario: Scenario, *, callback: ProgressCallback | None = None,
     ``callback(generation, n_generations, n_evaluations, n_feasible)`` reports NSGA-II progress.
     ``evaluator`` may be passed to reuse one already built for this scenario; ``settings``
     replaces the NSGA-II settings made from it (:func:`nsga2_settings`; benchmarks compare
-    operators with it); ``hybrid`` the budget split, seeds and candidate rule (None: the default
-    with the scenario's ``optimizer.candidates`` rule).
+    operators with it); ``hybrid`` the budget split, seeds and candidate rule (None:
+    :func:`hybrid_settings` of the scenario).
     """
     if hybrid is None:
-        hybrid = dataclasses.replace(DEFAULT_HYBRID, candidates=scenario.optimizer.candidates)
+        hybrid = hybrid_settings(scenario)
     t_setup = time.perf_counter()
     ev = evaluator if evaluator is not None else Evaluator.from_scenario(scenario)
     t0 = time.perf_counter()
@@ -410,7 +439,7 @@ def plan(scenario: Scenario, *, callback: ProgressCallback | None = None,
                         random_share=hybrid.random_share, callback=callback)
 
     t1 = time.perf_counter()
-    clustered = ga.front[cluster_front(ga.F[ga.front], scenario.n_clusters)]
+    clustered = ga.front[cluster_front(ga.F[ga.front], hybrid.n_local_searches or scenario.n_clusters)]
     t2 = time.perf_counter()
 
     F_front = ga.F[ga.front]

@@ -8,8 +8,8 @@ import pytest
 from pymoo.indicators.hv import HV
 
 from planner.objectives import Evaluator
-from planner.plan import (PAPER_HYBRID, HybridSettings, PlanResult, candidate_labels, lowest_crossing_m,
-                          plan)
+from planner.plan import (DEFAULT_HYBRID, PAPER_HYBRID, HybridSettings, PlanResult, candidate_labels,
+                          hybrid_settings, lowest_crossing_m, plan)
 from planner.scenario import load_scenario
 from planner.selection import non_dominated
 from planner.terrain import terrain_from_grid
@@ -99,14 +99,20 @@ def test_hybrid_front_adds_to_the_nsga2_front(result):
     assert np.any(result.local.composite_end < result.local.composite_start)
 
 
-def test_candidates_are_the_hypervolume_pick_of_the_union(result, small_p1):
-    # default "union-hv": every candidate is a row of the NSGA-II front or an LS end, and the set
-    # is at most n_clusters non-dominated rows of that union
-    pool = np.vstack([result.nsga2.F[result.nsga2.front], result.local.F_end])
-    assert all(np.any(np.all(pool == f, axis=1)) for f in result.F)
+def test_candidates_are_the_hypervolume_pick_of_the_archive(result, small_p1):
+    # default "archive-hv": every candidate is a row of the archive (every feasible
+    # non-dominated path evaluated), which no NSGA-II front member nor LS end dominates
+    A = result.archive_F
+    assert all(np.any(np.all(A == f, axis=1)) for f in result.F)
     assert 1 <= len(result.F) <= small_p1.n_clusters
-    union = pool[non_dominated(pool)]
-    assert not any(np.any(np.all(union <= f, axis=1) & np.any(union < f, axis=1)) for f in result.F)
+    assert len(non_dominated(A)) == len(A) and np.all(np.diff(A[:, 0]) > 0)
+    pool = np.vstack([result.nsga2.F[result.nsga2.front], result.local.F_end])
+    assert not any(np.any(np.all(pool <= a, axis=1) & np.any(pool < a, axis=1)) for a in A)
+    assert all(np.any(np.all(A <= f, axis=1)) for f in pool)  # the archive covers them
+    # the union rule keeps its meaning: a pick from the NSGA-II front and the LS ends
+    u = plan(small_p1, hybrid=dataclasses.replace(DEFAULT_HYBRID, candidates="union-hv"))
+    upool = np.vstack([u.nsga2.F[u.nsga2.front], u.local.F_end])
+    assert all(np.any(np.all(upool == f, axis=1)) for f in u.F)
 
 
 def test_the_papers_procedure_stays_available(small_p1, result):
@@ -114,7 +120,10 @@ def test_the_papers_procedure_stays_available(small_p1, result):
     assert r.n_evaluations_nsga2 == 40 * 25  # the scenario's generations; LS at most as many
     assert 0 < r.n_evaluations_local_search <= 40 * 25
     np.testing.assert_array_equal(r.F, r.local.F_end[r.local.front])  # candidates = LS ends
-    np.testing.assert_array_equal(r.nsga2.F, result.nsga2.F)  # the default differs in the pick only
+    # the paper's single seeded population: the default's second, random one changes NSGA-II
+    assert not np.array_equal(r.nsga2.F, result.nsga2.F)
+    one = plan(small_p1, hybrid=dataclasses.replace(DEFAULT_HYBRID, random_share=0.0))
+    np.testing.assert_array_equal(r.nsga2.F, one.nsga2.F)
     risky = plan(small_p1, hybrid=HybridSettings(risk_seeds=True))
     assert risky.seed_kinds.count("lattice") > r.seed_kinds.count("lattice")
     with pytest.raises(ValueError, match="candidates"):
@@ -212,3 +221,9 @@ def test_scenario_chooses_the_candidate_rule_and_the_operators(small_p1, result)
         small_p1.with_optimizer(operators="pm")
     with pytest.raises(ScenarioError, match=r"optimizer\.candidates"):
         small_p1.with_optimizer(candidates="best")
+    with pytest.raises(ScenarioError, match=r"optimizer\.random_share"):
+        small_p1.with_optimizer(random_share=1.0)
+    # "local" is the paper's whole procedure; random_share from the file replaces the share
+    assert hybrid_settings(small_p1.with_optimizer(candidates="local")) == PAPER_HYBRID
+    assert hybrid_settings(small_p1) == DEFAULT_HYBRID
+    assert hybrid_settings(small_p1.with_optimizer(random_share=0.0)).random_share == 0.0
