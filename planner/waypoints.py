@@ -33,7 +33,8 @@ from planner.terrain import Terrain
 
 MAX_HALVINGS = 3
 #: How far the waypoints move from the chords' to the fitted legs' (1: all the way), in turn,
-#: until the legs are within the tolerance (the fit minimises the mean, not the largest error).
+#: until the legs are within the tolerance and every limit (the fit minimises the mean error,
+#: not the largest, and does not look at the limits).
 FIT_STEPS = (1.0, 0.5, 0.25)
 
 
@@ -179,20 +180,25 @@ def _fit_deviation(track, idx, xyz) -> float:
     return worst
 
 
-def legs_within(track_xyz_m, tolerance_m: float, fit: bool = True) -> tuple[np.ndarray, np.ndarray, float]:
+def legs_within(track_xyz_m, tolerance_m: float, fit: float = 1.0) -> tuple[np.ndarray, np.ndarray, float]:
     """(indices, waypoints, largest deviation) of the fewest chords within ``tolerance_m`` of
-    the track, their waypoints moved towards the fitted legs (:data:`FIT_STEPS`) while the legs
-    stay within it; the chords themselves when none does or ``fit`` is False."""
+    the track, their waypoints moved the fraction ``fit`` of the way towards the fitted legs,
+    across the curve horizontally (0: the chords; heights stay the curve's: fitted heights made
+    legs steeper than it); the chords when the moved legs leave the tolerance."""
     track = np.asarray(track_xyz_m, float)
     idx = simplify(track, tolerance_m)
     chords = track[idx]
-    if fit:
+    if fit > 0.0:
         towards = fit_legs(track, idx) - chords
-        for step in FIT_STEPS:
-            xyz = chords + step * towards
-            dev = _fit_deviation(track, idx, xyz)
-            if dev <= tolerance_m:
-                return idx, xyz, float(dev)
+        towards[:, 2] = 0.0
+        # Across the curve only: moved along it, the waypoint would keep a height not its own.
+        tangent = track[np.minimum(idx + 1, len(track) - 1), :2] - track[np.maximum(idx - 1, 0), :2]
+        tangent /= np.maximum(np.hypot(tangent[:, 0], tangent[:, 1]), 1e-300)[:, None]
+        towards[:, :2] -= np.sum(towards[:, :2] * tangent, axis=1)[:, None] * tangent
+        xyz = chords + fit * towards
+        dev = _fit_deviation(track, idx, xyz)
+        if dev <= tolerance_m:
+            return idx, xyz, float(dev)
     return idx, chords, float(_fit_deviation(track, idx, chords))
 
 
@@ -231,12 +237,14 @@ def _recheck(idx, xyz, dev, terrain: Terrain, lim: WaypointLimits, tol: float) -
 
 
 def waypoints_for(track_xyz_m, terrain: Terrain, limits: WaypointLimits) -> Waypoints:
-    """The waypoints of one dense track, re-checked: fitted legs, else the chords at the same
-    tolerance (they cut no corner outwards), the tolerance halved while both break a limit."""
+    """The waypoints of one dense track, re-checked: the legs moved towards the fitted ones by
+    each of :data:`FIT_STEPS` in turn, else the chords, at the first tolerance where one of them
+    breaks no limit (a fit can turn a leg one sample long, tightening its turns); the tolerance
+    halved while all break one."""
     track = np.asarray(track_xyz_m, float)
     tol = limits.tolerance_m
     for _ in range(MAX_HALVINGS + 1):
-        for fit in (True, False):
+        for fit in FIT_STEPS + (0.0,):
             result = _recheck(*legs_within(track, tol, fit), terrain, limits, tol)
             if result.ok:
                 return result

@@ -73,5 +73,5 @@ def test_calm_flight_of_a_mission_tracks_the_planned_curve(envelope, flat):
     r = fly(wp.xyz_m, flat, config, envelope, reference_xyz_m=curve)
     assert r.reached_goal and r.flown_feasible
     assert r.xtrack_rms_m <= 0.6 and r.vertical_rms_m <= 0.5
-    old = fly(legs_within(curve, 2.5, fit=False)[1], flat, config, envelope, reference_xyz_m=curve)
+    old = fly(legs_within(curve, 2.5, fit=0.0)[1], flat, config, envelope, reference_xyz_m=curve)
     assert old.xtrack_rms_m > 1.0
