@@ -4,41 +4,45 @@ A scenario that leaves ``constraints.tracking_allowance_m`` out gets it from its
 turbulence: in calm air :data:`CALM_ALLOWANCE_M`; in turbulence the measured vertical dispersion
 of flights (:data:`VERTICAL_DISPERSION_M`) plus the waypoint legs' share
 (:data:`WAYPOINT_SHARE_M`, the legs may deviate this much from the curve; :mod:`planner.waypoints`).
-JSBSim keys its MIL-spec turbulence to the height above sea level, and the dispersion grows
-with it, so the table is read at the height where each side binds (linear between the measured
-heights, the nearest measured height outside them): ``tracking_allowance_m`` below the ceiling
-at the ceiling; ``clearance_allowance_m`` above terrain + margin at the highest such a path
-flies (the highest terrain + margin + allowance, at most the ceiling): a path that rides the
-margin along a low valley keeps this larger allowance too (conservative).  The corridor left out
-is 5 x the horizontal need: the calm allowance or the measured cross-track dispersion, whichever
-is larger (:data:`CROSS_TRACK_DISPERSION_M`).
+The turbulence (MIL-F-8785C, :mod:`flightcheck.turbulence`) is keyed to the height above the
+terrain under the aircraft and the dispersion grows with it, so the table is read (linear
+between the measured heights, the nearest measured height outside them) where each side binds:
+``tracking_allowance_m`` below the ceiling at the ceiling's largest height above the terrain,
+ceiling - the lowest terrain (conservative: a path riding the ceiling over a ridge is much
+closer to the ground, but one may ride it over the lowest valley too); ``clearance_allowance_m``
+above terrain + margin at margin + allowance above the ground, wherever that is.  With
+``[wind] turbulence_model = "jsbsim"`` (JSBSim's own model, keyed to the altitude above sea
+level) the older table :data:`VERTICAL_DISPERSION_ASL_M` is read at the ceiling and at the
+highest terrain + margin + allowance, as before.  The corridor left out is 5 x the horizontal
+need: the calm allowance or the measured cross-track dispersion, whichever is larger
+(:data:`CROSS_TRACK_DISPERSION_M`).
 
-Measured (load average 4-6 on 2 cores; 60 flights a cell: five ~3 km curves x 12 seeded runs in
-5 m/s from any direction; per flight the largest |vertical| / cross-track error against the
-curve; p95 over the flights) with
-``python benchmarks/bench_dispersion.py --runs 12 --heights 300 400 600 1000`` (about 12 min
-at that load) on the TECS
-autopilot of 2026-12-14 (re-measure when the autopilot changes)::
+Measured (load average 8-11 on 2 cores; 40 flights a cell: five ~3 km curves x 8 seeded runs
+in 5 m/s from any direction, over flat ground; per flight the largest |vertical| / cross-track
+error against the curve; p95 over the flights) with
+``python benchmarks/bench_dispersion.py --runs 8`` and ``... light moderate --runs 8 --heights
+450`` (about 25 min at that load; 300 and 600 m re-flown after the autopilot's final version
+(89e7dda) gave the same numbers to the digit) (re-measure when the autopilot changes)::
 
-    level     h ASL  ok     |v| max p50/p95/p99 m   xt max p50/p95/p99 m   max bank
-    none       400    5/5      0.1/1.0/1.2            3.9/5.1/5.2          33.3   (steady 5 m/s)
-    light      300   60/60     0.7/1.5/1.7            4.0/5.3/5.4          36.5
-    light      400   60/60     1.0/5.7/7.1            4.0/5.3/5.4          36.4
-    light      600   60/60     2.0/15.4/21.3          4.0/5.3/5.5          35.9
-    light     1000   60/60     2.4/17.5/27.3          4.0/5.4/5.5          36.0
-    moderate   300   60/60     1.4/12.0/13.1          4.0/5.3/5.5          36.0
-    moderate   400   60/60     1.9/21.6/23.7          4.0/5.3/5.5          36.0
-    moderate   600   54/60    11.0/48.0/54.8          4.0/5.4/5.6          35.5
-    moderate  1000   55/60    14.1/56.4/75.2          4.0/5.4/5.6          35.6
-    severe     300   60/60     5.2/43.6/47.6          4.0/5.4/5.6          35.5
-    severe     400   51/60    19.1/68.8/91.4          4.0/5.6/7.3          37.6
-    severe     600   36/60    73.7/173.9/220.8        4.7/8.3/12.6         38.8
-    severe    1000   28/60   111.4/309.7/394.2        5.1/11.4/29.0        56.2   (path lost)
+    level     h AGL  ok     |v| max p50/p95/p99 m   xt max p50/p95/p99 m   max bank
+    none     50-600   5/5      0.1/1.0/1.2            3.9/5.1/5.2          33.5   (steady 5 m/s)
+    light       50   40/40     0.7/1.3/1.4            4.2/5.3/5.6          36.7
+    light      150   40/40     0.7/1.3/1.4            4.2/5.3/5.5          36.7
+    light      300   40/40     0.7/3.1/5.6            4.2/5.3/5.4          36.9
+    light      450   39/40     1.3/19.2/30.5          4.2/5.3/5.5          37.1   (goal_not_reached)
+    light      600   38/40     1.8/37.6/40.1          4.2/5.3/5.7          36.8   (goal_not_reached)
+    moderate    50   40/40     1.5/3.6/3.8            4.1/5.5/5.8          37.2
+    moderate   150   40/40     1.5/5.1/6.9            4.2/5.4/5.6          36.9
+    moderate   300   39/40     1.5/18.9/35.3          4.2/5.3/5.6          37.1
+    moderate   450   37/40     2.8/65.9/82.2          4.2/5.3/5.7          37.2
+    moderate   600   36/40     7.3/87.0/124.5         4.5/5.6/5.8          37.8
 
-The dispersion rises steeply from 300 to 600 m because JSBSim's MIL-F-8785C model blends its
-low-altitude form (below 1000 ft) into the high-altitude one (above 2000 ft).  Severe
-turbulence leaves allowances of 46-312 m that no built-in scenario can hold: loading one with it
-fails, naming the derived allowance (it is not flyable with today's autopilot).
+Below ~300 m (1000 ft) the spec's sigma_w is 0.1 W20 whatever the height and only the scale
+lengths grow (L_w = h): light turbulence stays within 1.3-3.1 m.  Between 300 and 600 m the
+spec blends into its high-altitude form (sigma 2.1 m/s light, L 533 m), which above 610 m
+changes slowly with height (sigma +6 % up to 1200 m): the 600 m value is used above it.
+A few flights in that form end far above the path (an updraft the idle descent cannot follow):
+the p95 is set by them.  Severe turbulence: see :data:`VERTICAL_DISPERSION_M`.
 """
 
 from __future__ import annotations
@@ -52,8 +56,8 @@ WAYPOINT_SHARE_M = 0.5 * CALM_ALLOWANCE_M
 #: level -> ((height above the terrain m, p95 of the per-flight largest |vertical error| m), ...):
 #: the default turbulence ([wind] turbulence_model = "agl", flightcheck.turbulence)
 VERTICAL_DISPERSION_M = {
-    "light": ((50.0, 1.3), (150.0, 1.3), (300.0, 3.1), (600.0, 37.6)),
-    "moderate": ((50.0, 3.6), (150.0, 5.1), (300.0, 18.9), (600.0, 87.0)),
+    "light": ((50.0, 1.3), (150.0, 1.3), (300.0, 3.1), (450.0, 19.2), (600.0, 37.6)),
+    "moderate": ((50.0, 3.6), (150.0, 5.1), (300.0, 18.9), (450.0, 65.9), (600.0, 87.0)),
     "severe": ((50.0, 43.6), (150.0, 68.8), (300.0, 173.9), (600.0, 309.7)),
 }
 #: the same for JSBSim's own turbulence (turbulence_model = "jsbsim"), keyed to the height above
