@@ -36,13 +36,17 @@ error against the curve; p95 over the flights) with
     moderate   300   39/40     1.5/18.9/35.3          4.2/5.3/5.6          37.1
     moderate   450   37/40     2.8/65.9/82.2          4.2/5.3/5.7          37.2
     moderate   600   36/40     7.3/87.0/124.5         4.5/5.6/5.8          37.8
+    severe      50   19/20     4.8/19.4/24.0          4.5/5.1/5.9          37.7   (--runs 4)
+    severe     300   18/20     4.2/88.9/103.4         4.5/5.1/5.3          37.2
+    severe     600    7/20    46.2/209.5/232.6        5.4/9.5/20.6         40.6   (path lost: stall, bank)
 
 Below ~300 m (1000 ft) the spec's sigma_w is 0.1 W20 whatever the height and only the scale
 lengths grow (L_w = h): light turbulence stays within 1.3-3.1 m.  Between 300 and 600 m the
 spec blends into its high-altitude form (sigma 2.1 m/s light, L 533 m), which above 610 m
 changes slowly with height (sigma +6 % up to 1200 m): the 600 m value is used above it.
 A few flights in that form end far above the path (an updraft the idle descent cannot follow):
-the p95 is set by them.  Severe turbulence: see :data:`VERTICAL_DISPERSION_M`.
+the p95 is set by them.  Severe turbulence needs 22-212 m: loading a built-in with it fails,
+naming the derived allowance (not flyable with today's autopilot).
 """
 
 from __future__ import annotations
@@ -58,7 +62,7 @@ WAYPOINT_SHARE_M = 0.5 * CALM_ALLOWANCE_M
 VERTICAL_DISPERSION_M = {
     "light": ((50.0, 1.3), (150.0, 1.3), (300.0, 3.1), (450.0, 19.2), (600.0, 37.6)),
     "moderate": ((50.0, 3.6), (150.0, 5.1), (300.0, 18.9), (450.0, 65.9), (600.0, 87.0)),
-    "severe": ((50.0, 43.6), (150.0, 68.8), (300.0, 173.9), (600.0, 309.7)),
+    "severe": ((50.0, 19.4), (300.0, 88.9), (600.0, 209.5)),
 }
 #: the same for JSBSim's own turbulence (turbulence_model = "jsbsim"), keyed to the height above
 #: sea level (measured on the TECS autopilot of 2026-12-14 with --model jsbsim --runs 12)
