@@ -47,8 +47,11 @@ TURBULENCE = {
 #: (--runs 12, 60 flights a cell, 6 deg guard = 34 deg command cap at a 40 deg limit): the
 #: largest bank flown was 36.5 deg in light, 36.0 in moderate, 37.6 in severe turbulence (400 m
 #: ASL; severe at 1000 m loses the path, 56 deg), and 38.8 deg over the 340 light runs of the
-#: default run: 2-5 deg past the cap, so 6 deg holds for every level.  Re-measure when the
-#: autopilot changes; a level that needs more gets it here.
+#: default run: 2-5 deg past the cap, so 6 deg holds for every level.  With the default
+#: turbulence keyed to the height above the terrain (flightcheck.turbulence, without JSBSim's
+#: turbulence roll rates; --runs 8, 50-600 m above the ground) the largest bank was 37.1 deg in
+#: light, 37.8 in moderate and 37.7 in severe turbulence (severe at 600 m loses the path, 40.6).
+#: Re-measure when the autopilot changes; a level that needs more gets it here.
 BANK_GUARD_DEG = {"none": 6.0, "light": 6.0, "moderate": 6.0, "severe": 6.0}
 #: "agl": flightcheck.turbulence (height above the terrain); "jsbsim": JSBSim's (above sea level)
 TURBULENCE_MODELS = ("agl", "jsbsim")
