@@ -5,10 +5,19 @@ candidate's calm flight is done, its Monte Carlo flights (they start from that f
 when every flight of the scenario is done (or it has none to fly), one report job.  A failed job
 ends its scenario (an error row) and no other.  Jobs finish in any order; every job is seeded, so
 the output does not depend on that order.
+
+Jobs that are ready wait here, not in the pool, which holds only a couple more than it has
+workers: the next one is the first by :data:`RANK` (plans, which make the most work, then calm
+flights, which release Monte Carlo runs, then reports, then Monte Carlo runs) and, within a rank,
+the longest flight first.  Longest first lets the workers end together: queued in arrival order,
+the run ended with one worker writing the last report while the other had nothing to do.
 """
 
 from __future__ import annotations
 
+import heapq
+import itertools
+import math
 import sys
 import traceback
 from concurrent.futures import FIRST_COMPLETED, wait
@@ -24,6 +33,10 @@ from plan_then_fly.workers import executor_for
 
 #: How long the loop waits for a job before it looks at the pool and the progress queue again.
 POLL_S = 0.2
+#: The order ready jobs are handed to the pool in (lower first).
+RANK = {"plan": 0, "fly": 1, "report": 2, "mc": 3}
+#: Jobs in the pool beyond one per worker, so that a worker that finishes has its next job at once.
+EXTRA_IN_POOL = 2
 
 
 @dataclass(frozen=True)
@@ -52,28 +65,44 @@ class _Run:
     """The jobs of one batch run and what they produced so far (one instance per run)."""
 
     def __init__(self, pool, progress, bars: Bars, envelopes: dict, options: RunOptions,
-                 out_dir: Path, stages: Stages):
+                 out_dir: Path, stages: Stages, in_pool: float = math.inf):
         self.pool, self.progress, self.bars = pool, progress, bars
+        self.in_pool, self.ready, self.order = in_pool, [], itertools.count()
         self.envelopes, self.options, self.out_dir, self.stages = envelopes, options, out_dir, stages
         self.info = versions()
         self.rows, self.plans, self.flights, self.pending = {}, {}, {}, {}
         self.mc = {}    # scenario -> its finished Monte Carlo runs
         self.mc_jobs = {}   # scenario -> label -> arguments of its Monte Carlo runs, until it is flown
 
-    def submit(self, kind: str, name: str, label, fn, *args) -> None:
-        self.pending[self.pool.submit(fn, *args)] = (kind, name, label)
+    def submit(self, kind: str, name: str, label, fn, *args, length_m: float = 0.0) -> None:
+        """Queue a job; ``length_m``: its flight's length (the longest is handed out first)."""
+        key = (RANK[kind], -length_m, next(self.order))  # ties: in the order queued
+        heapq.heappush(self.ready, (key, kind, name, label, fn, args))
+
+    def dispatch(self) -> None:
+        """Hand ready jobs to the pool, first by :data:`RANK` then longest, up to ``in_pool``."""
+        while self.ready and len(self.pending) < self.in_pool:
+            _, kind, name, label, fn, args = heapq.heappop(self.ready)
+            if name in self.rows:
+                continue  # its scenario already failed
+            try:  # a broken pool can refuse it
+                self.pending[self.pool.submit(fn, *args)] = (kind, name, label)
+            except Exception as exc:  # noqa: BLE001 - one scenario's failure must not stop the rest
+                self._failed(name, exc)
 
     def finished(self, future) -> None:
         """Handle one completed job: queue the next stage of its scenario."""
         kind, name, label = self.pending.pop(future)
         if name in self.rows:
             return  # the scenario already failed
-        try:  # the next stage's submission can fail too (e.g. a broken pool)
+        try:
             getattr(self, f"_after_{kind}")(name, label, future.result())
         except Exception as exc:  # noqa: BLE001 - one scenario's failure must not stop the rest
-            self.rows[name] = error_row(name, f"{type(exc).__name__}: {exc}")
-            self.bars.write(f"{name}: internal error\n{''.join(traceback.format_exception(exc))}",
-                            err=True)
+            self._failed(name, exc)
+
+    def _failed(self, name, exc) -> None:
+        self.rows[name] = error_row(name, f"{type(exc).__name__}: {exc}")
+        self.bars.write(f"{name}: internal error\n{''.join(traceback.format_exception(exc))}", err=True)
 
     def _after_plan(self, name, _, stage) -> None:
         self.plans[name], self.flights[name] = stage, {}
@@ -84,7 +113,7 @@ class _Run:
         self.bars.update(name, "flights", 0, len(labels))
         for label, xyz, wp in zip(labels, stage.plan.track, stage.waypoints):  # the mission's legs
             self.submit("fly", name, label, self.stages.fly, label, wp.xyz_m, stage.scenario.terrain,
-                        config, self.envelopes[envelope_key(stage.scenario)], xyz)
+                        config, self.envelopes[envelope_key(stage.scenario)], xyz, length_m=_length_m(xyz))
         # Monte Carlo flights in sampled wind, one job each, flown (like the calm flight) along the
         # mission's legs; they start from the calm flight's trim, so they are queued when it is done.
         self.mc[name], self.mc_jobs[name] = [], {label: [] for label in labels}
@@ -97,7 +126,8 @@ class _Run:
     def _after_fly(self, name, label, flight) -> None:
         self.flights[name][label] = flight
         for args in self.mc_jobs[name].pop(label):     # one trim per candidate for all its runs
-            self.submit("mc", name, label, self.stages.mc, *args, flight.flight.start)
+            self.submit("mc", name, label, self.stages.mc, *args, flight.flight.start,
+                        length_m=_length_m(args[3]))
         self._flown(name)
 
     def _after_mc(self, name, label, run) -> None:
@@ -126,6 +156,13 @@ class _Run:
                         f"{row['planner_feasible']} planner-feasible{flown} -> {self.out_dir / name}")
 
 
+def _length_m(xyz) -> float:
+    """Horizontal length of a polyline ``(n, 3)``: what a flight job's time goes with."""
+    import numpy as np
+
+    return float(np.sum(np.hypot(*np.diff(np.asarray(xyz)[:, :2], axis=0).T)))
+
+
 def run_all(scenarios: list, envelopes: dict, options: RunOptions, out_dir: Path,
             workers: int, executor=None, stages: Stages = Stages()) -> list[dict]:
     """Run every scenario through plan -> fly -> report; one summary row each, in input order.
@@ -134,9 +171,12 @@ def run_all(scenarios: list, envelopes: dict, options: RunOptions, out_dir: Path
     bars = Bars([s.name for s in scenarios])
     try:
         with executor_for(workers, bars, executor) as (pool, progress, queue):
-            run = _Run(pool, progress, bars, envelopes, options, out_dir, stages)
+            # a Dask scheduler orders its own queue (and may have any number of workers)
+            in_pool = math.inf if executor is not None else workers + EXTRA_IN_POOL
+            run = _Run(pool, progress, bars, envelopes, options, out_dir, stages, in_pool)
             for s in scenarios:
                 run.submit("plan", s.name, None, stages.plan, s, progress)
+            run.dispatch()
             restarts = 0
             while run.pending:
                 done, _ = wait(list(run.pending), timeout=POLL_S, return_when=FIRST_COMPLETED)
@@ -148,6 +188,7 @@ def run_all(scenarios: list, envelopes: dict, options: RunOptions, out_dir: Path
                 bars.drain(queue)
                 for future in done:
                     run.finished(future)
+                run.dispatch()
     finally:
         bars.close()
     return [run.rows[s.name] for s in scenarios]

@@ -200,3 +200,41 @@ def test_plan_stage_reports_every_generation_and_local_search_batches():
     assert local[0][2:] == (0, budget) and local[-1][2:] == (budget, budget)
     done = [m[2] for m in local[1:-1]]
     assert done == sorted(done) and done[-1] == stage.plan.n_evaluations_local_search
+
+
+def test_ready_jobs_go_to_the_pool_by_rank_then_longest_flight_first():
+    # plans make the most work, calm flights release Monte Carlo runs, a report beats a flight;
+    # within a rank the longest flight goes first (so the workers end together), and the pool
+    # holds only ``in_pool`` jobs: the rest wait in this order
+    from concurrent.futures import Future
+
+    from plan_then_fly import schedule
+    from plan_then_fly.progress import Bars
+
+    class Pool:
+        def __init__(self):
+            self.got = []
+
+        def submit(self, fn, name):
+            self.got.append(name)
+            return Future()
+
+    pool = Pool()
+    run = schedule._Run(pool, None, Bars([]), {}, RunOptions(), Path("."), schedule.Stages(), in_pool=3)
+    for kind, name, length_m in [("mc", "mc 1 km", 1e3), ("mc", "mc 9 km", 9e3), ("report", "report", 0.0),
+                                 ("fly", "fly 2 km", 2e3), ("mc", "mc 9 km later", 9e3),
+                                 ("fly", "fly 5 km", 5e3), ("plan", "plan", 0.0)]:
+        run.submit(kind, "s", None, None, name, length_m=length_m)
+    run.dispatch()
+    assert pool.got == ["plan", "fly 5 km", "fly 2 km"]
+    run.pending.popitem()
+    run.dispatch()
+    assert pool.got[3:] == ["report"]
+    run.pending.clear()
+    run.dispatch()
+    assert pool.got[4:] == ["mc 9 km", "mc 9 km later", "mc 1 km"]
+    run.rows["s"] = {}  # the scenario failed: its waiting jobs are dropped
+    run.submit("mc", "s", None, None, "mc of a failed scenario")
+    run.pending.clear()
+    run.dispatch()
+    assert pool.got[7:] == [] and not run.ready
