@@ -24,6 +24,11 @@ p2 / p4 / jacksboro: union-hv, one population 0.966 (0.897) / 0.940 / 1.364 (0.9
 0.67, 0.75, 0.9: p1 0.974, 0.959, 0.920, 0.983, 0.952 (3-seed 0.911, 0.959, 0.901, 0.983,
 0.952); p2 0.976, 0.981, 0.988, 0.975, 0.997; p4 1.392 (0.946), 1.365 (0.977), 1.175 (0.966),
 1.371 (0.985), 1.056 (0.984); jacksboro 0.990, 0.991, 0.993, 0.990, 0.997 (load 9-11).
+Those were measured before the derived allowances changed (light turbulence measured at 450 m,
+Jacksboro in wind); after, union-hv with one population -> this default, 3-seed / 5-seed
+medians: paper-p1 0.950 / 0.917 -> 0.915 / 0.915, p2 0.900 / 0.900 -> 0.985 / 0.975, p3
+1.051 / 1.007 -> 1.110 / 1.001, p4 1.241 / 1.241 -> 1.230 / 1.230, jacksboro 0.951 / 0.928 ->
+1.003 / 0.997 (load 8-15).  paper-p1 stays short at the safe end (least f2 1.06-1.21 x stock's).
 Stock's seed-to-seed spread is as large as these differences (paper-p1 0.85-1.00 for one variant).
 Measured and left off (5-seed medians p1 / p2 / p4 / jacksboro): the random population with
 stock's operators (SBX 15 / 0.9, PM 20, duplicate elimination) 0.964 / 0.986 / 1.130 / 0.994;
