@@ -180,17 +180,20 @@ def _fit_deviation(track, idx, xyz) -> float:
     return worst
 
 
-def legs_within(track_xyz_m, tolerance_m: float, fit: float = 1.0) -> tuple[np.ndarray, np.ndarray, float]:
+def legs_within(track_xyz_m, tolerance_m: float, fit: float = 1.0,
+                fit_heights: bool = False) -> tuple[np.ndarray, np.ndarray, float]:
     """(indices, waypoints, largest deviation) of the fewest chords within ``tolerance_m`` of
     the track, their waypoints moved the fraction ``fit`` of the way towards the fitted legs,
-    across the curve horizontally (0: the chords; heights stay the curve's: fitted heights made
-    legs steeper than it); the chords when the moved legs leave the tolerance."""
+    across the curve horizontally (0: the chords), and with ``fit_heights`` vertically too (else
+    heights stay the curve's: fitted heights can make legs steeper than it); the chords when the
+    moved legs leave the tolerance."""
     track = np.asarray(track_xyz_m, float)
     idx = simplify(track, tolerance_m)
     chords = track[idx]
     if fit > 0.0:
         towards = fit_legs(track, idx) - chords
-        towards[:, 2] = 0.0
+        if not fit_heights:
+            towards[:, 2] = 0.0
         # Across the curve only: moved along it, the waypoint would keep a height not its own.
         tangent = track[np.minimum(idx + 1, len(track) - 1), :2] - track[np.maximum(idx - 1, 0), :2]
         tangent /= np.maximum(np.hypot(tangent[:, 0], tangent[:, 1]), 1e-300)[:, None]
@@ -237,15 +240,15 @@ def _recheck(idx, xyz, dev, terrain: Terrain, lim: WaypointLimits, tol: float) -
 
 
 def waypoints_for(track_xyz_m, terrain: Terrain, limits: WaypointLimits) -> Waypoints:
-    """The waypoints of one dense track, re-checked: the legs moved towards the fitted ones by
-    each of :data:`FIT_STEPS` in turn, else the chords, at the first tolerance where one of them
-    breaks no limit (a fit can turn a leg one sample long, tightening its turns); the tolerance
-    halved while all break one."""
+    """The waypoints of one dense track, re-checked: the fitted legs (heights too), else moved
+    towards them horizontally by each of :data:`FIT_STEPS` in turn, else the chords, at the first
+    tolerance where one of them breaks no limit (a fit can steepen a leg past the climb limit or
+    turn a leg one sample long, tightening its turns); the tolerance halved while all break one."""
     track = np.asarray(track_xyz_m, float)
     tol = limits.tolerance_m
     for _ in range(MAX_HALVINGS + 1):
-        for fit in FIT_STEPS + (0.0,):
-            result = _recheck(*legs_within(track, tol, fit), terrain, limits, tol)
+        for fit, heights in [(1.0, True)] + [(f, False) for f in FIT_STEPS + (0.0,)]:
+            result = _recheck(*legs_within(track, tol, fit, heights), terrain, limits, tol)
             if result.ok:
                 return result
         tol /= 2.0

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from planner.terrain import flat_terrain, terrain_from_grid
+from planner import kernels
 from planner.waypoints import (WaypointLimits, deviations_m, fillet_radius_m, fit_legs, legs_within, simplify,
                               waypoints_for)
 
@@ -56,19 +57,20 @@ def test_recheck_reports_clearance_ceiling_climb_and_turn():
 
 
 def test_tolerance_is_halved_until_the_clearance_holds():
-    # A track 12 m above a sine-shaped hill (margin 10 m): chords of the crest sag below the
-    # curve by up to the tolerance, so 5 m and 2.5 m break the margin; 1.25 m keeps it.  (The
-    # fit moves waypoints horizontally only: this track is straight over the ground.)
+    # A track 11 m above a sine-shaped hill (margin 10 m): legs of the crest sag below the curve,
+    # so 5 m and 2.5 m break the margin; at 1.25 m the fitted legs keep it (they straddle the
+    # crest: 10.21 m), where the chords of the same breaks would not (9.71 m).
     x = np.linspace(0.0, 1000.0, 101)
     hill = 100.0 * np.sin(np.pi * x / 1000.0)
     terrain = terrain_from_grid(x, np.linspace(-500, 500, 11), np.tile(hill, (11, 1)))
     xs = np.linspace(0.0, 1000.0, 1001)
-    track = np.c_[xs, np.zeros_like(xs), 12.0 + 100.0 * np.sin(np.pi * xs / 1000.0)]
+    track = np.c_[xs, np.zeros_like(xs), 11.0 + 100.0 * np.sin(np.pi * xs / 1000.0)]
     first = waypoints_for(track, terrain, WaypointLimits(5.0, 10.0, 500.0, 0, 0, 0))
     assert first.ok and first.tolerance_m == 1.25
-    assert first.min_clearance_m >= 10.0 and first.max_deviation_m <= 1.25
+    assert first.min_clearance_m == pytest.approx(10.21, abs=0.01) and first.max_deviation_m <= 1.25
     assert first.n_waypoints > len(simplify(track, 5.0))
-    assert first.xyz_m == pytest.approx(legs_within(track, 1.25, fit=0.0)[1], abs=1e-9)
+    _idx, chords, _dev = legs_within(track, 1.25, fit=0.0)
+    assert kernels.min_clearance(chords[None], terrain.x_m, terrain.y_m, terrain.z_m)[0] == pytest.approx(9.71, abs=0.01)
 
 
 def test_fitted_legs_of_a_line_are_its_chords():
