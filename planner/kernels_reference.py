@@ -117,6 +117,9 @@ def evaluate_reference(ev, X: np.ndarray):
     enc, t = ev.encoding, ev.terrain
     P = np.ascontiguousarray(enc.control_points(X))
     line = kernels.basis_apply(enc.b_line, P)
+    if ev.scenario.flyable_polygon_m is not None:
+        # The reference kernels predate the polygon area; they check the box form only.
+        raise NotImplementedError("the reference evaluation covers a flyable box, not a polygon")
     f1, angle = kernels.line_metrics(line).T
     n, m, _ = line.shape
     pts, p = np.ascontiguousarray(line.reshape(n * m, 3)), ev.scenario.path

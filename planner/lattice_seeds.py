@@ -50,7 +50,8 @@ def scenario_limits(scenario) -> LatticeLimits:
     return LatticeLimits(c.planned_clearance_m, c.planned_ceiling_m,
                          math.radians(c.max_climb_angle_deg or 0.0),
                          math.radians(c.max_descent_angle_deg or 0.0),
-                         float(c.min_turn_radius_m or 0.0), tuple(scenario.planned_extent_m))
+                         float(c.min_turn_radius_m or 0.0), tuple(scenario.planned_extent_m),
+                         scenario.flyable_polygon_m or (), c.corridor_m)
 
 
 #: (buffer_m, risk_weight) of the routes fitted as seeds: the shortest, one that prefers height,

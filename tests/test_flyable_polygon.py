@@ -145,12 +145,14 @@ def test_lattice_nodes_outside_the_inset_polygon_are_removed():
     from planner.lattice_seeds import scenario_limits
 
     sc = load_scenario(L_SHAPED)
-    limits = dataclasses.replace(scenario_limits(sc), polygon_m=L_VERTICES, polygon_inset_m=25.0)
+    limits = scenario_limits(sc)      # the scenario's polygon, inset by its corridor
+    assert limits.polygon_m == L_VERTICES and limits.polygon_inset_m == 25.0
     lat = build_lattice(sc.terrain, sc.path.start_m, sc.path.goal_m, limits, LatticeSettings())
     sd = area.signed_distance_m(lat.xy, L_VERTICES)
     ends = np.isin(np.arange(len(lat.xy)), [lat.start_states[0] // 8 // len(lat.z), lat.goal_states[0] // 8 // len(lat.z)])
     assert np.all(sd[~ends] <= -25.0)
-    boxed = build_lattice(sc.terrain, sc.path.start_m, sc.path.goal_m, scenario_limits(sc), LatticeSettings())
+    box_only = dataclasses.replace(limits, polygon_m=())
+    boxed = build_lattice(sc.terrain, sc.path.start_m, sc.path.goal_m, box_only, LatticeSettings())
     assert np.any(area.signed_distance_m(boxed.xy, L_VERTICES) > 0.0)   # the box alone keeps the corner
 
 

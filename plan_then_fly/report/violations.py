@@ -141,8 +141,7 @@ def _dense_limits(scenario, ev, xyz, d1, d2, along) -> dict:
     """name -> (mask of the dense points breaking it, segments breaking it, where it is worst) for
     the limits checked on the dense polyline."""
     c = scenario.constraints
-    x0, x1, y0, y1 = ev.flyable_extent_m
-    outside = np.max([x0 - xyz[:, 0], xyz[:, 0] - x1, y0 - xyz[:, 1], xyz[:, 1] - y1], axis=0)
+    outside = ev.outside_m(xyz[:, :2])
     angle = _flight_path_angles_deg(d1)
     with np.errstate(divide="ignore"):
         radius = 1.0 / _ground_curvature(xyz, d1, d2)
