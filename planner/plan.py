@@ -353,7 +353,7 @@ def lowest_crossing_m(scenario: Scenario) -> float:
     return float(levels[lo])
 
 
-def _ceiling_conflict(scenario: Scenario) -> str | None:
+def ceiling_conflict(scenario: Scenario) -> str | None:
     """The clearance-against-ceiling sentence when the lowest crossing rules out every altitude."""
     c = scenario.constraints
     need = lowest_crossing_m(scenario) + c.planned_clearance_m
@@ -366,7 +366,7 @@ def _ceiling_conflict(scenario: Scenario) -> str | None:
 
 def _diagnosis(scenario: Scenario, n_evaluations: int, never, pairs, lattice_found) -> str:
     """The message of a plan without a feasible path: what conflicts, and the lattice's word."""
-    conflict = _ceiling_conflict(scenario) if "clearance" in never else None
+    conflict = ceiling_conflict(scenario) if "clearance" in never else None
     if conflict:
         detail = conflict + (f"; never satisfied: {', '.join(never)}")
     elif never:
