@@ -36,7 +36,8 @@ from bisect import bisect_right
 
 import numpy as np
 
-FT_M = 0.3048
+from flightcheck.properties import FT_M
+
 KT_MPS = 1852.0 / 3600.0
 #: level -> wind speed at 20 ft (kt) and the exceedance-table row's sigma (ft/s) at TABLE_ALT_FT
 W20_KT = {"light": 15.0, "moderate": 30.0, "severe": 45.0}
