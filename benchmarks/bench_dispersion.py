@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from flightcheck import FlightConfig, flight_envelope, fly
-from flightcheck.wind import limits_in_wind
+from flightcheck.wind import TURBULENCE_MODELS, limits_in_wind
 from plan_then_fly.montecarlo import conditions
 from planner.config import WindSpec
 from planner.terrain import flat_terrain
@@ -82,6 +82,6 @@ if __name__ == "__main__":
     parser.add_argument("levels", nargs="*", default=["none", "light", "moderate", "severe"])
     parser.add_argument("--runs", type=int, default=20)
     parser.add_argument("--heights", type=float, nargs="+", default=list(HEIGHTS_M))
-    parser.add_argument("--model", choices=("agl", "jsbsim"), default="agl")
+    parser.add_argument("--model", choices=TURBULENCE_MODELS, default="agl")
     a = parser.parse_args()
     main(a.runs, a.levels, a.heights, a.model)
