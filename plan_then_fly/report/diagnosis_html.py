@@ -61,8 +61,9 @@ def _row(check) -> str:
     share = "" if not (bad and math.isfinite(check.fraction)) else f"{100.0 * check.fraction:.0f} %"
     cells = [number(check.worst), sign + number(check.limit), esc(check.unit),
              number(check.beyond_m) if bad else "", where, share]
-    tds = "".join(f"<td{' class=' + chr(39) + 'bad' + chr(39) if k == 0 and bad else ''} "
-                  f"data-label='{label}'>{v}</td>" for k, (label, v) in enumerate(zip(HEAD_TEXT[1:], cells)))
+    worst = " class='bad'" if bad else ""  # on the worst value's cell only
+    tds = "".join(f"<td{worst if k == 0 else ''} data-label='{label}'>{v}</td>"
+                  for k, (label, v) in enumerate(zip(HEAD_TEXT[1:], cells)))
     return (f"<tr class='{'bad' if bad else 'ok'}'><td class='l'><code>{esc(check.name)}</code><br>"
             f"<small>{esc(MEANING.get(check.name, ''))}</small></td>{tds}</tr>")
 
