@@ -189,9 +189,15 @@ def legs_within(track_xyz_m, tolerance_m: float, fit: float = 1.0,
     moved legs leave the tolerance."""
     track = np.asarray(track_xyz_m, float)
     idx = simplify(track, tolerance_m)
+    return _moved(track, idx, tolerance_m, fit, fit_heights, fit_legs(track, idx) if fit > 0.0 else None)
+
+
+def _moved(track, idx, tolerance_m, fit, fit_heights, fitted):
+    """:func:`legs_within` for the chords ``idx`` and their fitted legs ``fitted`` (computed once
+    per tolerance by :func:`waypoints_for`)."""
     chords = track[idx]
     if fit > 0.0:
-        towards = fit_legs(track, idx) - chords
+        towards = fitted - chords
         if not fit_heights:
             towards[:, 2] = 0.0
         # Across the curve only: moved along it, the waypoint would keep a height not its own.
@@ -247,8 +253,10 @@ def waypoints_for(track_xyz_m, terrain: Terrain, limits: WaypointLimits) -> Wayp
     track = np.asarray(track_xyz_m, float)
     tol = limits.tolerance_m
     for _ in range(MAX_HALVINGS + 1):
+        idx = simplify(track, tol)
+        fitted = fit_legs(track, idx)
         for fit, heights in [(1.0, True)] + [(f, False) for f in FIT_STEPS + (0.0,)]:
-            result = _recheck(*legs_within(track, tol, fit, heights), terrain, limits, tol)
+            result = _recheck(*_moved(track, idx, tol, fit, heights, fitted), terrain, limits, tol)
             if result.ok:
                 return result
         tol /= 2.0
