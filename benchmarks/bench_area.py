@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from planner.area import box_corners
 from planner.objectives import Evaluator
 from planner.scenario import load_scenario
 
@@ -31,10 +32,9 @@ SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "paper-p1.toml
 def _areas(box, notch_x_m: float, notch_y_m: float):
     """The box, the box as a polygon, and the L without its north-east notch_x x notch_y corner."""
     x0, x1, y0, y1 = box
-    square = ((x0, y0), (x1, y0), (x1, y1), (x0, y1))
     xn, yn = x1 - notch_x_m, y1 - notch_y_m
     ell = ((x0, y0), (x1, y0), (x1, yn), (xn, yn), (xn, y1), (x0, y1))
-    return {"box": None, "box as polygon": square, "L polygon": ell}
+    return {"box": None, "box as polygon": box_corners(box), "L polygon": ell}
 
 
 def bench_evaluation(repeats: int) -> None:
