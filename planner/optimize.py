@@ -317,7 +317,6 @@ def run_nsga2_pair(
     *,
     seeds: np.ndarray | None = None,
     random_share: float = 0.0,
-    random_settings: NSGA2Settings | None = None,
     callback: ProgressCallback | None = None,
 ) -> OptimizationResult:
     """NSGA-II as two populations of ``pop_size``: one started from ``seeds`` for the first
@@ -326,7 +325,6 @@ def run_nsga2_pair(
     basin; the random one, like stock NSGA2, finds route families the seeds never lead to.  The
     result is the elitist survival of both final populations to ``pop_size``.  ``callback`` sees
     one run of ``settings.generations`` generations; ``random_share = 0`` is :func:`run_nsga2`.
-    ``random_settings`` (None: ``settings``) are the random population's operators.
     """
     n_random = int(round(random_share * settings.generations))
     if n_random < 1 or n_random >= settings.generations:
@@ -343,7 +341,7 @@ def run_nsga2_pair(
                       callback=shifted(0, 0))
     if first.stopped_early:
         return first
-    second = run_nsga2(problem, replace(random_settings or settings, generations=n_random, seed_generation=1,
+    second = run_nsga2(problem, replace(settings, generations=n_random, seed_generation=1,
                                         island_generations=0), rng_random,
                        callback=shifted(n_seeded, first.n_evaluations))
     X, F, G = (np.vstack([getattr(first, a), getattr(second, a)]) for a in "XFG")
