@@ -113,12 +113,13 @@ class FlightConfig:
                 raise FlightCheckError(f"FlightConfig.{name} must divide {base} Hz evenly")
 
     def _set_polygon(self) -> None:
-        from planner.area import bounds_m, polygon_problem
+        from planner.area import bounds_m, closed_open, polygon_problem
 
         problem = polygon_problem(self.flyable_polygon_m)
         if problem is not None:
             raise FlightCheckError(f"FlightConfig.flyable_polygon_m: {problem}")
-        v = tuple((float(x), float(y)) for x, y in self.flyable_polygon_m)
+        # without the closing copy polygon_problem allows: its zero-length edge would divide by 0
+        v = tuple((float(x), float(y)) for x, y in closed_open(np.asarray(self.flyable_polygon_m, float)))
         object.__setattr__(self, "flyable_polygon_m", v)
         if self.flyable_extent_m is None:
             object.__setattr__(self, "flyable_extent_m", bounds_m(v))
