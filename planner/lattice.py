@@ -84,9 +84,10 @@ class LatticeLimits:
         return signed_distance_m(xy, self.polygon_m) <= -self.polygon_inset_m
 
 
-def _nodes(start, goal, box, n_along, limits=None):
-    """Horizontal lattice nodes (index pairs and xy) inside the box (and ``limits``' polygon), in
-    the start->goal frame."""
+def _nodes(start, goal, limits: LatticeLimits, n_along):
+    """Horizontal lattice nodes (index pairs and xy) inside ``limits``' box and polygon, in the
+    start->goal frame."""
+    box = limits.box_m
     d = np.subtract(goal[:2], start[:2])
     L = float(np.hypot(*d))
     eu = d / L
@@ -99,8 +100,7 @@ def _nodes(start, goal, box, n_along, limits=None):
     ij = np.column_stack([ii.ravel(), jj.ravel()])
     xy = start[:2] + s * (ij[:, :1] * eu + ij[:, 1:] * ev)
     inside = (xy[:, 0] >= box[0]) & (xy[:, 0] <= box[1]) & (xy[:, 1] >= box[2]) & (xy[:, 1] <= box[3])
-    if limits is not None:
-        inside &= limits.in_polygon(xy)
+    inside &= limits.in_polygon(xy)
     inside |= np.all(ij == 0, axis=1) | np.all(ij == (n_along, 0), axis=1)
     return ij[inside], xy[inside], s
 
@@ -169,7 +169,7 @@ class Lattice:
 def build_lattice(terrain, start_m, goal_m, limits: LatticeLimits, settings: LatticeSettings) -> Lattice:
     """Every edge that meets the angle limits and at least the clearance (module doc)."""
     start, goal = np.asarray(start_m, float), np.asarray(goal_m, float)
-    ij, xy, s = _nodes(start, goal, limits.box_m, settings.n_along, limits)
+    ij, xy, s = _nodes(start, goal, limits, settings.n_along)
     index = {tuple(p): n for n, p in enumerate(ij.tolist())}
     z = np.unique(np.r_[np.linspace(min(start[2], goal[2]), limits.ceiling_m,
                                     _level_count(limits, settings, s, start, goal)), start[2], goal[2]])
