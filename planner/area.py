@@ -34,8 +34,9 @@ def polygon_problem(vertices) -> str | None:
     if not np.all(np.isfinite(v)):
         return "polygon vertices must be finite"
     e = np.roll(v, -1, axis=0) - v
-    if np.any(np.hypot(e[:, 0], e[:, 1]) == 0.0):
-        k = int(np.flatnonzero(np.hypot(e[:, 0], e[:, 1]) == 0.0)[0])
+    zero = np.flatnonzero(np.hypot(e[:, 0], e[:, 1]) == 0.0)
+    if len(zero):
+        k = int(zero[0])
         return f"vertices {k} and {(k + 1) % len(v)} coincide (zero-length edge)"
     pair = _first_crossing(v)  # first: a bow tie's signed areas cancel
     if pair is not None:
