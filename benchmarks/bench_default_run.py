@@ -117,9 +117,9 @@ def main(argv=None) -> None:
     for kind in ("plan", "fly", "mc", "report"):
         n, cpu, wall = by[kind]
         print(f"{names[kind]:34s} {n:5d} {cpu:8.1f} {wall:10.1f}")
-    for r in (("report per scenario", [(j["scenario"], j["cpu_s"]) for j in jobs if j["kind"] == "report"]),
-              ("plan per scenario", [(j["scenario"], j["cpu_s"]) for j in jobs if j["kind"] == "plan"])):
-        print(f"  {r[0]}: " + ", ".join(f"{n} {c:.1f}" for n, c in r[1]))
+    for kind in ("report", "plan"):
+        print(f"  {kind} per scenario: "
+              + ", ".join(f"{j['scenario']} {j['cpu_s']:.1f}" for j in jobs if j["kind"] == kind))
     print(f"{'parent start-up (imports, load_all)':34s} {'':5s} {startup_cpu:8.1f} {startup_wall:10.1f}")
     print(f"{'parent run loop':34s} {'':5s} {parent_cpu - startup_cpu:8.1f}")
     if workers > 1:
