@@ -25,6 +25,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
+import numpy as np
+
 from plan_then_fly import montecarlo
 from plan_then_fly.output import error_row, write_scenario
 from plan_then_fly.pipeline import RunOptions, ScenarioOutcome, envelope_key, flight_config, fly_stage, plan_stage
@@ -158,8 +160,6 @@ class _Run:
 
 def _length_m(xyz) -> float:
     """Horizontal length of a polyline ``(n, 3)``: what a flight job's time goes with."""
-    import numpy as np
-
     return float(np.sum(np.hypot(*np.diff(np.asarray(xyz)[:, :2], axis=0).T)))
 
 
