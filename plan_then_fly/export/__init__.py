@@ -4,9 +4,9 @@ Each candidate's waypoints (:mod:`planner.waypoints`, the legs the flight check 
 ``<label>.plan`` (QGroundControl Plan JSON, :mod:`.qgc_plan`) and ``<label>.waypoints`` (the
 plain-text ``QGC WPL 110`` format, :mod:`.wpl`); ``candidates.kml`` (:mod:`.kml`) holds every
 candidate's planned and flown track with start, goal and via points, and the flyable area (a
-polygon: the box's corners or the polygon's vertices, which are also the ``.plan`` geofence).  All coordinates are
-latitude/longitude in the terrain CRS's datum and altitude above mean sea level (MAV_FRAME_GLOBAL,
-KML ``absolute``), so nothing is written for a terrain without a CRS.
+polygon: the box's corners or the polygon's vertices, which are also the ``.plan`` geofence).
+All coordinates are latitude/longitude in the terrain CRS's datum and altitude above mean sea
+level (MAV_FRAME_GLOBAL, KML ``absolute``), so nothing is written for a terrain without a CRS.
 """
 
 from __future__ import annotations
