@@ -30,7 +30,8 @@ SERIES = ("t_s", "x_m", "y_m", "z_m", "agl_m", "airspeed_mps", "roll_deg", "pitc
           "sampled", "event")
 #: The running extrema kept at every step (bank, cross-track and vertical as absolute values;
 #: stall ratio = airspeed / (local 1 g stall speed x sqrt(max(n, 1))); outside = horizontal
-#: distance outside the flyable extent; en route = beyond capture_radius_m of start and goal).
+#: distance outside the flyable extent; min_agl_enroute = the lowest dip of the AGL, a step where
+#: it stopped falling, beyond capture_radius_m of start and goal: none on a steady climb-out).
 EXTREMA = ("min_agl", "min_agl_enroute", "max_altitude", "max_bank", "max_load_factor",
            "min_airspeed", "min_stall_ratio", "max_xtrack", "max_vertical", "max_outside")
 #: For every bit mask of moved extrema (bit i: EXTREMA[i]), the indices of its set bits.
@@ -136,7 +137,8 @@ def run_loop(fdm, frame, ground, guide, reference, autopilot, st: LoopSettings, 
     ref = _Reference(reference)
     rx0, ry0, rtx, rty, rseg, rs0, rz0, rslope = ref.geometry[ref.k]
     # Running extrema (see EXTREMA) as scalars, the raw row where each occurred, the regular rows.
-    lo_agl = lo_enroute = lo_vt = lo_stall = inf
+    lo_agl = lo_enroute = lo_vt = lo_stall = prev_agl = inf
+    dip = None                          # the raw row of the last step if the AGL fell into it en route
     hi_h = hi_bank = hi_nz = hi_xtrack = hi_vertical = -inf
     hi_outside = 0.0
     # A polygon's signed distance is computed only when the aircraft leaves the safe square: the
@@ -189,8 +191,13 @@ def run_loop(fdm, frame, ground, guide, reference, autopilot, st: LoopSettings, 
         moved = 0                           # bit i: EXTREMA[i] moved at this step
         if agl < lo_agl:
             lo_agl, moved = agl, 1
-        if agl < lo_enroute and (x - sx) ** 2 + (y - sy) ** 2 > r_end2 and (x - gx) ** 2 + (y - gy) ** 2 > r_end2:
-            lo_enroute, moved = agl, moved | 2
+        # en route: a dip, not a running minimum, which on a climb-out from a low start would be
+        # the first step beyond the capture radius (the report's closest approach at the start)
+        if dip is not None and agl >= dip[4]:
+            lo_enroute, at_row[1] = dip[4], dip
+        dip_here = agl < prev_agl and agl < lo_enroute and (x - sx) ** 2 + (y - sy) ** 2 > r_end2 \
+            and (x - gx) ** 2 + (y - gy) ** 2 > r_end2
+        prev_agl = agl
         if h > hi_h:
             hi_h, moved = h, moved | 4
         bank = abs(phi)
@@ -217,11 +224,12 @@ def run_loop(fdm, frame, ground, guide, reference, autopilot, st: LoopSettings, 
             r = 0.7071 * (hi_outside - d)
             qx0, qx1, qy0, qy1 = x - r, x + r, y - r, y + r
         row = None
-        if moved:                           # raw (angles in rad), converted once at the end
+        if moved or dip_here:               # raw (angles in rad), converted once at the end
             row = (t, x, y, h, agl, vt, phi, get_theta(), get_psi(), get_thr(), nz, vs_local, xtrack, vertical,
                    along)
             for i in _BITS[moved]:
                 at_row[i] = row
+        dip = row if dip_here else None
         ended = None
         if agl <= 0.0 or contact:
             ended, crash = "crash", (x, y, h)
@@ -244,6 +252,8 @@ def run_loop(fdm, frame, ground, guide, reference, autopilot, st: LoopSettings, 
         set_terrain((ta + tb * x + tc * y + td * x * y) / ft)
         run()
         step += 1
+    if dip is not None:                 # the flight ended while the AGL fell, en route
+        lo_enroute, at_row[1] = dip[4], dip
     extrema = (lo_agl, lo_enroute, hi_h, hi_bank, hi_nz, lo_vt, lo_stall, hi_xtrack, hi_vertical, hi_outside)
     found = {name: r for name, r in zip(EXTREMA, at_row) if r is not None}
     return LoopResult(_merge(rows, found), dict(zip(EXTREMA, extrema)), termination, best_miss, crash, energy_j)

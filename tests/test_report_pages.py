@@ -42,6 +42,7 @@ def _row(**kw):
            "flown_feasible": True, "flown_reasons": "", "flight_time_s": 180.0,
            "planned_min_clearance_enroute_m": 60.0, "planned_min_clearance_along_m": 1500.0,
            "flown_min_clearance_enroute_m": 55.0, "flown_min_clearance_along_m": 1520.0,
+           "planned_min_clearance_m": 58.0, "flown_min_clearance_m": 52.0,
            "planned_max_altitude_m": 480.0, "flown_max_altitude_m": 481.5, "max_bank_deg": 31.0,
            "planned_min_turn_radius_m": 95.0}
     row.update(kw)
@@ -53,15 +54,32 @@ def test_headroom_of_a_flown_candidate_uses_the_flown_values():
     assert r["source"] == "flown" and r["verdict"] == "feasible"
     assert r["length_km"] == 4.0 and r["flight_time_min"] == 3.0
     assert r["clearance_enroute_m"] == 55.0 and r["clearance_along_km"] == 1.52
-    assert r["margin_headroom_m"] == 25.0 and r["ceiling_headroom_m"] == 18.5
+    assert r["margin_headroom_m"] == 22.0 and r["ceiling_headroom_m"] == 18.5
     assert r["bank_headroom_deg"] == 9.0
+
+
+def test_margin_headroom_is_that_of_the_lowest_point_the_verdict_judges():
+    # the margin is judged over the whole flight (start and goal too), so a flight that fails it
+    # near the start must not show headroom from its en-route clearance
+    r = dec.headroom_row(_row(flown_feasible=False, flown_reasons="clearance_below_margin",
+                              flown_min_clearance_m=28.0), LIMITS)
+    assert r["clearance_enroute_m"] == 55.0 and r["margin_headroom_m"] == -2.0
+
+
+def test_no_dip_en_route_is_said_in_words():
+    d = dec.decision_table(pd.DataFrame([_row(recommended=True, flown_min_clearance_enroute_m=None,
+                                              flown_min_clearance_along_m=None,
+                                              planned_min_clearance_enroute_m=None,
+                                              planned_min_clearance_along_m=None)]), LIMITS)
+    why = dec.why(d, "A")
+    assert "nan" not in why and "no dip of the terrain clearance en route" in why
 
 
 def test_headroom_of_a_plan_only_candidate_uses_the_plan_and_the_turn_it_needs():
     r = dec.headroom_row(_row(flown_feasible=None, max_bank_deg=None, flight_time_s=None), LIMITS)
     assert r["source"] == "planned" and r["verdict"] == "not flown"
     assert r["flight_time_min"] == pytest.approx(4000.0 / 25.0 / 60.0)
-    assert r["margin_headroom_m"] == 30.0 and r["ceiling_headroom_m"] == 20.0
+    assert r["margin_headroom_m"] == 28.0 and r["ceiling_headroom_m"] == 20.0
     # level coordinated turn: tan(bank) = v^2 / (g R) = 625 / 931.63 = 0.67086 -> 33.856 deg
     assert r["bank_headroom_deg"] == pytest.approx(40.0 - 33.856, abs=1e-3)
 
@@ -76,7 +94,7 @@ def test_a_failed_flight_says_why_and_the_recommendation_is_explained():
     assert dec.recommended_label(c) == "A"
     why = dec.why(d, "A")
     assert "rank 2 of 2, 1 = shortest" in why and "rank 1 of 2, 1 = safest" in why
-    assert "25.0 m above the clearance margin" in why
+    assert "22.0 m above the clearance margin" in why
     assert dec.recommended_label(c.drop(columns="recommended")) is None
 
 

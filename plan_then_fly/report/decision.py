@@ -88,6 +88,7 @@ def headroom_row(row, limits: Limits) -> dict:
     clearance = pick("flown_min_clearance_enroute_m", "planned_min_clearance_enroute_m")
     along = pick("flown_min_clearance_along_m", "planned_min_clearance_along_m")
     altitude = pick("flown_max_altitude_m", "planned_max_altitude_m")
+    lowest = pick("flown_min_clearance_m", "planned_min_clearance_m")   # what the verdict judges
     bank = _num(row, "max_bank_deg") if flown else \
         required_bank_deg(_num(row, "planned_min_turn_radius_m"), limits.cruise_speed_mps)
     time_s = _num(row, "flight_time_s") if flown else \
@@ -97,7 +98,7 @@ def headroom_row(row, limits: Limits) -> dict:
             "risk": _num(row, "f2_risk"), "verdict": verdict_text(row), "wind": wind_text(row),
             "clearance_enroute_m": clearance, "clearance_along_km": along / 1000.0,
             "ceiling_headroom_m": limits.ceiling_m - altitude,
-            "margin_headroom_m": clearance - limits.clearance_margin_m,
+            "margin_headroom_m": lowest - limits.clearance_margin_m,
             "bank_headroom_deg": limits.bank_limit_deg - bank}
 
 
@@ -137,8 +138,10 @@ def why(decision: pd.DataFrame, label: str) -> str:
         head.append(f"{r['bank_headroom_deg']:.1f} deg inside the bank limit")
     wind = f"; in wind: {r['wind']}" if r["wind"] else ""
     verdict = f"{r['verdict']} in calm air" if r["source"] == "flown" else "planner-feasible, not flown"
+    approach = (f"closest terrain approach en route {r['clearance_enroute_m']:.1f} m at "
+                f"{r['clearance_along_km']:.2f} km" if math.isfinite(r["clearance_enroute_m"]) else
+                "no dip of the terrain clearance en route (it only grows away from the start and goal)")
     return (f"{verdict}{wind}; length {r['length_km']:.3g} km "
             f"(rank {rank_len} of {n}, 1 = shortest), risk {r['risk']:.3g} (rank {rank_risk} of {n}, "
-            f"1 = safest); closest terrain approach en route {r['clearance_enroute_m']:.1f} m at "
-            f"{r['clearance_along_km']:.2f} km; " + ", ".join(head) + ".")
+            f"1 = safest); {approach}; " + ", ".join(head) + ".")
 

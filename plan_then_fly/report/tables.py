@@ -133,22 +133,27 @@ def enroute_clearance(track_xyz_m: np.ndarray, terrain,
                       exclusion_m: float = ENROUTE_EXCLUSION_M) -> tuple[float, float]:
     """Closest terrain approach of a planned track ``(n, 3)`` en route, and where it is.
 
-    Only segments whose both ends lie more than ``exclusion_m`` horizontally from the start and
-    from the goal count; on each the clearance above the bilinear terrain is minimised exactly
-    (the planner's kernel).  Returns ``(min_clearance_m, along_track_m)`` (horizontal distance
-    from the start to the worst segment's middle); NaN, NaN when no segment is en route."""
+    The clearance above the bilinear terrain is minimised exactly on each segment (the planner's
+    kernel); the approach is the lowest dip of that profile (a segment lower than the one before
+    and not higher than the one after) whose both ends lie more than ``exclusion_m``
+    horizontally from the start and from the goal.  A dip, not the least value there: on a
+    climb-out from a low start that would be the edge of the exclusion.  Returns
+    ``(min_clearance_m, along_track_m)`` (horizontal distance from the start to the segment's
+    middle); NaN, NaN when there is no dip en route (the clearance only grows away from the ends)."""
     xyz = np.asarray(track_xyz_m, float)
     s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xyz[:, :2], axis=0).T))])
     far = np.ones(len(xyz), bool)
     for end in (xyz[0], xyz[-1]):
         far &= np.hypot(xyz[:, 0] - end[0], xyz[:, 1] - end[1]) > exclusion_m
-    keep = np.flatnonzero(far[:-1] & far[1:])
+    segments = np.ascontiguousarray(np.stack([xyz[:-1], xyz[1:]], axis=1))
+    c = kernels.min_clearance(segments, terrain.x_m, terrain.y_m, terrain.z_m)
+    dip = np.zeros(len(c), bool)
+    dip[1:-1] = (c[1:-1] < c[:-2]) & (c[1:-1] <= c[2:])
+    keep = np.flatnonzero(dip & far[:-1] & far[1:])
     if keep.size == 0:
         return math.nan, math.nan
-    segments = np.ascontiguousarray(np.stack([xyz[keep], xyz[keep + 1]], axis=1))
-    per_segment = kernels.min_clearance(segments, terrain.x_m, terrain.y_m, terrain.z_m)
-    k = int(np.argmin(per_segment))
-    return float(per_segment[k]), float(0.5 * (s[keep[k]] + s[keep[k] + 1]))
+    k = keep[int(np.argmin(c[keep]))]
+    return float(c[k]), float(0.5 * (s[k] + s[k + 1]))
 
 
 def front_table(outcome: ScenarioOutcome) -> pd.DataFrame:
