@@ -218,3 +218,25 @@ def test_decision_table_has_a_wind_column_only_when_the_run_had_wind():
     page = html.decision_html(windy, LIMITS)
     assert "<th>wind</th>" in page and "not robust, 60 % of 10 runs pass" in page
     assert "Recommended: candidate A</b>, chosen as the knee" in page
+
+
+def test_dispersion_fan_has_the_maps_style_km_and_terrain_colours():
+    # dispersion.png drew metres over a grey contour fill while map.png drew km over washed
+    # elevation colours: both now come from report.terrain_map
+    from types import SimpleNamespace
+
+    from plan_then_fly.report import dispersion, terrain_map
+    from planner.scenario import load_scenario
+
+    s = load_scenario(Path(__file__).parent / "scenarios" / "tiny.toml")
+    track = np.array([[100.0, 200.0, 300.0], [900.0, 800.0, 300.0]])
+    fig = figures.figure(6.0, 4.0)
+    ax, ref = fig.add_subplot(121), fig.add_subplot(122)
+    dispersion.fan_plot(ax, s, {"A": [SimpleNamespace(track_xyz_m=track)]}, {"A": "tab:blue"})
+    terrain_map.terrain_image(ref, s.terrain)
+    assert ax.get_xlabel() == "x east (km)" and ax.get_ylabel() == "y north (km)"
+    t = s.terrain
+    assert list(ax.images[0].get_extent()) == [t.x_min_m / 1e3, t.x_max_m / 1e3, t.y_min_m / 1e3, t.y_max_m / 1e3]
+    np.testing.assert_array_equal(ax.images[0].get_array(), ref.images[0].get_array())
+    drawn = [line for line in ax.lines if len(line.get_xdata()) == 2]
+    np.testing.assert_allclose(drawn[0].get_xydata(), track[:, :2] / 1e3)

@@ -1,10 +1,11 @@
 """dispersion.png: what the Monte Carlo flights in wind did, per candidate.
 
-Top: the fan of flown tracks over the terrain (every run, thin, in the candidate's colour).
+Top: the fan of flown tracks over the terrain (every run, thin, in the candidate's colour), in
+map.png's style (km, the same terrain colours and no-fly shading, :mod:`.terrain_map`).
 Below, one panel per candidate: the 5-95 % band of the flown altitude over the runs against the
-distance along the planned path, with terrain + clearance margin under the planned path and the
-ceiling, all as heights above the planned path (metres of dispersion beside hundreds of relief),
-titled with the success fraction.
+distance along the planned path (km), with terrain + clearance margin under the planned path and
+the ceiling, all as heights above the planned path (metres of dispersion beside hundreds of
+relief), titled with the success fraction.
 """
 
 from __future__ import annotations
@@ -12,8 +13,10 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from matplotlib.lines import Line2D
 
-from plan_then_fly.report.figures import colours, figure, horizontal_distance_m, save_png
+from plan_then_fly.report.figures import KM, colours, figure, horizontal_distance_m, save_png
+from plan_then_fly.report.terrain_map import ends, no_fly, terrain_image
 
 FILE = "dispersion.png"
 BAND = (5.0, 95.0)       # percentiles of the flown altitude over the runs
@@ -41,15 +44,8 @@ def write(outcome, folder: Path) -> str:
     n = len(labels)
     fig = figure(9.0, 4.0 + 1.6 * n)
     grid = fig.add_gridspec(n + 2, 1)
-    ax = fig.add_subplot(grid[:2, 0])
+    fan_plot(fig.add_subplot(grid[:2, 0]), s, by_label, colour_of)
     t = s.terrain
-    ax.contourf(t.x_m, t.y_m, t.z_m, levels=15, cmap="Greys", alpha=0.5)
-    for label in labels:
-        for r in by_label[label]:
-            ax.plot(r.track_xyz_m[:, 0], r.track_xyz_m[:, 1], color=colour_of[label], lw=0.5, alpha=0.6)
-    ax.set(aspect="equal", xlabel="x east (m)", ylabel="y north (m)",
-           title=f"{s.name}: {s.wind.runs} flights per candidate in wind "
-                 f"({s.wind.turbulence} turbulence)")
     margin, ceiling = s.constraints.clearance_margin_m, s.constraints.ceiling_m
     for k, label in enumerate(labels):
         ax = fig.add_subplot(grid[k + 2, 0])
@@ -57,14 +53,14 @@ def write(outcome, folder: Path) -> str:
         along = horizontal_distance_m(track)
         # Heights relative to the plan, so metres of dispersion show beside hundreds of relief.
         floor = t.height_m(track[:, 0], track[:, 1]) + margin - track[:, 2]
-        ax.plot(along, floor, color="saddlebrown", lw=1.0, label="terrain + margin")
-        ax.plot(along, ceiling - track[:, 2], color="red", lw=1.0, ls="--", label="ceiling")
+        ax.plot(along / KM, floor, color="saddlebrown", lw=1.0, label="terrain + margin")
+        ax.plot(along / KM, ceiling - track[:, 2], color="red", lw=1.0, ls="--", label="ceiling")
         ax.axhline(0.0, color="black", lw=0.8, label="planned")
         runs, span = by_label[label], 10.0
         if runs:
             g, lo, hi = altitude_band(runs, along[-1])
             z_plan = np.interp(g, along, track[:, 2])
-            ax.fill_between(g, lo - z_plan, hi - z_plan, color=colour_of[label], alpha=0.6,
+            ax.fill_between(g / KM, lo - z_plan, hi - z_plan, color=colour_of[label], alpha=0.6,
                             label="flown 5-95 %")
             span = max(span, 2.0 * float(np.max(np.abs(np.r_[lo - z_plan, hi - z_plan]))))
             ok = sum(r.flown_feasible for r in runs)
@@ -73,6 +69,25 @@ def write(outcome, folder: Path) -> str:
         ax.set_ylabel("z - planned (m)", fontsize=8)
         if k == 0:
             ax.legend(fontsize=7, loc="upper right", ncol=4)
-    ax.set_xlabel("distance along the planned path (m)")
+    ax.set_xlabel("distance along the planned path (km)")
     save_png(fig, Path(folder) / FILE, keep=list(colour_of.values()))
     return FILE
+
+
+def fan_plot(ax, scenario, by_label: dict, colour_of: dict) -> None:
+    """The flown tracks of every run (``by_label``: label -> runs) over map.png's terrain, in km."""
+    fig = ax.figure
+    fig.colorbar(terrain_image(ax, scenario.terrain), ax=ax, label="terrain elevation (m ASL)",
+                 shrink=0.9, pad=0.01)
+    handles = no_fly(ax, scenario)
+    for label, runs in by_label.items():
+        for r in runs:
+            ax.plot(r.track_xyz_m[:, 0] / KM, r.track_xyz_m[:, 1] / KM, color=colour_of[label], lw=0.6,
+                    alpha=0.8)
+    ends(ax, scenario)
+    handles += [Line2D([], [], color=colour_of[label], lw=2, label=label) for label in by_label]
+    handles += ax.get_legend_handles_labels()[0]
+    ax.legend(handles=handles, loc="upper right", bbox_to_anchor=(-0.3, 1.0), fontsize=8)  # the empty left
+    ax.set(aspect="equal", xlabel="x east (km)", ylabel="y north (km)")
+    fig.suptitle(f"{scenario.name}: {scenario.wind.runs} flights per candidate in wind "
+                 f"({scenario.wind.turbulence} turbulence)")   # over the figure: the legend shifts the map

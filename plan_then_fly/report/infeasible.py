@@ -13,7 +13,7 @@ from matplotlib.ticker import MaxNLocator
 
 from plan_then_fly.report.figures import KM, along_of, figure, point_at, save_png
 from plan_then_fly.report.fmt import number
-from plan_then_fly.report.plots import _ends, _no_fly, _terrain_image
+from plan_then_fly.report.terrain_map import ends, no_fly, terrain_image
 
 PATH_COLOUR = "#1f77b4"
 #: constraint -> (colour, legend text of a stretch breaking it)
@@ -51,9 +51,9 @@ def violation_map(scenario, v, path: Path, title: str) -> None:
     violating stretches and the place of each violated limit's worst value."""
     fig = figure(10.0, 6.6)
     ax = fig.add_subplot()
-    fig.colorbar(_terrain_image(ax, scenario.terrain), ax=ax, label="terrain elevation (m ASL)",
+    fig.colorbar(terrain_image(ax, scenario.terrain), ax=ax, label="terrain elevation (m ASL)",
                  shrink=0.8, pad=0.01)
-    handles = _no_fly(ax, scenario)
+    handles = no_fly(ax, scenario)
     x, y = v.xyz_m[:, 0] / KM, v.xyz_m[:, 1] / KM
     ax.plot(x, y, "-", color=PATH_COLOUR, lw=2.2, zorder=3,
             path_effects=[pe.Stroke(linewidth=4, foreground="white"), pe.Normal()])
@@ -81,7 +81,7 @@ def violation_map(scenario, v, path: Path, title: str) -> None:
             ax.plot(q[0] / KM, q[1] / KM, "o", color=colour, mec="k", ms=9, mew=1.5, zorder=6)
             handles.append(Line2D([], [], ls="", marker="o", color=colour, mec="k", mew=1.5,
                                   label=_worst_text(check)))
-    _ends(ax, scenario)
+    ends(ax, scenario)
     handles += ax.get_legend_handles_labels()[0]
     fig.legend(handles=handles, loc="outside right upper", fontsize=8)
     ax.set_xlabel("x east (km)")
