@@ -53,6 +53,12 @@ HIGH_SCALE_FT = 1750.0
 NOISE_BLOCK = 4096          # normal draws made at once (x 3 components)
 
 
+def w20_mps(level: str) -> float:
+    """The spec's wind at 20 ft of ``level`` (:data:`W20_KT`) in m/s: the one conversion both
+    turbulence models use (flightcheck.wind gives it to JSBSim's)."""
+    return W20_KT[level] * KT_MPS
+
+
 def _table_sigma_fps(level: str, h_ft: float) -> float:
     """The exceedance table's sigma at h (linear, end values outside)."""
     alt, sig = TABLE_ALT_FT, SIGMA_TABLE_FPS[level]
@@ -78,7 +84,7 @@ def scales(level: str, h_agl_m: float) -> tuple[float, float, float, float, floa
     if level == "none":
         return 0.0, 0.0, 0.0, 1.0, 1.0, 1.0
     h = max(h_agl_m / FT_M, MIN_FT)
-    w20 = W20_KT[level] * KT_MPS / FT_M
+    w20 = w20_mps(level) / FT_M
     if h <= LOW_FT:
         su, sw, lu, lw = _low_fps_ft(w20, h)
     else:

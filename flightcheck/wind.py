@@ -27,19 +27,15 @@ import math
 from dataclasses import dataclass
 
 from flightcheck import properties as P
+from flightcheck.turbulence import w20_mps
 from flightcheck.errors import FlightCheckError
 
 #: Dryden turbulence model number in JSBSim.
 MILSPEC_DRYDEN = 3
-#: level -> (wind speed at 20 ft AGL in m/s, MIL-F-8785C severity row).  Light, moderate and
-#: severe are 15, 30 and 45 kt at 20 ft (25, 50, 75 ft/s) with probabilities of exceedance
-#: 1e-2, 1e-3 and 1e-5 (rows 3, 4 and 6 of JSBSim's table).
-TURBULENCE = {
-    "none": (0.0, 0),
-    "light": (7.62, 3),
-    "moderate": (15.24, 4),
-    "severe": (22.86, 6),
-}
+#: level -> JSBSim's MIL-F-8785C severity row: probabilities of exceedance 1e-2, 1e-3 and 1e-5
+#: for light, moderate and severe (rows 3, 4 and 6 of its table).  The wind at 20 ft, 15, 30 and
+#: 45 kt, is flightcheck.turbulence's (W20_KT, w20_mps), the same for both models.
+TURBULENCE = {"none": 0, "light": 3, "moderate": 4, "severe": 6}
 #: level -> the bank guard (deg): how far inside the bank limit the autopilot's bank commands
 #: stop (FlightConfig.bank_guard_deg), so that a gust rolling the aircraft past its command
 #: stays inside the limit; the planner's turn radius is derived for the bank left
@@ -117,11 +113,10 @@ def inject_wind(fdm, wind: WindCondition) -> None:
     fdm.run_ic()
     fdm[P.TURB_TYPE] = 0
     if wind.turbulent and wind.model == "jsbsim":
-        speed_20ft_mps, severity = TURBULENCE[wind.turbulence]
         fdm[P.TURB_RANDOM_SEED] = wind.seed
         fdm[P.TURB_TYPE] = MILSPEC_DRYDEN
-        fdm[P.TURB_WINDSPEED_20FT_FPS] = P.m_to_ft(speed_20ft_mps)
-        fdm[P.TURB_SEVERITY] = severity
+        fdm[P.TURB_WINDSPEED_20FT_FPS] = P.m_to_ft(w20_mps(wind.turbulence))
+        fdm[P.TURB_SEVERITY] = TURBULENCE[wind.turbulence]
 
 
 def limits_in_wind(limits: dict, airspeed_mps: float, wind_mps: float) -> dict:

@@ -80,6 +80,21 @@ def test_same_jsbsim_turbulence_seed_reproduces_bit_for_bit_and_another_does_not
     assert np.std(P.ft_to_m(a[:, 0])) > 0.1
 
 
+@pytest.mark.parametrize("level, knots, row", [("light", 15.0, 3), ("moderate", 30.0, 4), ("severe", 45.0, 6)])
+def test_both_turbulence_models_use_the_specs_20ft_wind(level, knots, row):
+    # MIL-F-8785C: 15 / 30 / 45 kt at 20 ft.  JSBSim's model was given 25 / 50 / 75 ft/s while
+    # flightcheck.turbulence used the knots (25.32 ft/s light): one value now, from the knots.
+    from flightcheck import turbulence
+
+    fps = knots * 1852.0 / 3600.0 / 0.3048
+    fdm = trimmed()
+    inject_wind(fdm, WindCondition(5.0, 90.0, level, 3, "jsbsim"))
+    assert fdm[P.TURB_WINDSPEED_20FT_FPS] == pytest.approx(fps, rel=1e-12)
+    assert fdm[P.TURB_SEVERITY] == row and fdm[P.TURB_TYPE] == 3
+    # the AGL model's low-altitude sigma_w is 0.1 W20 (at 1000 ft, where L_w = h)
+    assert turbulence.scales(level, 1000.0 * 0.3048)[2] == pytest.approx(0.1 * fps * 0.3048, rel=1e-12)
+
+
 def test_severe_jsbsim_turbulence_is_rougher_than_light():
     # MIL-spec intensity grows with the 20 ft wind (15 -> 45 kt) and the exceedance row.
     light = airspeed_trace(WindCondition(5.0, 90.0, "light", 3, "jsbsim"))
