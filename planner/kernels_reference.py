@@ -4,7 +4,9 @@ kernels with and that ``benchmarks/bench_objectives.py`` times in the same run.
 :func:`dense_evaluate_reference` makes the dense samples by full basis products, finds each
 sample's cell by bisection and cuts every segment within ``slope x length`` of the sampled
 minimum; :func:`inverse_square_sums_within_reference` bisects for each point's window and tests every node
-in it; :func:`evaluate_reference` is the whole evaluation as it was.  Not used by the planner.
+in it; :func:`polygon_signed_distance_reference` measures a flyable polygon's signed distance in
+plain numpy by another rule than :mod:`planner.area` (winding angles, every edge, no raster
+bound); :func:`evaluate_reference` is the whole evaluation as it was.  Not used by the planner.
 """
 
 from __future__ import annotations
@@ -109,6 +111,31 @@ def dense_evaluate_reference(P, b_dense, d1_dense, d2_dense, xg, yg, z, slope, x
     return out
 
 
+def polygon_signed_distance_reference(xy: np.ndarray, vertices) -> np.ndarray:
+    """Signed distance of points ``xy (m, 2)`` to a simple polygon ``(k, 2)``: the distance to
+    the nearest point of any edge, negative inside, where inside means that the edges' angles
+    seen from the point sum to +-2 pi (0 outside)."""
+    p = np.asarray(xy, float)[:, None, :]
+    a = np.asarray(vertices, float)[None]
+    b = np.roll(a, -1, axis=1)
+    e = b - a
+    t = np.clip(np.sum((p - a) * e, axis=-1) / np.sum(e * e, axis=-1), 0.0, 1.0)
+    dist = np.min(np.hypot(*np.moveaxis(p - (a + t[..., None] * e), -1, 0)), axis=-1)
+    u, v = a - p, b - p
+    angle = np.arctan2(u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0], np.sum(u * v, axis=-1))
+    return np.where(np.abs(angle.sum(axis=-1)) > np.pi, -dist, dist)
+
+
+def _polygon_outside_reference(P, b_dense, vertices, inset_m) -> np.ndarray:
+    """Per path: the largest signed distance + ``inset_m`` over its dense samples (full basis
+    products), at least 0, as the planner's ``extent`` measures a polygon."""
+    out = np.zeros(P.shape[0])
+    for p in range(P.shape[0]):
+        xy = b_dense @ P[p, :, :2]
+        out[p] = max(0.0, float(np.max(polygon_signed_distance_reference(xy, vertices))) + inset_m)
+    return out
+
+
 def evaluate_reference(ev, X: np.ndarray):
     """The previous ``Evaluator.evaluate`` of ``ev`` (a :class:`planner.objectives.Evaluator`)."""
     from planner.objectives import R_MIN2_M2
@@ -117,9 +144,8 @@ def evaluate_reference(ev, X: np.ndarray):
     enc, t = ev.encoding, ev.terrain
     P = np.ascontiguousarray(enc.control_points(X))
     line = kernels.basis_apply(enc.b_line, P)
-    if ev.scenario.flyable_polygon_m is not None:
-        # The reference kernels predate the polygon area; they check the box form only.
-        raise NotImplementedError("the reference evaluation covers a flyable box, not a polygon")
+    polygon = ev.scenario.flyable_polygon_m
+    box = ev.flyable_extent_m if polygon is None else (-np.inf, np.inf, -np.inf, np.inf)
     f1, angle = kernels.line_metrics(line).T
     n, m, _ = line.shape
     pts, p = np.ascontiguousarray(line.reshape(n * m, 3)), ev.scenario.path
@@ -129,8 +155,9 @@ def evaluate_reference(ev, X: np.ndarray):
         sums = kernels.inverse_square_sums(pts, *ev._risk_grid, R_MIN2_M2)
     f2 = p.r_safe_m**2 * sums.reshape(n, m).sum(axis=1)
     clearance, max_alt, outside, kappa, climb, descent = dense_evaluate_reference(
-        P, enc.b_dense, enc.d1_dense, enc.d2_dense, t.x_m, t.y_m, t.z_m, ev.max_slope,
-        *ev.flyable_extent_m).T
+        P, enc.b_dense, enc.d1_dense, enc.d2_dense, t.x_m, t.y_m, t.z_m, ev.max_slope, *box).T
+    if polygon is not None:
+        outside = _polygon_outside_reference(P, enc.b_dense, polygon, ev.scenario.constraints.corridor_m)
     max_alt = np.maximum(line[..., 2].max(axis=1), max_alt)
     crossings = kernels.self_crossings(line) if "self_crossing" in ev.constraint_names else None
     return ev.assemble(f1, f2, clearance, angle, max_alt, outside, crossings, kappa, climb, descent)

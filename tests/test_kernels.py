@@ -156,3 +156,33 @@ def test_risk_within_a_radius_matches_the_reference_kernel(radius_m):
     ref = inverse_square_sums_within_reference(curves.reshape(-1, 3), x, y, z, 1e-6, radius_m)
     np.testing.assert_allclose(got, ref.reshape(40, 60), rtol=1e-12, atol=0)
     assert got[0, 10] >= 1e6 and np.any(got == 0.0) == np.any(ref == 0.0)
+
+
+def test_reference_signed_distance_of_an_l_shape_by_hand():
+    from planner.kernels_reference import polygon_signed_distance_reference
+    # the L of tests/scenarios/l_shaped.toml: [150, 1850]^2 less its corner [900, 1850]^2
+    L = np.array([[150.0, 150.0], [1850.0, 150.0], [1850.0, 900.0], [900.0, 900.0], [900.0, 1850.0],
+                  [150.0, 1850.0]])
+    pts = np.array([[500.0, 500.0], [1400.0, 1400.0], [900.0, 900.0], [1000.0, 1000.0], [0.0, 0.0],
+                    [500.0, 1000.0]])
+    want = [-350.0, 500.0, 0.0, 100.0, 150.0 * np.sqrt(2.0), -350.0]  # (1000, 1000): 100 m above y = 900
+    np.testing.assert_allclose(polygon_signed_distance_reference(pts, L), want, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(polygon_signed_distance_reference(pts, L[::-1]), want, rtol=0, atol=1e-9)
+
+
+def test_polygon_evaluation_matches_the_reference_on_the_l_shape():
+    # the fast extent kernel (planner.area_kernel, raster-bounded) and the whole evaluation
+    # against planner.kernels_reference on the L-shaped scenario: paths in and out of the corner
+    from pathlib import Path
+
+    from planner.kernels_reference import evaluate_reference
+    from planner.objectives import Evaluator
+    from planner.scenario import load_scenario
+
+    ev = Evaluator(load_scenario(Path(__file__).parent / "scenarios" / "l_shaped.toml"))
+    X = np.random.default_rng(11).uniform(ev.encoding.xl, ev.encoding.xu, (80, ev.n_var))
+    got, ref = ev.evaluate(X), evaluate_reference(ev, X)
+    np.testing.assert_allclose(got.G, ref.G, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(got.F, ref.F, rtol=1e-9, atol=1e-9)
+    extent = list(ev.constraint_names).index("extent")
+    assert np.any(got.G[:, extent] > 0) and np.any(got.G[:, extent] == 0)
