@@ -256,3 +256,19 @@ def test_envelope_limits_are_located_where_the_dense_path_breaks_them(tmp_path):
     infeasible.violation_profile(s, v, tmp_path / "profiles.png", "t")
     for name, colour in (("map.png", "magenta"), ("profiles.png", "deepskyblue")):
         assert _has_colour(tmp_path / name, colour)
+
+
+def test_the_violation_map_keeps_its_axis_labels_and_legend_on_the_figure():
+    # three worst-value entries of one line each made the legend so wide that the constrained
+    # layout gave up and the map's y tick labels and y label fell off the left edge
+    s = flat_conflict()
+    s = dataclasses.replace(s, constraints=dataclasses.replace(
+        s.constraints, min_turn_radius_m=2000.0, max_climb_angle_deg=3.0, max_descent_angle_deg=3.0))
+    X = np.array([300.0, 450.0, 115.0, 500.0, 600.0, 160.0, 700.0, 450.0, 115.0])
+    fig = infeasible.violation_figure(s, find_violations(s, X), "a long title of an attempt")
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    width, height = fig.bbox.width, fig.bbox.height
+    for artist in (fig.axes[0], fig.legends[0]):
+        box = artist.get_tightbbox(renderer)
+        assert box.x0 >= 0 and box.x1 <= width and box.y0 >= 0 and box.y1 <= height, artist

@@ -240,3 +240,19 @@ def test_dispersion_fan_has_the_maps_style_km_and_terrain_colours():
     np.testing.assert_array_equal(ax.images[0].get_array(), ref.images[0].get_array())
     drawn = [line for line in ax.lines if len(line.get_xdata()) == 2]
     np.testing.assert_allclose(drawn[0].get_xydata(), track[:, :2] / 1e3)
+
+
+def test_the_facts_count_the_monte_carlo_flights_and_the_page_links_their_table():
+    # the page said "10 flight simulations took 42.3 s" beside 100 Monte Carlo flights it did
+    # not mention, and listed no montecarlo.csv among the files
+    from types import SimpleNamespace
+
+    outcome = SimpleNamespace(scenario=SimpleNamespace(name="s"), flights=[object()] * 3,
+                              montecarlo=[object()] * 30,
+                              plan=SimpleNamespace(seed=5, message="m", n_evaluations=100))
+    meta = {"versions": {}, "wall_time_s": {"plan": 1.0, "fly_total": 2.0}, "budget": "full budget"}
+    text = html._facts(outcome, meta, None)
+    assert "3 calm-air flight simulations took 2.0 s" in text
+    assert "30 Monte Carlo flights in wind (montecarlo.csv, dispersion.png)" in text
+    calm = html._facts(SimpleNamespace(**dict(vars(outcome), montecarlo=())), meta, None)
+    assert "Monte Carlo" not in calm

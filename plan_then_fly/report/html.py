@@ -193,8 +193,11 @@ def _facts(outcome, meta: dict, folder: Path | None) -> str:
     versions = ", ".join(f"{k} {val}" for k, val in v.items() if val)
     wall = meta["wall_time_s"]
     n_fly = len(outcome.flights)
-    flights = (f"; {n_fly} flight simulations took {wall['fly_total']:.1f} s of computing in total"
+    flights = (f"; {n_fly} calm-air flight simulations took {wall['fly_total']:.1f} s of computing in total"
                if n_fly else "")
+    n_mc = len(outcome.montecarlo)
+    if n_mc:  # timed in run.json with the calm ones only: counted here so they are not forgotten
+        flights += f"; {n_mc} Monte Carlo flights in wind (montecarlo.csv, dispersion.png)"
     copies = sorted(Path(folder).glob("*.toml")) if folder is not None else []
     source = copies[0].name if copies else None  # the scenario file's copy beside the page
     scenario_link = f" (<a href='{esc(source)}'>{esc(source)}</a>)" if source else ""
@@ -222,6 +225,7 @@ def scenario_page(outcome, candidates: pd.DataFrame, meta: dict, folder: Path | 
     if violations is not None:
         body.append(diagnosis_section(outcome.plan, violations, s))
     files = ["candidates.csv", "front.csv", "paths/"] + (["flights/", "verdict.csv"] if outcome.flights else []) + (
+        ["montecarlo.csv"] if outcome.montecarlo else []) + (
         ["violations.csv"] if violations is not None else []) + ["run.json"]
     body.append("<h2>Candidates</h2><p>Files: "
                 + ", ".join(f"<a href='{f}'>{f}</a>" for f in files) + ".</p>")

@@ -42,14 +42,20 @@ WORST = {"clearance": "least clearance", "ceiling": "highest altitude", "extent"
 
 
 def _worst_text(check) -> str:
-    return (f"{WORST.get(check.name, check.name)}: {number(check.worst)} {check.unit} "
+    # two lines: one long line widened the legend until the map's axis labels fell off the figure
+    return (f"{WORST.get(check.name, check.name)}:\n{number(check.worst)} {check.unit} "
             f"at {number(check.along_m / KM, 3, 2)} km")
 
 
 def violation_map(scenario, v, path: Path, title: str) -> None:
     """Plan view: terrain (contours, no-fly shading), start/goal/via points, the path, its
     violating stretches and the place of each violated limit's worst value."""
-    fig = figure(10.0, 6.6)
+    save_png(violation_figure(scenario, v, title), path, KEEP)
+
+
+def violation_figure(scenario, v, title: str):
+    """The Figure of :func:`violation_map`."""
+    fig = figure(10.6, 6.6)   # the map, its colourbar and the two-line legend side by side
     ax = fig.add_subplot()
     fig.colorbar(terrain_image(ax, scenario.terrain), ax=ax, label="terrain elevation (m ASL)",
                  shrink=0.8, pad=0.01)
@@ -87,7 +93,7 @@ def violation_map(scenario, v, path: Path, title: str) -> None:
     ax.set_xlabel("x east (km)")
     ax.set_ylabel("y north (km)")
     ax.set_title(title)
-    save_png(fig, path, KEEP)
+    return fig
 
 
 def _limit_lines(ax, scenario, s_km, ground) -> None:
