@@ -256,3 +256,25 @@ def test_the_facts_count_the_monte_carlo_flights_and_the_page_links_their_table(
     assert "30 Monte Carlo flights in wind (montecarlo.csv, dispersion.png)" in text
     calm = html._facts(SimpleNamespace(**dict(vars(outcome), montecarlo=())), meta, None)
     assert "Monte Carlo" not in calm
+
+
+def test_tracking_plot_draws_the_corridor_for_the_cross_track_error(monkeypatch, tmp_path):
+    # the grey band is the vertical allowance; the cross-track error is judged against the
+    # corridor half-width, which the plot did not show (a 20 m cross-track error looked 4x
+    # beyond a 5 m band while 5 m inside its 25 m limit)
+    from plan_then_fly.pipeline import RunOptions, prepare
+    from plan_then_fly.report import profiles
+    from planner.scenario import load_scenario
+
+    s = prepare(load_scenario(Path(__file__).parent / "scenarios" / "tiny.toml"), RunOptions(plan_only=True))
+    c = s.constraints
+    table = pd.DataFrame({"along_track_m": [0.0, 500.0, 1000.0], "xtrack_m": [0.0, 20.0, 0.0],
+                          "vertical_err_m": [0.0, 1.0, 0.0]})
+    drawn = {}
+    monkeypatch.setattr(profiles, "save_png", lambda fig, path, keep=(): drawn.setdefault("fig", fig))
+    profiles.tracking_plot(s, ["A"], {"A": table}, tmp_path / "t.png", {"A": "tab:blue"})
+    ax = drawn["fig"].axes[0]
+    names = drawn["fig"].legends[0].get_texts()
+    assert f"corridor +-{c.corridor_m:g} m (cross-track limit)" in [t.get_text() for t in names]
+    levels = sorted(float(line.get_ydata()[0]) for line in ax.lines if line.get_linestyle() == ":")
+    assert levels == [-c.corridor_m, c.corridor_m] and ax.get_ylim()[1] > c.corridor_m

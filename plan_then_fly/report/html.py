@@ -56,8 +56,9 @@ CAPTIONS = {
     "profiles.png": "Altitude against along-track distance: planned, flown, terrain under the "
                     "planned path, terrain + clearance margin, ceiling, via points and the closest "
                     "approach en route.",
-    "tracking.png": "Tracking error of each flight against the +-tracking allowance the planner "
-                    "kept: one panel per candidate.",
+    "tracking.png": "Tracking error of each flight: the vertical error against the tracking "
+                    "allowance the planner kept (grey band), the cross-track error against the "
+                    "flight check's corridor (dotted): one panel per candidate.",
     "dispersion.png": "The Monte Carlo flights in wind: the fan of flown tracks over the terrain and, "
                       "per candidate, the 5-95 % band of flown altitude relative to the plan against "
                       "terrain + margin and the ceiling, with the number of runs that passed.",

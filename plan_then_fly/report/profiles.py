@@ -101,15 +101,20 @@ def tracking_plot(scenario, labels, tables: dict, path: Path, colour_of: dict,
     worst = max(float(max(tables[l]["xtrack_m"].abs().max(), tables[l]["vertical_err_m"].abs().max()))
                 for l in flown)
     scale = allowance if allowance > 0 else 1.0  # an allowance of 0 still needs an axis
-    lim = max(2.0 * scale, min(1.1 * worst, 10.0 * scale))  # beyond 10 allowances: clipped
+    corridor = scenario.constraints.corridor_m      # the cross-track limit of the flight check
+    lim = max(2.0 * scale, 1.15 * corridor, min(1.1 * worst, 10.0 * scale))  # beyond: clipped
     fig, axes = _panels(len(flown), 4.4, 2.4)
     for ax, label in zip(axes, flown):
         f = tables[label]
         s = f["along_track_m"] / KM
         if allowance > 0 or below > 0:
-            band = (f"+-{allowance:g} m allowance" if below == allowance
-                    else f"allowance -{below:g} / +{allowance:g} m")
+            band = (f"vertical allowance +-{allowance:g} m" if below == allowance
+                    else f"vertical allowance -{below:g} / +{allowance:g} m")
             ax.axhspan(-below, allowance, color="0.88", lw=0, label=band)
+        # the band is the vertical error's; the cross-track one is judged against the corridor
+        for sign in (1.0, -1.0):
+            ax.axhline(sign * corridor, color=colour_of[label], ls=":", lw=1.0,
+                       label=f"corridor +-{corridor:g} m (cross-track limit)" if sign > 0 else None)
         ax.plot(s, f["xtrack_m"], "-", color=colour_of[label], lw=1.2, label="cross-track (+ right)")
         ax.plot(s, f["vertical_err_m"], "--", color="k", lw=1.0, label="vertical (flown - planned)")
         xt, vt = f["xtrack_m"].abs().max(), f["vertical_err_m"].abs().max()
@@ -124,6 +129,6 @@ def tracking_plot(scenario, labels, tables: dict, path: Path, colour_of: dict,
         ax.label_outer()
         ax.tick_params(labelbottom=True)  # km ticks on every panel, not only the bottom row
     handles, names = list(axes)[0].get_legend_handles_labels()
-    fig.legend(handles, names, loc="outside lower center", ncol=3, fontsize=8)
+    fig.legend(handles, names, loc="outside lower center", ncol=2, fontsize=8)
     fig.suptitle(f"{scenario.name}: tracking error in JSBSim (the curve's colour is the candidate)")
     save_png(fig, path, colour_of.values())
