@@ -94,7 +94,7 @@ def test_a_failed_flight_says_why_and_the_recommendation_is_explained():
     assert dec.recommended_label(c) == "A"
     why = dec.why(d, "A")
     assert "rank 2 of 2, 1 = shortest" in why and "rank 1 of 2, 1 = safest" in why
-    assert "22.0 m above the clearance margin" in why
+    assert "22.0 m above the clearance margin at its lowest (start and goal included)" in why
     assert dec.recommended_label(c.drop(columns="recommended")) is None
 
 
