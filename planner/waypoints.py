@@ -16,8 +16,10 @@ waypoint against the ceiling, each leg's climb or descent angle, and the largest
 whose arcs, tangent to both legs at every waypoint, fit in half of each leg (the turns the
 flight check flies, :mod:`flightcheck.legs`, shrink where they would not).  Chords of a circle of radius R
 within tolerance t leave arcs of about R - t, so the turn check asks for
-``min_turn_radius_m - tolerance`` (the curve itself met ``min_turn_radius_m``).  When the polyline
-breaks a limit the tolerance is halved, at most ``MAX_HALVINGS`` times; what remains is reported.
+``min_turn_radius_m - tolerance_m`` (the curve itself met ``min_turn_radius_m``; the configured
+tolerance, which halving does not change: the halved one asked a curve riding the limit for
+ever larger fillets).  When the polyline breaks a limit the tolerance is halved, at most
+``MAX_HALVINGS`` times; if every try breaks one, the one with the fewest problems is reported.
 """
 
 from __future__ import annotations
@@ -195,20 +197,24 @@ def legs_within(track_xyz_m, tolerance_m: float, fit: float = 1.0,
 def _moved(track, idx, tolerance_m, fit, fit_heights, fitted):
     """:func:`legs_within` for the chords ``idx`` and their fitted legs ``fitted`` (computed once
     per tolerance by :func:`waypoints_for`)."""
+    moved = _moved_within(track, idx, tolerance_m, fit, fit_heights, fitted) if fit > 0.0 else None
+    return moved if moved is not None else (idx, track[idx], float(_fit_deviation(track, idx, track[idx])))
+
+
+def _moved_within(track, idx, tolerance_m, fit, fit_heights, fitted):
+    """(indices, waypoints, deviation) moved the fraction ``fit`` towards ``fitted``, or None
+    when the moved legs leave the tolerance."""
     chords = track[idx]
-    if fit > 0.0:
-        towards = fitted - chords
-        if not fit_heights:
-            towards[:, 2] = 0.0
-        # Across the curve only: moved along it, the waypoint would keep a height not its own.
-        tangent = track[np.minimum(idx + 1, len(track) - 1), :2] - track[np.maximum(idx - 1, 0), :2]
-        tangent /= np.maximum(np.hypot(tangent[:, 0], tangent[:, 1]), 1e-300)[:, None]
-        towards[:, :2] -= np.sum(towards[:, :2] * tangent, axis=1)[:, None] * tangent
-        xyz = chords + fit * towards
-        dev = _fit_deviation(track, idx, xyz)
-        if dev <= tolerance_m:
-            return idx, xyz, float(dev)
-    return idx, chords, float(_fit_deviation(track, idx, chords))
+    towards = fitted - chords
+    if not fit_heights:
+        towards[:, 2] = 0.0
+    # Across the curve only: moved along it, the waypoint would keep a height not its own.
+    tangent = track[np.minimum(idx + 1, len(track) - 1), :2] - track[np.maximum(idx - 1, 0), :2]
+    tangent /= np.maximum(np.hypot(tangent[:, 0], tangent[:, 1]), 1e-300)[:, None]
+    towards[:, :2] -= np.sum(towards[:, :2] * tangent, axis=1)[:, None] * tangent
+    xyz = chords + fit * towards
+    dev = _fit_deviation(track, idx, xyz)
+    return (idx, xyz, float(dev)) if dev <= tolerance_m else None
 
 
 def fillet_radius_m(xyz: np.ndarray) -> float:
@@ -234,8 +240,10 @@ def _recheck(idx, xyz, dev, terrain: Terrain, lim: WaypointLimits, tol: float) -
     checks = [
         (clearance < lim.clearance_margin_m, f"clearance {clearance:.2f} m < margin {lim.clearance_margin_m:g} m"),
         (xyz[:, 2].max() > lim.ceiling_m, f"altitude {xyz[:, 2].max():.2f} m > ceiling {lim.ceiling_m:g} m"),
-        (lim.min_turn_radius_m > 0 and radius < lim.min_turn_radius_m - tol,
-         f"turn radius {radius:.1f} m < {lim.min_turn_radius_m:g} m - tolerance {tol:g} m"),
+        # The configured tolerance, not the halved one: halving brings the fillets closer to the
+        # curve's own radius, and must not raise the radius asked for (it did, to 234 waypoints).
+        (lim.min_turn_radius_m > 0 and radius < lim.min_turn_radius_m - lim.tolerance_m,
+         f"turn radius {radius:.1f} m < {lim.min_turn_radius_m:g} m - tolerance {lim.tolerance_m:g} m"),
         (lim.max_climb_angle_deg > 0 and gamma.max() > lim.max_climb_angle_deg,
          f"climb {gamma.max():.2f} deg > {lim.max_climb_angle_deg:g} deg"),
         (lim.max_descent_angle_deg > 0 and -gamma.min() > lim.max_descent_angle_deg,
@@ -248,19 +256,30 @@ def _recheck(idx, xyz, dev, terrain: Terrain, lim: WaypointLimits, tol: float) -
 def waypoints_for(track_xyz_m, terrain: Terrain, limits: WaypointLimits) -> Waypoints:
     """The waypoints of one dense track, re-checked: the fitted legs (heights too), else moved
     towards them horizontally by each of :data:`FIT_STEPS` in turn, else the chords, at the first
-    tolerance where one of them breaks no limit (a fit can steepen a leg past the climb limit or
-    turn a leg one sample long, tightening its turns); the tolerance halved while all break one."""
+    tolerance where one of them is within it and breaks no limit (a fit can steepen a leg past the
+    climb limit or turn a leg one sample long, tightening its turns); the tolerance halved while
+    all break one.  A fit outside the tolerance is skipped, not replaced by the chords: the chords
+    of a 26-waypoint paper-p3 curve were taken so (0.60 m RMS from the curve) where the
+    horizontal fit of the same breaks was within it (0.32 m).  When every tolerance breaks a
+    limit, the result with the fewest problems, the largest tolerance of those (halving that does
+    not help does not add waypoints)."""
     track = np.asarray(track_xyz_m, float)
-    tol = limits.tolerance_m
+    tol, best = limits.tolerance_m, None
     for _ in range(MAX_HALVINGS + 1):
         idx = simplify(track, tol)
         fitted = fit_legs(track, idx)
         for fit, heights in [(1.0, True)] + [(f, False) for f in FIT_STEPS + (0.0,)]:
-            result = _recheck(*_moved(track, idx, tol, fit, heights, fitted), terrain, limits, tol)
+            moved = _moved_within(track, idx, tol, fit, heights, fitted) if fit > 0.0 else \
+                (idx, track[idx], float(_fit_deviation(track, idx, track[idx])))
+            if moved is None:
+                continue
+            result = _recheck(*moved, terrain, limits, tol)
             if result.ok:
                 return result
+            if best is None or len(result.problems) < len(best.problems):
+                best = result
         tol /= 2.0
-    return result
+    return best
 
 
 def scenario_limits(scenario) -> WaypointLimits:
