@@ -51,6 +51,7 @@ def test_recheck_reports_clearance_ceiling_climb_and_turn():
     wp = waypoints_for(track, ridge, WaypointLimits(1.0, 10.0, 500.0))
     assert wp.n_waypoints == 2 and wp.min_clearance_m == pytest.approx(-20.0)
     assert wp.problems == ("clearance -20.00 m < margin 10 m",)
+    assert wp.tolerance_m == 1.0          # halving did not help: the configured tolerance's legs
     steep = np.c_[np.zeros(11), np.linspace(0, 100, 11), np.linspace(0, 20, 11)]  # 11.3 deg
     wp = waypoints_for(steep + [0, 0, 100], flat_terrain(0.0), WaypointLimits(1.0, 10.0, 110.0, 0, 10, 0))
     assert set(wp.problems) == {"altitude 120.00 m > ceiling 110 m", "climb 11.31 deg > 10 deg"}
@@ -128,3 +129,17 @@ def test_legs_keep_the_autopilots_share_of_the_allowance():
     c = ConstraintSpec(ceiling_m=600.0, clearance_margin_m=30.0, tracking_allowance_m=17.9, clearance_allowance_m=11.4)
     lim = scenario_limits(SimpleNamespace(constraints=c, export=ExportSpec()))
     assert (lim.tolerance_m, lim.clearance_margin_m, lim.ceiling_m) == pytest.approx((1.0, 38.9, 584.6))
+
+
+def test_turn_check_at_the_radius_limit_does_not_halve_to_the_end():
+    # A planned curve rides the radius limit a little inside it (a 10 m track of the B-spline:
+    # 168.2 m against 169.1 m on paper-p1).  Here a half circle of 149.6 m, limit 150 m, tolerance
+    # 1 m.  Fillets of legs within t come out about R - t: the check asks 150 - 1 = 149 m whatever
+    # the halving, so one halving (t = 0.5 m) holds; asking 150 - t of the halved t failed at
+    # every tolerance (R - t < 150 - t) and left 47 waypoints at t = 0.125 m with the problem.
+    radius = 149.6
+    track = _arc(radius, math.pi, int(radius * math.pi / 10.0) + 1)      # ~10 m apart
+    wp = waypoints_for(track, flat_terrain(0.0), WaypointLimits(1.0, 10.0, 500.0, min_turn_radius_m=150.0))
+    assert wp.ok and wp.tolerance_m >= 0.5
+    assert wp.fillet_radius_m >= 150.0 - 1.0 and wp.max_deviation_m <= wp.tolerance_m
+    assert wp.n_waypoints < len(simplify(track, 0.125))
