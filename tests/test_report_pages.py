@@ -278,3 +278,23 @@ def test_tracking_plot_draws_the_corridor_for_the_cross_track_error(monkeypatch,
     assert f"corridor +-{c.corridor_m:g} m (cross-track limit)" in [t.get_text() for t in names]
     levels = sorted(float(line.get_ydata()[0]) for line in ax.lines if line.get_linestyle() == ":")
     assert levels == [-c.corridor_m, c.corridor_m] and ax.get_ylim()[1] > c.corridor_m
+
+
+def test_palette_dithering_strews_no_candidate_colour_over_the_terrain(tmp_path):
+    # Floyd-Steinberg onto a palette holding the exact candidate colours put blue and orange
+    # dots of candidates A and B all over a hill on map.png
+    from plan_then_fly.report.terrain_map import terrain_image
+    from planner.scenario import load_scenario
+
+    s = load_scenario(Path(__file__).parent / "scenarios" / "l_shaped.toml")
+    fig = figures.figure(5.0, 5.0)
+    ax = fig.add_subplot()
+    terrain_image(ax, s.terrain)
+    ax.set_axis_off()
+    colour_of = figures.colours("ABCD")
+    ax.plot([0.1, 0.3], [0.1, 0.1], color=colour_of["A"], lw=4)   # a corner, the rest terrain only
+    figures.save_png(fig, tmp_path / "t.png", colour_of.values())
+    rgb = np.asarray(Image.open(tmp_path / "t.png").convert("RGB"))[:-100]   # above the line
+    keys = set(map(tuple, rgb.reshape(-1, 3)))
+    for c in colour_of.values():
+        assert tuple(round(255 * v) for v in c[:3]) not in keys

@@ -54,23 +54,25 @@ def save_png(fig: Figure, path: Path, keep=()) -> None:
                                for c in (*keep, *FLAT_COLOURS)))
     counts = sorted(image.getcolors(maxcolors=image.width * image.height), reverse=True)
     exact += [rgb for _, rgb in counts if rgb not in exact][:max(0, 96 - len(exact))]
-    rest = image.quantize(colors=256 - len(exact), method=Image.Quantize.MEDIANCUT).getpalette()
-    values = [v for rgb in exact for v in rgb] + rest[:3 * (256 - len(exact))]
-    palette = Image.new("P", (1, 1))
-    palette.putpalette(values + [0] * (768 - len(values)))
-    # Pillow dithers only when mapping onto a given palette; its nearest-colour lookup is coarse,
-    # so the pixels of the exact colours are then set to their own entries
-    out = image.quantize(palette=palette, dither=Image.Dither.FLOYDSTEINBERG)
+    n_rest = 256 - len(exact)
+    rest = image.quantize(colors=n_rest, method=Image.Quantize.MEDIANCUT).getpalette()[:3 * n_rest]
+    rest += rest[-3:] * (n_rest - len(rest) // 3)
+    # Pillow dithers only when mapping onto a given palette.  Onto the shading colours alone:
+    # with the exact (saturated candidate) colours in it, the error diffusion strewed their dots
+    # over the terrain.  The pixels of the exact colours are then set to their own entries.
+    shades = Image.new("P", (1, 1))
+    shades.putpalette(rest + rest[-3:] * (256 - n_rest))
+    dithered = np.asarray(image.quantize(palette=shades, dither=Image.Dither.FLOYDSTEINBERG), dtype=np.int64)
     rgb = np.asarray(image, dtype=np.int64)
     keys = (rgb[..., 0] << 16) | (rgb[..., 1] << 8) | rgb[..., 2]
     exact_keys = np.array([(r << 16) | (g << 8) | b for r, g, b in exact], np.int64)
     order = np.argsort(exact_keys)
     pos = np.clip(np.searchsorted(exact_keys[order], keys), 0, len(order) - 1)
     hit = exact_keys[order][pos] == keys
-    index = np.asarray(out, dtype=np.uint8).copy()
+    index = (len(exact) + np.minimum(dithered, n_rest - 1)).astype(np.uint8)   # the padding repeats the last
     index[hit] = order[pos[hit]].astype(np.uint8)
     fixed = Image.fromarray(index, mode="P")
-    fixed.putpalette(out.getpalette())
+    fixed.putpalette([v for c in exact for v in c] + rest)
     fixed.save(path, optimize=True)
 
 
