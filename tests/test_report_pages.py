@@ -100,9 +100,34 @@ def test_a_failed_flight_says_why_and_the_recommendation_is_explained():
 
 @pytest.mark.parametrize("value, text", [(0.0812272, "0.08123"), (224336.0, "224,336"),
                                          (3.5, "3.500"), (61.0972, "61.10"), (0.0, "0"),
-                                         (float("nan"), ""), (None, ""), (-12.34567, "-12.35")])
+                                         (float("nan"), ""), (None, ""), (-12.34567, "-12.35"),
+                                         (999_999_999.0, "999,999,999")])
 def test_numbers_have_four_significant_figures_and_no_exponent(value, text):
     assert fmt.number(value) == text
+
+
+def test_huge_numbers_get_an_exponent():
+    # a straight least-violating path's turn radius (1 / its roundoff curvature) was printed
+    # as "280,135,907,175,873" m in the infeasible page's table
+    assert fmt.number(280135907175873.0) == "2.801e+14" and fmt.number(-3.2e9, 3) == "-3.20e+09"
+
+
+def test_pareto_axes_use_no_offset(monkeypatch, tmp_path):
+    # a front within a few metres was labelled 0.0 ... 0.4 with "+1.4e3" in the corner
+    from types import SimpleNamespace
+
+    from plan_then_fly.report import plots
+
+    ga = SimpleNamespace(F=np.array([[1400.0, 5.0], [1400.4, 4.0]]), cv=np.array([1.0, 2.0]))
+    plan = SimpleNamespace(success=False, nsga2=ga, local=None, scenario_name="s", message="m")
+    drawn = {}
+    monkeypatch.setattr(plots, "save_png", lambda fig, path, keep=(): drawn.setdefault("fig", fig))
+    plots.pareto_plot(plan, tmp_path / "p.png", {"least": "tab:blue"}, least_F=np.array([1400.2, 3.0]))
+    fig = drawn["fig"]
+    fig.canvas.draw()
+    ax = fig.axes[0]
+    assert ax.xaxis.get_offset_text().get_text() == "" and ax.yaxis.get_offset_text().get_text() == ""
+    assert any(t.get_text().startswith("1,400") or t.get_text().startswith("1400") for t in ax.get_xticklabels())
 
 
 def test_cells_scale_to_the_header_unit():

@@ -67,8 +67,8 @@ def header(column: str) -> str:
 
 
 def number(value: float, digits: int = 4, max_decimals: int = 6) -> str:
-    """``digits`` significant figures (at most ``max_decimals`` decimals) without exponent;
-    thousands separated; '' for NaN/None."""
+    """``digits`` significant figures (at most ``max_decimals`` decimals) without exponent below
+    1e9; thousands separated; '' for NaN/None."""
     if value is None or (isinstance(value, float) and math.isnan(value)):
         return ""
     v = float(value)
@@ -76,6 +76,8 @@ def number(value: float, digits: int = 4, max_decimals: int = 6) -> str:
         return "inf" if v > 0 else "-inf"
     if v == 0.0:
         return "0"
+    if abs(v) >= 1e9:   # 15 digits of a straight path's turn radius say less than an exponent
+        return f"{v:.{digits - 1}e}"
     decimals = min(max_decimals, max(0, digits - 1 - math.floor(math.log10(abs(v)))))
     return f"{v:,.{decimals}f}"
 

@@ -62,6 +62,7 @@ def pareto_plot(plan, path: Path, colour_of: dict, recommended=None, least_F=Non
         ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     ax.set_xlabel("f1: path length (m)")
     ax.set_ylabel("f2: terrain risk (dimensionless)")
+    ax.ticklabel_format(useOffset=False, style="plain")   # not 0.1 ... 0.4 "+1.4e3" on a narrow range
     ax.grid(alpha=0.3)
     save_png(fig, path, colour_of.values())
 
