@@ -323,3 +323,7 @@ def test_palette_dithering_strews_no_candidate_colour_over_the_terrain(tmp_path)
     keys = set(map(tuple, rgb.reshape(-1, 3)))
     for c in colour_of.values():
         assert tuple(round(255 * v) for v in c[:3]) not in keys
+
+
+def test_turn_radius_cells_are_in_metres_like_the_scenario_and_the_diagnosis():
+    assert fmt.cell("planned_min_turn_radius_m", 118.2) == "118.2" and "(m)" in fmt.header("planned_min_turn_radius_m")
