@@ -327,3 +327,28 @@ def test_palette_dithering_strews_no_candidate_colour_over_the_terrain(tmp_path)
 
 def test_turn_radius_cells_are_in_metres_like_the_scenario_and_the_diagnosis():
     assert fmt.cell("planned_min_turn_radius_m", 118.2) == "118.2" and "(m)" in fmt.header("planned_min_turn_radius_m")
+
+
+def test_dispersion_legend_sits_below_the_panels_and_they_are_in_km(monkeypatch, tmp_path):
+    # inside the first band panel the legend covered the top right of its band and ceiling
+    from types import SimpleNamespace
+
+    from plan_then_fly.report import dispersion
+    from planner.scenario import load_scenario
+
+    s = load_scenario(Path(__file__).parent / "scenarios" / "l_shaped.toml")
+    track = np.column_stack([np.linspace(300.0, 1800.0, 50), np.linspace(1800.0, 300.0, 50), np.full(50, 300.0)])
+    along = figures.horizontal_distance_m(track)
+    runs = tuple(SimpleNamespace(label=lab, track_xyz_m=track + [0.0, 0.0, dz], track_along_m=along,
+                                 flown_feasible=True) for lab in "AB" for dz in (-1.0, 2.0))
+    outcome = SimpleNamespace(scenario=s, plan=SimpleNamespace(labels=("A", "B"), track=(track, track)),
+                              montecarlo=runs)
+    drawn = {}
+    monkeypatch.setattr(dispersion, "save_png", lambda fig, path, keep=(): drawn.setdefault("fig", fig))
+    dispersion.write(outcome, tmp_path)
+    fig = drawn["fig"]
+    panels = fig.axes[-2:]
+    assert all(ax.get_legend() is None for ax in panels) and len(fig.legends) == 1
+    assert panels[-1].get_xlabel() == "distance along the planned path (km)"
+    band = panels[0].collections[0].get_paths()[0].vertices
+    assert band[:, 0].max() == pytest.approx(along[-1] / 1e3, abs=0.021)   # the 20 m grid, in km

@@ -67,9 +67,10 @@ def write(outcome, folder: Path) -> str:
             ax.set_title(f"{label}: {ok}/{len(runs)} runs flown-feasible", fontsize=9, loc="left")
         ax.set_ylim(-span, span)
         ax.set_ylabel("z - planned (m)", fontsize=8)
-        if k == 0:
-            ax.legend(fontsize=7, loc="upper right", ncol=4)
     ax.set_xlabel("distance along the planned path (km)")
+    # below the panels: inside the first one the legend covered its band's and ceiling's top right
+    handles, names = fig.axes[-len(labels)].get_legend_handles_labels()
+    fig.legend(handles, names, loc="outside lower center", ncol=4, fontsize=8)
     save_png(fig, Path(folder) / FILE, keep=list(colour_of.values()))
     return FILE
 
