@@ -376,8 +376,12 @@ class OptimizerSettings:
     ``p_mutation`` None means 1 / n_var (the paper's choice).  ``feasible_seeds``: lifted straight
     lines in the initial population; ``lattice_seeds``: routes of a lattice search
     (:mod:`planner.lattice`) too.  ``operators``: ``"paper"`` (SBX + the non-uniform mutation of
-    eq. 4) or ``"sbx-pm"`` (SBX + polynomial mutation).  ``candidates``: ``"archive-hv"`` (picked
-    for hypervolume from every feasible non-dominated path evaluated), ``"union-hv"`` (from the
+    eq. 4), ``"sbx-pm"`` (SBX + polynomial mutation) or ``"pymoo"`` (pymoo NSGA2's operators and
+    parameters: SBX eta 15 / 0.9, polynomial mutation eta 20, duplicate elimination; then
+    ``p_crossover``, ``eta_crossover`` and ``mutation_b`` are not used); None: ``"paper"`` with
+    ``candidates = "local"``, else :data:`planner.plan.DEFAULT_HYBRID`'s (``"pymoo"``).
+    ``candidates``: ``"archive-hv"`` (picked for hypervolume from every feasible non-dominated
+    path evaluated), ``"union-hv"`` (from the
     NSGA-II front and the local-search results) or ``"local"`` (the paper: the local-search
     results, and the paper's whole procedure); ``random_share``: the share of NSGA-II's
     generations run by a second population started at random (None: 0 with ``"local"``, else
@@ -394,13 +398,13 @@ class OptimizerSettings:
     lattice_seeds: bool = True
     n_clusters: int = 10
     local_search_h: int = 200
-    operators: str = "paper"
+    operators: str | None = None
     candidates: str = "archive-hv"
     random_share: float | None = None
 
     def __post_init__(self):
-        _require(self.operators in ("paper", "sbx-pm"), "optimizer.operators",
-                 f"must be \"paper\" or \"sbx-pm\", got {self.operators!r}")
+        _require(self.operators in (None, "paper", "sbx-pm", "pymoo"), "optimizer.operators",
+                 f"must be \"paper\", \"sbx-pm\" or \"pymoo\", got {self.operators!r}")
         _require(self.candidates in ("archive-hv", "union-hv", "local"), "optimizer.candidates",
                  f"must be \"archive-hv\", \"union-hv\" or \"local\", got {self.candidates!r}")
         if self.random_share is not None:

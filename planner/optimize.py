@@ -150,6 +150,13 @@ class OptimizationResult:
     stopped_early: bool
 
 
+def stock_operators(settings: NSGA2Settings) -> NSGA2Settings:
+    """``settings`` with pymoo NSGA2's default operators: SBX eta 15 / 0.9, PM eta 20 at
+    1 / n_var per variable, duplicate elimination."""
+    return replace(settings, operators="sbx-pm", eta_crossover=15.0, p_crossover=0.9,
+                   eta_mutation=20.0, p_mutation=None, eliminate_duplicates=True)
+
+
 def constraint_violation(G: np.ndarray) -> np.ndarray:
     """Overall violation per row: the sum of the positive constraint values (0 when feasible)."""
     G = np.asarray(G, dtype=float)

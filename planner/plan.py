@@ -115,10 +115,11 @@ from scipy.sparse.csgraph import connected_components
 from planner.archive import Archive
 from planner.lattice_seeds import lattice_seeds, no_route_reason
 from planner.objectives import Evaluator
-from planner.optimize import ArrayProblem, NSGA2Settings, OptimizationResult, ProgressCallback, run_nsga2_pair
+from planner.optimize import (ArrayProblem, NSGA2Settings, OptimizationResult, ProgressCallback, run_nsga2_pair,
+                              stock_operators)
 from planner.scenario import Scenario
-from planner.selection import (LocalSearchResult, LocalSearchSettings, cluster_front, hypervolume_subset,
-                               local_search, non_dominated)
+from planner.selection import (HypervolumeSearchSettings, LocalSearchResult, LocalSearchSettings, cluster_front,
+                               hypervolume_local_search, hypervolume_subset, local_search, non_dominated)
 
 N_SEED_LIFTS = 9
 LOCAL_SEARCH_BATCH = 10
@@ -236,6 +237,8 @@ def candidate_labels(m: int) -> tuple[str, ...]:
 
 
 CANDIDATE_RULES = ("local", "union-hv", "archive-hv")
+HYBRID_OPERATORS = ("paper", "sbx-pm", "pymoo")
+LOCAL_SEARCHES = ("composite", "hypervolume")
 
 
 @dataclass(frozen=True)
@@ -261,6 +264,8 @@ class HybridSettings:
     risk_seeds: bool = False
     random_share: float = 0.0
     n_local_searches: int | None = None
+    operators: str = "paper"
+    local_search: str = "composite"
 
     def __post_init__(self):
         if self.candidates not in CANDIDATE_RULES:
@@ -269,15 +274,23 @@ class HybridSettings:
             raise ValueError(f"nsga2_share must be in (0, 1] or None, got {self.nsga2_share}")
         if not 0.0 <= self.random_share < 1.0:
             raise ValueError(f"random_share must be in [0, 1), got {self.random_share}")
+        if self.local_search not in LOCAL_SEARCHES:
+            raise ValueError(f"local_search must be one of {', '.join(LOCAL_SEARCHES)}, got {self.local_search!r}")
+        if self.operators not in HYBRID_OPERATORS:
+            raise ValueError(f"operators must be one of {', '.join(HYBRID_OPERATORS)}, got {self.operators!r}")
         if self.n_local_searches is not None and self.n_local_searches < 1:
             raise ValueError(f"n_local_searches must be >= 1 or None, got {self.n_local_searches}")
 
 
-def nsga2_settings(scenario: Scenario) -> NSGA2Settings:
+def nsga2_settings(scenario: Scenario, hybrid: HybridSettings | None = None) -> NSGA2Settings:
+    """The scenario's NSGA-II settings; ``[optimizer] operators`` when given, else the hybrid's
+    (None: the paper's); ``"pymoo"`` is :func:`planner.optimize.stock_operators`."""
     o = scenario.optimizer
-    return NSGA2Settings(pop_size=o.pop_size, generations=o.generations, p_crossover=o.p_crossover,
-                         eta_crossover=o.eta_crossover, mutation_b=o.mutation_b,
-                         p_mutation=o.p_mutation, operators=o.operators)
+    operators = o.operators or (hybrid.operators if hybrid is not None else "paper")
+    settings = NSGA2Settings(pop_size=o.pop_size, generations=o.generations, p_crossover=o.p_crossover,
+                             eta_crossover=o.eta_crossover, mutation_b=o.mutation_b,
+                             p_mutation=o.p_mutation, operators="paper" if operators == "pymoo" else operators)
+    return stock_operators(settings) if operators == "pymoo" else settings
 
 
 def feasible_seed_vectors(scenario: Scenario, evaluator: Evaluator) -> np.ndarray:
@@ -402,7 +415,8 @@ def _candidates(ga: OptimizationResult, ls: LocalSearchResult, rule: str, k: int
 #: The paper's procedure (section 5): seeds as before, its budget split, candidates = LS ends.
 PAPER_HYBRID = HybridSettings()
 #: The default (module doc: measured against stock NSGA2 at the same total budget).
-DEFAULT_HYBRID = HybridSettings(candidates="archive-hv", random_share=0.75)
+DEFAULT_HYBRID = HybridSettings(candidates="archive-hv", random_share=0.75, operators="pymoo",
+                                local_search="hypervolume")
 
 
 def hybrid_settings(scenario: Scenario) -> HybridSettings:
@@ -435,7 +449,7 @@ def plan(scenario: Scenario, *, callback: ProgressCallback | None = None,
     rng_ga, rng_ls, rng_random = (np.random.default_rng(s) for s in np.random.SeedSequence(scenario.seed).spawn(3))
     problem = ArrayProblem(evaluate, enc.xl, enc.xu, 2, ev.n_con)
     seeds, kinds, found = initial_seeds(scenario, ev, hybrid.risk_seeds)
-    settings = settings if settings is not None else nsga2_settings(scenario)
+    settings = settings if settings is not None else nsga2_settings(scenario, hybrid)
     total = 2 * settings.pop_size * settings.generations
     if hybrid.nsga2_share is not None:
         settings = dataclasses.replace(settings, generations=max(
@@ -454,8 +468,15 @@ def plan(scenario: Scenario, *, callback: ProgressCallback | None = None,
                                       p_mutation=scenario.optimizer.p_mutation,
                                       max_evaluations=(0 if scenario.local_search_h <= 0 else ga.n_evaluations
                                                        if hybrid.nsga2_share is None else total - ga.n_evaluations))
-    ls = local_search(evaluate, enc.xl, enc.xu, ga.X[clustered], ga.F[clustered], ga.G[clustered],
-                      f_min, f_max, ls_settings, rng_ls)
+    if hybrid.local_search == "hypervolume" and len(archive.F):
+        i = hypervolume_subset(archive.F, hybrid.n_local_searches or scenario.n_clusters)
+        hv_settings = HypervolumeSearchSettings(max_evaluations=ls_settings.max_evaluations,
+                                                batch=LOCAL_SEARCH_BATCH)
+        ls = hypervolume_local_search(evaluate, enc.xl, enc.xu, archive.X[i], archive.F[i], archive.G[i],
+                                      hv_settings, rng_ls)
+    else:
+        ls = local_search(evaluate, enc.xl, enc.xu, ga.X[clustered], ga.F[clustered], ga.G[clustered],
+                          f_min, f_max, ls_settings, rng_ls)
     t3 = time.perf_counter()
 
     pick = _candidates(ga, ls, hybrid.candidates, scenario.n_clusters, archive)

@@ -247,6 +247,143 @@ def local_search(
     )
 
 
+@dataclass(frozen=True)
+class HypervolumeSearchSettings:
+    """:func:`hypervolume_local_search`: ``step`` the first Gaussian step (share of each
+    variable's range), grown x ``grow`` after a round that moved the member, else x ``shrink``,
+    kept in [``min_step``, ``max_step``]; ``along`` the share of perturbations taken along the
+    line to another member instead; ``ref_margin`` places the reference point at
+    1 + ref_margin of the start set's normalised range; ``max_evaluations`` the budget."""
+
+    max_evaluations: int
+    batch: int = 10
+    step: float = 0.02
+    grow: float = 1.5
+    shrink: float = 0.85
+    min_step: float = 1e-5
+    max_step: float = 0.3
+    along: float = 0.3
+    ref_margin: float = 0.5
+
+    def __post_init__(self) -> None:
+        if self.max_evaluations < 0:
+            raise ValueError(f"max_evaluations must be >= 0, got {self.max_evaluations}")
+        if self.batch < 1:
+            raise ValueError(f"batch must be >= 1, got {self.batch}")
+        if not 0.0 < self.min_step <= self.step <= self.max_step:
+            raise ValueError(f"steps must satisfy 0 < min_step <= step <= max_step, got "
+                             f"{self.min_step}, {self.step}, {self.max_step}")
+        if self.grow < 1.0 or not 0.0 < self.shrink <= 1.0:
+            raise ValueError(f"grow must be >= 1 and shrink in (0, 1], got {self.grow}, {self.shrink}")
+        if not 0.0 <= self.along <= 1.0:
+            raise ValueError(f"along must be in [0, 1], got {self.along}")
+        if self.ref_margin <= 0.0:
+            raise ValueError(f"ref_margin must be > 0, got {self.ref_margin}")
+
+
+def hypervolume_local_search(
+    evaluate: Evaluate,
+    xl: np.ndarray,
+    xu: np.ndarray,
+    X: np.ndarray,
+    F: np.ndarray,
+    G: np.ndarray,
+    settings: HypervolumeSearchSettings,
+    rng: np.random.Generator,
+) -> LocalSearchResult:
+    """Improve the hypervolume of the feasible set ``X (k, n_var)`` as a whole.
+
+    Objectives are normalised by the start set's range.  Each round every member gets ``batch``
+    perturbations: Gaussian of its own step size on every variable, or (share ``along``) a move
+    ``x + u (x_j - x)``, ``u ~ U(-0.5, 0.5)``, towards or away from another member j.  Then, in
+    row order, each member takes its feasible perturbation that raises the set's hypervolume most
+    (the others as they are at that moment), if any does; the two extremes instead take the
+    largest decrease of their own objective (least f1, least f2; on a tie, of the other one),
+    which pushes the ends out
+    where a hypervolume gain inside the reference box would stop them.  Unlike a weighted sum
+    this reaches concave parts of a front and fills its gaps.  Runs until ``max_evaluations``.
+    ``weights`` are zero; ``composite_*`` are minus each member's exclusive contribution to the
+    start / end set; ``n_misses`` the rounds since each member last moved.
+    """
+    start = time.perf_counter()
+    X0, F0, G0 = (np.array(a, dtype=float) for a in (X, F, G))
+    if not np.all(_feasible(G0)):
+        raise ValueError("hypervolume_local_search needs feasible start solutions")
+    k, n_var = X0.shape
+    lo, hi = F0.min(axis=0), F0.max(axis=0)
+    ref = np.full(2, 1.0 + settings.ref_margin)
+    Xc, Fc, Gc, Zc = X0.copy(), F0.copy(), G0.copy(), _normalise(F0, lo, hi)
+    misses, accepted = np.zeros(k, dtype=int), np.zeros(k, dtype=int)
+    step = np.full(k, settings.step)
+    ends = {} if k < 2 else {int(np.argmin(F0[:, 0])): 0, int(np.argmin(F0[:, 1])): 1}
+    n_eval = 0
+    while n_eval < settings.max_evaluations:
+        count = _trim_to_budget(np.full(k, settings.batch), settings.max_evaluations - n_eval)
+        owner = np.repeat(np.arange(k), count)
+        trial = Xc[owner] + step[owner, None] * (xu - xl) * rng.standard_normal((len(owner), n_var))
+        partner = (owner + rng.integers(1, max(k, 2), size=len(owner))) % k
+        along = rng.random(len(owner)) < settings.along
+        u = rng.uniform(-0.5, 0.5, size=(len(owner), 1))
+        trial = np.clip(np.where(along[:, None], Xc[owner] + u * (Xc[partner] - Xc[owner]), trial), xl, xu)
+        Ft, Gt = evaluate(trial)
+        Ft, Gt = np.asarray(Ft, float), np.asarray(Gt, float).reshape(len(trial), -1)
+        n_eval += len(trial)
+        Zt, ok = _normalise(Ft, lo, hi), _feasible(Gt)
+        moved = np.zeros(k, dtype=bool)
+        for i in range(k):
+            rows = np.flatnonzero((owner == i) & ok)
+            if not len(rows):
+                continue
+            if i in ends:  # lexicographic: its own objective, then (on a tie, at a bound) the other
+                e = ends[i]
+                own, other = Zc[i, e] - Zt[rows, e], Zc[i, 1 - e] - Zt[rows, 1 - e]
+                j = int(np.lexsort((np.arange(len(rows)), -other, -own))[0])
+                better = own[j] > 0.0 or (own[j] == 0.0 and other[j] > 0.0)
+            else:
+                others = np.delete(Zc, i, axis=0)
+                gain = contributions(others, Zt[rows], ref) - contributions(others, Zc[i:i + 1], ref)[0]
+                j = int(np.argmax(gain))  # ties: the earliest
+                better = gain[j] > 0.0
+            if better:
+                r = rows[j]
+                Xc[i], Fc[i], Gc[i], Zc[i] = trial[r], Ft[r], Gt[r], Zt[r]
+                moved[i] = True
+        accepted += moved
+        misses = np.where(moved, 0, misses + 1)
+        step = np.clip(np.where(moved, step * settings.grow, step * settings.shrink), settings.min_step,
+                       settings.max_step)
+    order = non_dominated(Fc)
+    front = order[np.lexsort((Fc[order, 1], Fc[order, 0]))]
+    return LocalSearchResult(
+        X_start=X0, F_start=F0, G_start=G0, X_end=Xc, F_end=Fc, G_end=Gc, weights=np.zeros((k, 2)),
+        composite_start=-_exclusive(_normalise(F0, lo, hi), ref), composite_end=-_exclusive(Zc, ref),
+        n_accepted=accepted, n_misses=misses, front=front, n_evaluations=n_eval,
+        wall_time_s=time.perf_counter() - start,
+    )
+
+
+def contributions(S: np.ndarray, P: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    """Exact hypervolume (up to ``ref (2,)``) each row of ``P (m, 2)`` alone adds to the rows of
+    ``S (s, 2)`` (any set; minimised): the area above and right of the point, below ``ref``,
+    that no row of S dominates, summed over the intervals of S's staircase along f1."""
+    S = np.asarray(S, float)
+    P = np.asarray(P, float)
+    S = S[np.all(S < ref, axis=1)]
+    S = S[np.lexsort((S[:, 1], S[:, 0]))]
+    # interval j of f1 runs from lefts[j] to rights[j] under the staircase height heights[j]
+    lefts = np.r_[-np.inf, S[:, 0]]
+    rights = np.r_[S[:, 0], ref[0]]
+    heights = np.r_[ref[1], np.minimum.accumulate(S[:, 1])]
+    a = np.minimum(np.maximum(lefts[None], P[:, :1]), ref[0])
+    b = np.minimum(np.maximum(rights[None], P[:, :1]), ref[0])
+    return np.sum((b - a) * np.maximum(np.minimum(heights, ref[1])[None] - P[:, 1:], 0.0), axis=1)
+
+
+def _exclusive(Z: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    """Each row's exclusive hypervolume contribution to the set ``Z (k, 2)``."""
+    return np.array([contributions(np.delete(Z, i, axis=0), Z[i:i + 1], ref)[0] for i in range(len(Z))])
+
+
 def _chosen(good: np.ndarray, key: np.ndarray, owner: np.ndarray, k: int) -> np.ndarray:
     """Row per owner with the smallest ``key`` among its ``good`` rows (ties: the earliest)."""
     pos = np.where(good, key, np.inf)

@@ -38,7 +38,11 @@ def test_result_is_complete_and_consistent(result, small_p1):
     assert np.all(r.nsga2.G[r.nsga2.front] <= 0)
     assert set(r.clustered.tolist()) <= set(r.nsga2.front.tolist())
     assert 1 <= len(r.clustered) <= small_p1.n_clusters
-    np.testing.assert_array_equal(r.local.X_start, r.nsga2.X[r.clustered])
+    # the default's hypervolume search starts from archive members: feasible, none dominated by
+    # a member of the final NSGA-II front (the archive holds every path that population evaluated)
+    assert 1 <= len(r.local.X_start) <= small_p1.n_clusters and np.all(r.local.G_start <= 0)
+    front = r.nsga2.F[r.nsga2.front]
+    assert not any(np.any(np.all(front <= f, axis=1) & np.any(front < f, axis=1)) for f in r.local.F_start)
     m = len(r.labels)
     assert r.labels == candidate_labels(m) and r.labels[0] == "A"
     assert r.X.shape == (m, n_var) and r.F.shape == (m, 2) and np.all(r.G <= 0)
@@ -94,9 +98,10 @@ def test_hybrid_front_adds_to_the_nsga2_front(result):
         return (F - lo) / (hi - lo)
 
     assert hv(norm(union[non_dominated(union)])) >= hv(norm(ga))
-    # every search ends at least as good on its own weighted sum, and some improve
-    assert np.all(result.local.composite_end <= result.local.composite_start)
-    assert np.any(result.local.composite_end < result.local.composite_start)
+    # the hypervolume search pushes the two ends outward, never inward
+    ls = result.local
+    assert ls.F_end[:, 0].min() <= ls.F_start[:, 0].min() and ls.F_end[:, 1].min() <= ls.F_start[:, 1].min()
+    assert np.any(ls.n_accepted > 0)
 
 
 def test_candidates_are_the_hypervolume_pick_of_the_archive(result, small_p1):
@@ -120,9 +125,13 @@ def test_the_papers_procedure_stays_available(small_p1, result):
     assert r.n_evaluations_nsga2 == 40 * 25  # the scenario's generations; LS at most as many
     assert 0 < r.n_evaluations_local_search <= 40 * 25
     np.testing.assert_array_equal(r.F, r.local.F_end[r.local.front])  # candidates = LS ends
+    np.testing.assert_array_equal(r.local.X_start, r.nsga2.X[r.clustered])  # from the clustered
+    # every search ends at least as good on its own weighted sum, and some improve
+    assert np.all(r.local.composite_end <= r.local.composite_start)
+    assert np.any(r.local.composite_end < r.local.composite_start)
     # the paper's single seeded population: the default's second, random one changes NSGA-II
     assert not np.array_equal(r.nsga2.F, result.nsga2.F)
-    one = plan(small_p1, hybrid=dataclasses.replace(DEFAULT_HYBRID, random_share=0.0))
+    one = plan(small_p1, hybrid=dataclasses.replace(DEFAULT_HYBRID, random_share=0.0, operators="paper"))
     np.testing.assert_array_equal(r.nsga2.F, one.nsga2.F)
     risky = plan(small_p1, hybrid=HybridSettings(risk_seeds=True))
     assert risky.seed_kinds.count("lattice") > r.seed_kinds.count("lattice")
@@ -134,8 +143,9 @@ def test_the_papers_procedure_stays_available(small_p1, result):
     assert 0 < s.n_evaluations_local_search <= 2 * 40 * 25 - 40 * 33
 
 
-def test_local_search_keeps_feasibility_and_never_worsens(result):
-    ls = result.local
+def test_local_search_keeps_feasibility_and_never_worsens(result, small_p1):
+    assert np.all(result.local.G_end <= 0)
+    ls = plan(small_p1, hybrid=PAPER_HYBRID).local
     assert np.all(ls.composite_end <= ls.composite_start)
     assert np.all(ls.G_end <= 0)
 
@@ -216,6 +226,11 @@ def test_scenario_chooses_the_candidate_rule_and_the_operators(small_p1, result)
     np.testing.assert_array_equal(local.F, paper.F)
     pm = plan(small_p1.with_optimizer(operators="sbx-pm"))
     assert not np.array_equal(pm.nsga2.F, result.nsga2.F)
+    # None is the hybrid's choice: the default's "pymoo", the paper's "paper"
+    pymoo = plan(small_p1.with_optimizer(operators="pymoo"))
+    np.testing.assert_array_equal(pymoo.F, result.F)
+    mixed = plan(small_p1.with_optimizer(operators="paper"))
+    assert not np.array_equal(mixed.nsga2.F, result.nsga2.F)
     from planner.config import ScenarioError
     with pytest.raises(ScenarioError, match=r"optimizer\.operators"):
         small_p1.with_optimizer(operators="pm")

@@ -6,8 +6,9 @@ import pytest
 from fronts import zdt1
 from planner.operators import nonuniform_mutation
 from planner.selection import (
-    LocalSearchSettings, cluster_front, composite, composite_weights, hypervolume_2d,
-    hypervolume_subset, local_search, non_dominated,
+    HypervolumeSearchSettings, LocalSearchSettings, cluster_front, composite, composite_weights,
+    contributions, hypervolume_2d, hypervolume_local_search, hypervolume_subset, local_search,
+    non_dominated,
 )
 
 
@@ -190,3 +191,41 @@ def test_greedy_gains_are_hypervolume_differences():
     S, P = Z[::3], np.delete(Z, np.arange(0, len(Z), 3), axis=0)
     want = [hypervolume_2d(np.vstack([S, p]), ref) - hypervolume_2d(S, ref) for p in P]
     np.testing.assert_allclose(_staircase_gains(S, P, ref), want, rtol=0, atol=1e-12)
+
+
+def test_contributions_by_hand():
+    # S = (0, 1), (1, 0) under ref (2, 2) covers 3; (0.5, 0.5) adds the square 0.5 x 0.5, (0, 0)
+    # adds 4 - 3 = 1, a dominated point or one beyond ref nothing, and alone a point its box
+    S, ref = np.array([[0.0, 1.0], [1.0, 0.0]]), np.array([2.0, 2.0])
+    P = np.array([[0.5, 0.5], [0.0, 0.0], [1.5, 1.5], [-1.0, 3.0], [2.5, -1.0]])
+    np.testing.assert_allclose(contributions(S, P, ref), [0.25, 1.0, 0.0, 0.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(contributions(np.zeros((0, 2)), P[:1], ref), [2.25], atol=1e-12)
+
+
+def _concave(X):
+    # front f2 = 1 - f1^2 at x1 = 0 (concave: a weighted sum reaches only its ends);
+    # feasible where x0 <= 0.9
+    F = np.c_[X[:, 0], 1.0 - X[:, 0] ** 2 + X[:, 1]]
+    return F, (X[:, :1] - 0.9)
+
+
+def test_hypervolume_search_approaches_a_concave_front_within_its_budget():
+    xl, xu = np.zeros(2), np.ones(2)
+    X = np.c_[np.linspace(0.1, 0.8, 6), np.full(6, 0.3)]
+    F, G = _concave(X)
+    settings = HypervolumeSearchSettings(max_evaluations=3000, batch=10)
+    r = hypervolume_local_search(_concave, xl, xu, X, F, G, settings, np.random.default_rng(3))
+    assert r.n_evaluations == 3000 and np.all(r.G_end <= 0.0)
+    np.testing.assert_allclose(r.F_end, _concave(r.X_end)[0])
+    lo, hi, ref = F.min(0), F.max(0), np.full(2, 1.5)
+    assert hypervolume_2d((r.F_end - lo) / (hi - lo), ref) > hypervolume_2d((F - lo) / (hi - lo), ref)
+    # the interior members reach the concave front (x1 -> 0), the ends move outward
+    assert np.all(r.X_end[:, 1] < 0.05)
+    assert r.F_end[:, 0].min() < F[:, 0].min() and r.F_end[:, 1].min() < F[:, 1].min()
+    again = hypervolume_local_search(_concave, xl, xu, X, F, G, settings, np.random.default_rng(3))
+    np.testing.assert_array_equal(again.X_end, r.X_end)
+    with pytest.raises(ValueError, match="feasible"):
+        hypervolume_local_search(_concave, xl, xu, np.array([[0.95, 0.0]]), *_concave(np.array([[0.95, 0.0]])),
+                                 settings, np.random.default_rng(0))
+    with pytest.raises(ValueError, match="along"):
+        HypervolumeSearchSettings(max_evaluations=10, along=1.5)
