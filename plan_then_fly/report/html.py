@@ -51,7 +51,9 @@ CAPTIONS = {
                   "(arrows) to the final candidates (triangles, each in its candidate's colour).",
     "map.png": "Terrain from above with every candidate: planned (solid, in its colour) and flown "
                "in JSBSim (thin black dashes); the dot on each is its closest terrain approach en "
-               "route; hatched: terrain above ceiling - margin; dash-dot: the flyable area.",
+               "route (the lowest dip of its clearance beyond the goal capture radius of start and "
+               "goal; none where the clearance only grows away from them); hatched: terrain above "
+               "ceiling - margin; dash-dot: the flyable area.",
     "paths3d.png": "Paths in 3-D over the terrain (vertical exaggeration stated in the plot).",
     "profiles.png": "Altitude against along-track distance: planned, flown, terrain under the "
                     "planned path, terrain + clearance margin, ceiling, via points and the closest "
