@@ -127,7 +127,7 @@ def test_pareto_axes_use_no_offset(monkeypatch, tmp_path):
     fig.canvas.draw()
     ax = fig.axes[0]
     assert ax.xaxis.get_offset_text().get_text() == "" and ax.yaxis.get_offset_text().get_text() == ""
-    assert any(t.get_text().startswith("1,400") or t.get_text().startswith("1400") for t in ax.get_xticklabels())
+    assert any(t.get_text().replace(",", "").startswith("1400") for t in ax.get_xticklabels())
 
 
 def test_cells_scale_to_the_header_unit():
@@ -261,7 +261,8 @@ def test_dispersion_fan_has_the_maps_style_km_and_terrain_colours():
     terrain_map.terrain_image(ref, s.terrain)
     assert ax.get_xlabel() == "x east (km)" and ax.get_ylabel() == "y north (km)"
     t = s.terrain
-    assert list(ax.images[0].get_extent()) == [t.x_min_m / 1e3, t.x_max_m / 1e3, t.y_min_m / 1e3, t.y_max_m / 1e3]
+    km = [t.x_min_m / 1e3, t.x_max_m / 1e3, t.y_min_m / 1e3, t.y_max_m / 1e3]
+    assert list(ax.images[0].get_extent()) == km
     np.testing.assert_array_equal(ax.images[0].get_array(), ref.images[0].get_array())
     drawn = [line for line in ax.lines if len(line.get_xdata()) == 2]
     np.testing.assert_allclose(drawn[0].get_xydata(), track[:, :2] / 1e3)
@@ -326,7 +327,8 @@ def test_palette_dithering_strews_no_candidate_colour_over_the_terrain(tmp_path)
 
 
 def test_turn_radius_cells_are_in_metres_like_the_scenario_and_the_diagnosis():
-    assert fmt.cell("planned_min_turn_radius_m", 118.2) == "118.2" and "(m)" in fmt.header("planned_min_turn_radius_m")
+    assert fmt.cell("planned_min_turn_radius_m", 118.2) == "118.2"
+    assert "(m)" in fmt.header("planned_min_turn_radius_m")
 
 
 def test_dispersion_legend_sits_below_the_panels_and_they_are_in_km(monkeypatch, tmp_path):
@@ -337,7 +339,8 @@ def test_dispersion_legend_sits_below_the_panels_and_they_are_in_km(monkeypatch,
     from planner.scenario import load_scenario
 
     s = load_scenario(Path(__file__).parent / "scenarios" / "l_shaped.toml")
-    track = np.column_stack([np.linspace(300.0, 1800.0, 50), np.linspace(1800.0, 300.0, 50), np.full(50, 300.0)])
+    track = np.column_stack([np.linspace(300.0, 1800.0, 50), np.linspace(1800.0, 300.0, 50),
+                             np.full(50, 300.0)])
     along = figures.horizontal_distance_m(track)
     runs = tuple(SimpleNamespace(label=lab, track_xyz_m=track + [0.0, 0.0, dz], track_along_m=along,
                                  flown_feasible=True) for lab in "AB" for dz in (-1.0, 2.0))

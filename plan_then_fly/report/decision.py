@@ -132,7 +132,8 @@ def why(decision: pd.DataFrame, label: str) -> str:
     n = len(d)
     rank_len = int((d["length_km"] < r["length_km"]).sum()) + 1
     rank_risk = int((d["risk"] < r["risk"]).sum()) + 1
-    head = [f"{r['margin_headroom_m']:.1f} m above the clearance margin at its lowest (start and goal included)",
+    head = [f"{r['margin_headroom_m']:.1f} m above the clearance margin at its lowest "
+            "(start and goal included)",
             f"{r['ceiling_headroom_m']:.1f} m below the ceiling"]
     if math.isfinite(r["bank_headroom_deg"]):
         head.append(f"{r['bank_headroom_deg']:.1f} deg inside the bank limit")

@@ -17,7 +17,7 @@ HEADERS = {
     "planned_min_clearance_along_m": ("planned: where", "km along", 1e-3),
     "planned_min_turn_angle_deg": ("planned min segment angle", "deg", 1.0),
     "planned_max_altitude_m": ("planned max altitude", "m ASL", 1.0),
-    "planned_min_turn_radius_m": ("planned min turn radius", "m", 1.0),   # m as the scenario and the diagnosis give it
+    "planned_min_turn_radius_m": ("planned min turn radius", "m", 1.0),   # as the scenario gives it
     "planned_max_climb_angle_deg": ("planned max climb", "deg", 1.0),
     "planned_max_descent_angle_deg": ("planned max descent", "deg", 1.0),
     "planner_feasible": ("planner feasible", "", 1.0),
