@@ -66,6 +66,11 @@ def test_margin_headroom_is_that_of_the_lowest_point_the_verdict_judges():
     assert r["clearance_enroute_m"] == 55.0 and r["margin_headroom_m"] == -2.0
 
 
+def test_a_flight_without_a_dip_en_route_does_not_borrow_the_plans():
+    r = dec.headroom_row(_row(flown_min_clearance_enroute_m=None, flown_min_clearance_along_m=None), LIMITS)
+    assert r["source"] == "flown" and math.isnan(r["clearance_enroute_m"]) and math.isnan(r["clearance_along_km"])
+
+
 def test_no_dip_en_route_is_said_in_words():
     d = dec.decision_table(pd.DataFrame([_row(recommended=True, flown_min_clearance_enroute_m=None,
                                               flown_min_clearance_along_m=None,

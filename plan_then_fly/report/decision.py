@@ -85,8 +85,11 @@ def headroom_row(row, limits: Limits) -> dict:
     """One candidate's line of the decision table (numbers in the table's units)."""
     flown = _flown(row)
     pick = (lambda f, p: _num(row, f) if flown and math.isfinite(_num(row, f)) else _num(row, p))
-    clearance = pick("flown_min_clearance_enroute_m", "planned_min_clearance_enroute_m")
-    along = pick("flown_min_clearance_along_m", "planned_min_clearance_along_m")
+    # the en-route approach from the row's own source: a flight without a dip en route must not
+    # show the plan's dip in a row marked 'flown'
+    source = "flown" if flown else "planned"
+    clearance = _num(row, f"{source}_min_clearance_enroute_m")
+    along = _num(row, f"{source}_min_clearance_along_m")
     altitude = pick("flown_max_altitude_m", "planned_max_altitude_m")
     lowest = pick("flown_min_clearance_m", "planned_min_clearance_m")   # what the verdict judges
     bank = _num(row, "max_bank_deg") if flown else \
