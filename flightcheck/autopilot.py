@@ -46,6 +46,9 @@ from flightcheck.track import PathTrack, wrap_pi
 __all__ = ["Autopilot", "AutopilotGains", "ControlDerivatives", "PathTrack", "wrap_pi", "G"]
 
 G = 9.80665
+_HALF_PI = 0.5 * math.pi
+# Clamps in the step are conditional expressions, not min(max(...)): each builtin call costs about
+# 0.1 us and a step made ~35 of them.  Same value (lo <= hi; a NaN passes through either way).
 
 
 @dataclass(frozen=True)
@@ -119,7 +122,8 @@ def _integrate(i: float, rate: float, dt: float, limit: float, pushing: float) -
     upper limit, -1 at the lower, 0 free) in the direction `rate` would drive it further."""
     if pushing * rate > 0.0:
         return i
-    return min(max(i + rate * dt, -limit), limit)
+    v = i + rate * dt
+    return -limit if v < -limit else (limit if v > limit else v)
 
 
 def _saturation(value: float, lo: float, hi: float, sign: float) -> float:
@@ -163,10 +167,11 @@ class Autopilot:
         # steers onto the end segments' extensions (e, `line_xtrack`): past the goal it flies on.
         self.xtrack, self.vertical_err, self.along = tr.offset(s, e), z - z_p, tr.clamp(s)
         self.line_xtrack = e
-        v = max(airspeed, 1.0)
+        v = 1.0 if airspeed < 1.0 else airspeed
         sched = (self.g.trim_airspeed_mps / v) ** 2
+        f = dt / self.g.vdot_filter_s
         self.vdot += (((v - self.v_prev) / dt if self.v_prev is not None else 0.0) - self.vdot) \
-            * min(dt / self.g.vdot_filter_s, 1.0)
+            * (1.0 if f > 1.0 else f)
         self.v_prev = v
         aileron = self._roll(dt, s, e, heading_p, vx, vy, phi, p, sched)
         vg_along = vx * math.sin(heading_p) + vy * math.cos(heading_p)
@@ -178,26 +183,30 @@ class Autopilot:
     def _roll(self, dt, s, e, heading_p, vx, vy, phi, p, sched):
         g = self.g
         vg = math.hypot(vx, vy)
-        l1 = max(self._l1_per_vg * vg / math.pi, 1.0)
-        eta = wrap_pi(heading_p - math.atan2(vx, vy)) - math.asin(min(max(e / l1, -0.9), 0.9))
-        eta = min(max(eta, -0.5 * math.pi), 0.5 * math.pi)
+        l1 = self._l1_per_vg * vg / math.pi
+        l1 = 1.0 if l1 < 1.0 else l1
+        r = e / l1
+        eta = wrap_pi(heading_p - math.atan2(vx, vy)) - math.asin(-0.9 if r < -0.9 else (0.9 if r > 0.9 else r))
+        eta = -_HALF_PI if eta < -_HALF_PI else (_HALF_PI if eta > _HALF_PI else eta)
         kappa = self.track.curvature(s + vg * g.roll_lead_s, self.k)
         a_lat = self._l1_gain * vg * vg / l1 * math.sin(eta) + vg * vg * kappa
         limit = self._bank_cmd_max
-        phi_c = min(max(math.atan(a_lat / G), -limit), limit)
+        phi_c = math.atan(a_lat / G)
+        phi_c = -limit if phi_c < -limit else (limit if phi_c > limit else phi_c)
         err = phi_c - phi
         self.i_roll = _integrate(self.i_roll, err, dt, g.roll_integral_max_rad_s, self.sat_roll)
         pdot = self._roll_w2 * err - self._roll_damp * p + self._roll_ki * self.i_roll
         raw = g.trim_aileron + sched * pdot / g.derivs.b_aileron
         self.sat_roll = _saturation(raw, -1.0, 1.0, self._aileron_sign)
-        return min(max(raw, -1.0), 1.0)
+        return -1.0 if raw < -1.0 else (1.0 if raw > 1.0 else raw)
 
     def _energy(self, dt, dz, hdot_path, vz, v):
         """TECS: (air-relative path-angle command, throttle) from the height and speed errors."""
         g = self.g
         self.i_height = _integrate(self.i_height, dz, dt, g.height_integral_max_m_s, self.sat_gamma)
         hdot_dem = hdot_path + (dz + self.i_height / g.height_integral_s) / g.height_time_s
-        vdot_dem = min(max(g.speed_gain * (self.v_cmd - v), -g.speed_rate_max_mps2), g.speed_rate_max_mps2)
+        vdot_dem, top = g.speed_gain * (self.v_cmd - v), g.speed_rate_max_mps2
+        vdot_dem = -top if vdot_dem < -top else (top if vdot_dem > top else vdot_dem)
         kin_dem, kin = v * vdot_dem / G, v * self.vdot / G          # kinetic energy rates, m/s
         # Throttle: total energy rate, feed-forward of the demand plus PI on its error.
         e_err = (hdot_dem + kin_dem) - (vz + kin)
@@ -211,17 +220,22 @@ class Autopilot:
         b_err = (w_h * (hdot_dem - vz) - w_v * (kin_dem - kin)) / (2.0 * v)
         self.i_balance = _integrate(self.i_balance, g.balance_integral_per_s * b_err, dt,
                                     g.balance_integral_max_rad, self.sat_gamma)
-        gamma_c = math.asin(min(max(hdot_dem / v, -0.9), 0.9)) + g.climb_rate_gain * b_err + self.i_balance
-        over = min(max((v / self.v_cmd - 1.0) / (g.overspeed_ratio - 1.0), 0.0), 1.0)
-        under = min(max((1.0 - v / self.v_cmd) / (1.0 - g.underspeed_ratio), 0.0), 1.0)
+        r = hdot_dem / v
+        gamma_c = math.asin(-0.9 if r < -0.9 else (0.9 if r > 0.9 else r)) + g.climb_rate_gain * b_err + self.i_balance
+        over = (v / self.v_cmd - 1.0) / (g.overspeed_ratio - 1.0)
+        over = 0.0 if over < 0.0 else (1.0 if over > 1.0 else over)
+        under = (1.0 - v / self.v_cmd) / (1.0 - g.underspeed_ratio)
+        under = 0.0 if under < 0.0 else (1.0 if under > 1.0 else under)
         lo = g.max_descent_rad * (g.dive_factor - (g.dive_factor - 1.0) * over)
         hi = g.max_climb_rad * g.zoom_factor * (1.0 - under) + g.max_descent_rad * under
         self.sat_gamma = 1.0 if gamma_c >= hi else (-1.0 if gamma_c <= lo else 0.0)
-        return min(max(gamma_c, lo), hi), min(max(raw_thr, 0.0), 1.0)
+        return (lo if gamma_c < lo else (hi if gamma_c > hi else gamma_c),
+                0.0 if raw_thr < 0.0 else (1.0 if raw_thr > 1.0 else raw_thr))
 
     def _pitch(self, dt, gamma_c, phi, theta, q, v, sched):
         g = self.g
-        n_c = math.cos(gamma_c) / max(math.cos(phi), 0.5)
+        c = math.cos(phi)
+        n_c = math.cos(gamma_c) / (0.5 if c < 0.5 else c)
         alpha_c = g.trim_alpha_rad * n_c * sched
         theta_c = g.trim_theta_rad + (gamma_c - g.trim_gamma_rad) + (alpha_c - g.trim_alpha_rad)
         q_turn = G * math.tan(phi) / v * math.sin(phi) * math.cos(theta)
@@ -231,10 +245,11 @@ class Autopilot:
                 - g.derivs.m_alpha * (alpha_c - g.trim_alpha_rad) + self._pitch_ki * self.i_pitch)
         raw = g.trim_elevator + sched * qdot / g.derivs.b_elevator
         self.sat_pitch = _saturation(raw, -1.0, 1.0, self._elevator_sign)
-        return min(max(raw, -1.0), 1.0)
+        return -1.0 if raw < -1.0 else (1.0 if raw > 1.0 else raw)
 
     def _yaw(self, phi, theta, r, beta, v, sched):
         """Turn coordination (sideslip) and damper about the turn rate."""
         r_turn = G * math.tan(phi) / v * math.cos(phi) * math.cos(theta)
         rdot = self._n_beta * beta - self._yaw_damp * (r - r_turn)
-        return min(max(self.g.trim_rudder + sched * rdot / self.g.derivs.b_rudder, -1.0), 1.0)
+        raw = self.g.trim_rudder + sched * rdot / self.g.derivs.b_rudder
+        return -1.0 if raw < -1.0 else (1.0 if raw > 1.0 else raw)
