@@ -359,4 +359,5 @@ def test_dispersion_legend_sits_below_the_panels_and_they_are_in_km(monkeypatch,
     assert all(ax.get_legend() is None for ax in panels) and len(fig.legends) == 1
     assert panels[-1].get_xlabel() == "distance along the planned path (km)"
     band = panels[0].collections[0].get_paths()[0].vertices
+    assert panels[0].collections[0].get_alpha() is None   # opaque tint: exact in the palette, not dithered
     assert band[:, 0].max() == pytest.approx(along[-1] / 1e3, abs=0.021)   # the 20 m grid, in km

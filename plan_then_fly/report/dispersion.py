@@ -40,6 +40,8 @@ def write(outcome, folder: Path) -> str:
     s, p = outcome.scenario, outcome.plan
     labels = list(p.labels)
     colour_of = colours(labels)
+    # opaque 60 % tints, kept exact in the palette: a translucent fill was dithered into dots
+    tint = {lab: tuple(0.6 * np.asarray(c[:3]) + 0.4) for lab, c in colour_of.items()}
     by_label = {label: [r for r in outcome.montecarlo if r.label == label] for label in labels}
     n = len(labels)
     fig = figure(9.0, 4.0 + 1.6 * n)
@@ -55,12 +57,12 @@ def write(outcome, folder: Path) -> str:
         floor = t.height_m(track[:, 0], track[:, 1]) + margin - track[:, 2]
         ax.plot(along / KM, floor, color="saddlebrown", lw=1.0, label="terrain + margin")
         ax.plot(along / KM, ceiling - track[:, 2], color="red", lw=1.0, ls="--", label="ceiling")
-        ax.axhline(0.0, color="black", lw=0.8, label="planned")
+        ax.axhline(0.0, color="black", lw=0.8, label="planned", zorder=3)   # over the band
         runs, span = by_label[label], 10.0
         if runs:
             g, lo, hi = altitude_band(runs, along[-1])
             z_plan = np.interp(g, along, track[:, 2])
-            ax.fill_between(g / KM, lo - z_plan, hi - z_plan, color=colour_of[label], alpha=0.6,
+            ax.fill_between(g / KM, lo - z_plan, hi - z_plan, color=tint[label], lw=0,
                             label="flown 5-95 %")
             span = max(span, 2.0 * float(np.max(np.abs(np.r_[lo - z_plan, hi - z_plan]))))
             ok = sum(r.flown_feasible for r in runs)
@@ -71,7 +73,7 @@ def write(outcome, folder: Path) -> str:
     # below the panels: inside the first one the legend covered its band's and ceiling's top right
     handles, names = fig.axes[-len(labels)].get_legend_handles_labels()
     fig.legend(handles, names, loc="outside lower center", ncol=4, fontsize=8)
-    save_png(fig, Path(folder) / FILE, keep=list(colour_of.values()))
+    save_png(fig, Path(folder) / FILE, keep=[*colour_of.values(), *tint.values()])
     return FILE
 
 
