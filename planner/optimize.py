@@ -25,13 +25,15 @@ duplicate elimination     on (re-mates up to 100 times)          off: every offs
 ``eliminate_duplicates=True`` removes offspring equal to a population member or to each other and
 mates again (up to 100 times, as pymoo), so the budget is unchanged.
 
-The paper's operators stay the default: the alternatives did not converge better over the
-built-in scenarios. Hybrid candidates' HV over stock NSGA2's (same total budget, two seeds each,
-``benchmarks/bench_operators.py``), paper / stock's operators (SBX 15 / 0.9, PM 20, duplicate
-elimination): paper-p1 0.929 / 0.993, 0.957 / 0.953; paper-p2 1.000 / 0.966, 1.026 / 1.002;
-paper-p4 0.898 / 0.894, 0.973 / 0.877. Polynomial mutation alone and duplicate elimination alone
-were within the same spread (seeds at generation 20: paper / sbx-pm / paper + elimination on
-paper-p1 1.025 / 1.008 / 1.004, 0.999 / 0.918 / 0.921, paper-p2 1.008 / 0.929 / 0.946).
+The paper's operators stay NSGA2Settings' default and the paper's procedure's; the default hybrid
+runs pymoo's (:func:`stock_operators`) with its hypervolume local search, where they measured
+better (:mod:`planner.plan`). Before that local search they did not: hybrid candidates' HV over
+stock NSGA2's (same total budget, two seeds each, ``benchmarks/bench_operators.py``), paper /
+stock's operators (SBX 15 / 0.9, PM 20, duplicate elimination): paper-p1 0.929 / 0.993, 0.957 /
+0.953; paper-p2 1.000 / 0.966, 1.026 / 1.002; paper-p4 0.898 / 0.894, 0.973 / 0.877. Polynomial
+mutation alone and duplicate elimination alone were within the same spread (seeds at generation 20:
+paper / sbx-pm / paper + elimination on paper-p1 1.025 / 1.008 / 1.004, 0.999 / 0.918 / 0.921,
+paper-p2 1.008 / 0.929 / 0.946).
 
 Diversity. Seeded, the front reaches the short end but stops short of the safe one (least f2
 1.1-1.3 x stock's); unseeded it is the other way round (:mod:`planner.plan`). Two options to have
