@@ -151,7 +151,8 @@ def test_no_mission_files_without_a_georeferenced_terrain(tmp_path):
     outcome = ScenarioOutcome(plan_stage(scenario), (), RunOptions(plan_only=True), {})
     meta = write_report(outcome, tmp_path)
     assert not (tmp_path / "missions").exists() and meta["missions"]["files"] == []
-    assert "no mission files: the terrain is not georeferenced" in (tmp_path / "report.html").read_text()
+    assert ("Mission files: none (the terrain is not georeferenced: no CRS, local metres only, no latitude/longitude)."
+            in (tmp_path / "report.html").read_text())
     assert list(pd.read_csv(tmp_path / "paths" / f"{outcome.plan.labels[0]}.csv").columns) == ["x_m", "y_m", "z_m"]
 
 

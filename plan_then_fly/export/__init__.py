@@ -32,10 +32,9 @@ def write_missions(outcome, flights: dict, folder: Path) -> dict:
     scenario, stage = outcome.scenario, outcome.plan_stage
     terrain = scenario.terrain
     if terrain.crs is None:
-        return {"files": [], "note": f"no mission files: the terrain is not georeferenced "
-                                     f"(CRS {terrain.crs_description})"}
+        return {"files": [], "note": "the terrain is not georeferenced: no CRS, local metres only, no latitude/longitude"}
     if not stage.waypoints:
-        return {"files": [], "note": "no mission files: no candidates"}
+        return {"files": [], "note": "no candidates"}
     out = Path(folder) / "missions"
     out.mkdir()
     fence = _latlon_alt(terrain, [[x, y, 0.0] for x, y in area_vertices_m(scenario)])[:, :2]
@@ -73,5 +72,7 @@ def missions_html(info: dict | None) -> str:
     """A paragraph of the report page linking the mission files (or saying why there are none)."""
     if not info:
         return ""
+    if not info["files"]:
+        return f"<p>Mission files: none ({escape(info['note'])}).</p>"
     links = ", ".join(f"<a href='{escape(f)}'>{escape(f)}</a>" for f in info["files"])
-    return f"<p>Mission files ({escape(info['note'])}): {links or 'none'}.</p>"
+    return f"<p>Mission files ({escape(info['note'])}): {links}.</p>"
