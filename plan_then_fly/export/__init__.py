@@ -32,7 +32,8 @@ def write_missions(outcome, flights: dict, folder: Path) -> dict:
     scenario, stage = outcome.scenario, outcome.plan_stage
     terrain = scenario.terrain
     if terrain.crs is None:
-        return {"files": [], "note": "the terrain is not georeferenced: no CRS, local metres only, no latitude/longitude"}
+        return {"files": [], "note": "the terrain is not georeferenced: no CRS, local metres only, "
+                                     "no latitude/longitude"}
     if not stage.waypoints:
         return {"files": [], "note": "no candidates"}
     out = Path(folder) / "missions"
