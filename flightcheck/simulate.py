@@ -126,6 +126,9 @@ def run_loop(fdm, frame, ground, guide, reference, autopilot, st: LoopSettings, 
     run, to_map, ap_step, sqrt, inf = fdm.run, frame.to_map, autopilot.step, math.sqrt, math.inf
     ft, dt = P.FT_M, 1.0 / st.rate_hz
     n_ctl = round(st.rate_hz / st.control_hz)
+    dt_ctl = n_ctl * dt
+    # unit conversions of properties.py written out (the same operations, without a call each)
+    slug_kg, ft3, hp_w, vs_sl, rho_sl = P.SLUG_KG, P.FT_M ** 3, P.HP_W, st.stall_speed_sl_mps, P.SEA_LEVEL_RHO_KGM3
     n_out = round(st.rate_hz / st.output_hz)
     n_axes = n_ctl * max(1, round(st.control_hz))
     x0m, x1m, y0m, y1m = st.flyable_extent_m
@@ -155,7 +158,6 @@ def run_loop(fdm, frame, ground, guide, reference, autopilot, st: LoopSettings, 
     tx0 = tx1 = ty0 = ty1 = ta = tb = tc = td = math.nan        # the terrain patch under (x, y)
     vs_local = st.stall_speed_sl_mps
     while True:
-        t = step * dt
         control = step % n_ctl == 0
         if control:
             lat, lon, h = get_lat(), get_lon(), get_h() * ft
@@ -164,9 +166,8 @@ def run_loop(fdm, frame, ground, guide, reference, autopilot, st: LoopSettings, 
             if step % n_axes == 0:      # local axes turn by V / R ~ 4e-6 rad/s: refresh at 1 Hz
                 (m00, m01, m02), (m10, m11, m12) = frame.velocity_matrix(lat, lon)
             vx, vy = m00 * vn + m01 * ve + m02 * vd, m10 * vn + m11 * ve + m12 * vd
-            rho = P.slugft3_to_kgm3(get_rho())
-            vs_local = st.stall_speed_sl_mps * sqrt(P.SEA_LEVEL_RHO_KGM3 / rho)
-            aileron, elevator, rudder, throttle = ap_step(n_ctl * dt, x, y, h, vx, vy, -vd, get_vt() * ft, get_phi(),
+            vs_local = vs_sl * sqrt(rho_sl / (get_rho() * slug_kg / ft3))
+            aileron, elevator, rudder, throttle = ap_step(dt_ctl, x, y, h, vx, vy, -vd, get_vt() * ft, get_phi(),
                                                           get_theta(), get_p(), get_q(), get_r(), get_alpha(),
                                                           get_beta())
             set_aileron(aileron)
@@ -178,7 +179,7 @@ def run_loop(fdm, frame, ground, guide, reference, autopilot, st: LoopSettings, 
                 set_gn(gn / ft)
                 set_ge(ge / ft)
                 set_gd(gd / ft)
-            energy_j += P.hp_to_w(get_power()) * n_ctl * dt
+            energy_j += get_power() * hp_w * n_ctl * dt
         # -- every step: the judged quantities and their extrema ---------------------------------
         h, agl, vt, nz, phi = get_h() * ft, get_agl() * ft, get_vt() * ft, get_nz(), get_phi()
         dx, dy = x - rx0, y - ry0           # _Reference.errors, its within-segment case inline
@@ -225,7 +226,7 @@ def run_loop(fdm, frame, ground, guide, reference, autopilot, st: LoopSettings, 
             qx0, qx1, qy0, qy1 = x - r, x + r, y - r, y + r
         row = None
         if moved or dip_here:               # raw (angles in rad), converted once at the end
-            row = (t, x, y, h, agl, vt, phi, get_theta(), get_psi(), get_thr(), nz, vs_local, xtrack, vertical,
+            row = (step * dt, x, y, h, agl, vt, phi, get_theta(), get_psi(), get_thr(), nz, vs_local, xtrack, vertical,
                    along)
             for i in _BITS[moved]:
                 at_row[i] = row
@@ -234,11 +235,11 @@ def run_loop(fdm, frame, ground, guide, reference, autopilot, st: LoopSettings, 
         if agl <= 0.0 or contact:
             ended, crash = "crash", (x, y, h)
         elif control:
-            ended, best_miss = _control_end(st, autopilot, t, x, y, h, vt, phi, gx, gy, gz, tfx, tfy,
+            ended, best_miss = _control_end(st, autopilot, step * dt, x, y, h, vt, phi, gx, gy, gz, tfx, tfy,
                                             final_from, best_miss)
         if step % n_out == 0 or ended:          # the final state is always recorded
-            rows.append(row or (t, x, y, h, agl, vt, phi, get_theta(), get_psi(), get_thr(), nz, vs_local, xtrack,
-                                vertical, along))
+            rows.append(row or (step * dt, x, y, h, agl, vt, phi, get_theta(), get_psi(), get_thr(), nz, vs_local,
+                                xtrack, vertical, along))
         if ended:
             termination = ended
             break

@@ -81,10 +81,15 @@ def _low_fps_ft(w20_fps: float, h_ft: float) -> tuple[float, float, float, float
 def scales(level: str, h_agl_m: float) -> tuple[float, float, float, float, float, float]:
     """(sigma_u, sigma_v, sigma_w) in m/s and (L_u, L_v, L_w) in m at ``h_agl_m`` above the
     ground (clamped to >= 10 ft); "none": zero sigmas (scale lengths 1 m)."""
+    return _scales_m(level, 0.0 if level == "none" else w20_mps(level) / FT_M, h_agl_m)
+
+
+def _scales_m(level: str, w20: float, h_agl_m: float) -> tuple[float, float, float, float, float, float]:
+    """`scales` given the level's W20 in ft/s (the gusts compute it once)."""
     if level == "none":
         return 0.0, 0.0, 0.0, 1.0, 1.0, 1.0
-    h = max(h_agl_m / FT_M, MIN_FT)
-    w20 = w20_mps(level) / FT_M
+    h = h_agl_m / FT_M
+    h = MIN_FT if h < MIN_FT else h
     if h <= LOW_FT:
         su, sw, lu, lw = _low_fps_ft(w20, h)
     else:
@@ -109,6 +114,7 @@ class DrydenGusts:
     def __init__(self, level: str, from_deg: float, dt_s: float, rng: np.random.Generator):
         towards = math.radians(from_deg) + math.pi
         self.level, self.dt_s, self.rng = level, dt_s, rng
+        self._w20_fps = 0.0 if level == "none" else w20_mps(level) / FT_M
         self.c, self.s = math.cos(towards), math.sin(towards)
         self._noise, self._i = [], 0
         self.z = self._draw()
@@ -120,8 +126,9 @@ class DrydenGusts:
         return self._noise[self._i - 1]
 
     def step(self, h_agl_m: float, airspeed_mps: float) -> tuple[float, float, float]:
-        su, sv, sw, lu, lv, lw = scales(self.level, h_agl_m)
-        vdt = max(airspeed_mps, 1.0) * self.dt_s
+        # W20 found once, max() as a comparison: this runs at the autopilot rate (same values)
+        su, sv, sw, lu, lv, lw = _scales_m(self.level, self._w20_fps, h_agl_m)
+        vdt = (1.0 if airspeed_mps < 1.0 else airspeed_mps) * self.dt_s
         n, z, exp, sqrt = self._draw(), self.z, math.exp, math.sqrt
         au, av, aw = exp(-vdt / lu), exp(-2.0 * vdt / lv), exp(-2.0 * vdt / lw)   # T = L_u, L_v / 2, L_w / 2
         z = [au * z[0] + sqrt(1.0 - au * au) * n[0], av * z[1] + sqrt(1.0 - av * av) * n[1],
