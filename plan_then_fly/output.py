@@ -19,10 +19,11 @@ import pandas as pd
 
 from plan_then_fly.outdir import OLD, TMP, is_report, temp_names
 from plan_then_fly.pipeline import ScenarioOutcome
+from plan_then_fly.report.index import robust_count
 from plan_then_fly.report.tables import FLOAT_FORMAT, candidates_table, write_report
 
 SUMMARY_COLUMNS = ("scenario", "status", "error", "candidates", "planner_feasible", "flown_feasible",
-                   "min_f1_length_m", "min_f2_risk", "plan_wall_time_s", "fly_wall_time_s")
+                   "robust_feasible", "min_f1_length_m", "min_f2_risk", "plan_wall_time_s", "fly_wall_time_s")
 
 
 def atomic_write_text(path: Path, text: str) -> None:
@@ -87,6 +88,7 @@ def summary_row(outcome: ScenarioOutcome, meta: dict) -> dict:
             "error": "" if outcome.plan.success else outcome.plan.message,
             "candidates": len(c), "planner_feasible": int(c["planner_feasible"].sum()),
             "flown_feasible": int((flown == True).sum()) if outcome.flights else None,  # noqa: E712
+            "robust_feasible": robust_count(c["robust_feasible"]) if "robust_feasible" in c else None,
             "min_f1_length_m": float(c["f1_length_m"].min()) if len(c) else np.nan,
             "min_f2_risk": float(c["f2_risk"].min()) if len(c) else np.nan,
             "plan_wall_time_s": meta["wall_time_s"]["plan"],

@@ -136,6 +136,7 @@ def test_report_html_links_its_own_files_and_summary_lists_the_scenario(run):
     row = summary.iloc[0]
     assert row["scenario"] == "tiny" and row["status"] == "ok"
     assert row["candidates"] == len(c) and row["flown_feasible"] == int(c["flown_feasible"].sum())
+    assert row["robust_feasible"] == ""     # tiny.toml has no [wind]: nothing judged robust
     assert "tiny/report.html" in (out / "index.html").read_text()
     assert not [p for p in out.iterdir() if p.name.startswith(".")]  # no temp folders left
 

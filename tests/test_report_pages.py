@@ -361,3 +361,18 @@ def test_dispersion_legend_sits_below_the_panels_and_they_are_in_km(monkeypatch,
     band = panels[0].collections[0].get_paths()[0].vertices
     assert panels[0].collections[0].get_alpha() is None   # opaque tint: exact in the palette, not dithered
     assert band[:, 0].max() == pytest.approx(along[-1] / 1e3, abs=0.021)   # the 20 m grid, in km
+
+
+def test_index_counts_the_candidates_robust_in_wind_only_where_they_were_judged(tmp_path):
+    _report(tmp_path, "windy", "2026-02-02 12:00:00")
+    _report(tmp_path, "calm", "2026-02-01 12:00:00")
+    c = pd.read_csv(tmp_path / "windy" / "candidates.csv")
+    c["robust_feasible"] = [True, False, True]
+    c.to_csv(tmp_path / "windy" / "candidates.csv", index=False)
+    c = pd.read_csv(tmp_path / "calm" / "candidates.csv")
+    c["robust_feasible"] = ""                   # no [wind]: the column is there, empty
+    c.to_csv(tmp_path / "calm" / "candidates.csv", index=False)
+    table = index.collect([], tmp_path).set_index("scenario")
+    assert table.loc["windy", "robust_feasible"] == 2 and pd.isna(table.loc["calm", "robust_feasible"])
+    page = index.index_page(table.reset_index(), tmp_path)
+    assert "<th>robust in wind</th>" in page and "<td>2</td>" in page and "<NA>" not in page

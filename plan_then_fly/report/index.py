@@ -19,8 +19,15 @@ from plan_then_fly.report.decision import recommended_label
 from plan_then_fly.report.fmt import esc, number
 from plan_then_fly.report.html import page
 
+
+def robust_count(column) -> int | None:
+    """How many candidates are robust_feasible; None when none was judged (no [wind], plan only)."""
+    judged = pd.Series(column).astype(str).str.lower()
+    judged = judged[judged.isin(("true", "false"))]
+    return int(judged.eq("true").sum()) if len(judged) else None
+
 INDEX_COLUMNS = ("scenario", "status", "error", "run_date_utc", "recommended", "candidates",
-                 "planner_feasible", "flown_feasible", "min_f1_length_m", "min_f2_risk",
+                 "planner_feasible", "flown_feasible", "robust_feasible", "min_f1_length_m", "min_f2_risk",
                  "plan_wall_time_s", "fly_wall_time_s")
 
 
@@ -41,6 +48,7 @@ def folder_row(folder: Path) -> dict | None:
             "recommended": recommended_label(c) or "", "candidates": len(c),
             "planner_feasible": int(c["planner_feasible"].astype(str).str.lower().eq("true").sum()),
             "flown_feasible": int(flown.eq("true").sum()) if not meta.get("plan_only") else None,
+            "robust_feasible": robust_count(c["robust_feasible"]) if "robust_feasible" in c else None,
             "min_f1_length_m": float(c["f1_length_m"].min()) if len(c) else None,
             "min_f2_risk": float(c["f2_risk"].min()) if len(c) else None,
             "plan_wall_time_s": wall.get("plan"), "fly_wall_time_s": wall.get("fly_total")}
@@ -62,7 +70,7 @@ def collect(rows: list[dict], out_dir: Path) -> pd.DataFrame:
     older = sorted((r for n, r in found.items() if r and n not in names), key=lambda r: r["scenario"])
     older.sort(key=lambda r: r["run_date_utc"], reverse=True)  # stable: names stay sorted in a run
     table = pd.DataFrame(current + older, columns=list(INDEX_COLUMNS))
-    for name in ("candidates", "planner_feasible", "flown_feasible"):  # counts stay integers
+    for name in ("candidates", "planner_feasible", "flown_feasible", "robust_feasible"):  # counts stay integers
         table[name] = table[name].astype("Int64")
     return table
 
@@ -81,7 +89,7 @@ def index_page(summary: pd.DataFrame, out_dir: Path | None = None, note: str = "
                  "class='thumb'></a>" if picture else "")
         cls = "ok" if r["status"] == "ok" else "bad"
         rec = esc(r["recommended"]) if isinstance(r["recommended"], str) else ""
-        counts = [_count(r[k]) for k in ("candidates", "planner_feasible", "flown_feasible")]
+        counts = [_count(r[k]) for k in ("candidates", "planner_feasible", "flown_feasible", "robust_feasible")]
         rows.append(f"<tr class='{cls}'><td class='l'>{link}</td><td>{thumb}</td>"
                     f"<td class='l msg'>{esc(r['status'])}<br><small>{esc(r['error'] or '')}</small></td>"
                     f"<td>{esc(r['run_date_utc'])}</td><td><b>{rec}</b></td>"
@@ -89,7 +97,7 @@ def index_page(summary: pd.DataFrame, out_dir: Path | None = None, note: str = "
                     + f"<td>{number(_km(r['min_f1_length_m']), 3)}</td>"
                       f"<td>{number(_float(r['min_f2_risk']), 3)}</td></tr>")
     head = ["scenario", "map", "status", "run (UTC)", "recommended", "candidates",
-            "planner-feasible", "flown-feasible", "shortest (km)", "least risk f2"]
+            "planner-feasible", "flown-feasible", "robust in wind", "shortest (km)", "least risk f2"]
     table = ("<div class='scroll'><table><tr>" + "".join(f"<th>{h}</th>" for h in head) + "</tr>"
              + "".join(rows) + "</table></div>")
     return page("plan-then-fly reports", [
