@@ -7,20 +7,22 @@
     python benchmarks/bench_plan.py --no-lattice        # NSGA-II seeded with the lifted lines only
     python benchmarks/bench_plan.py --paper             # the paper's procedure (plan.PAPER_HYBRID)
 
-Per scenario: wall time of each step (NSGA-II, clustering, local search), evaluations, feasible count
-of the final population, hypervolume of the NSGA-II front, of the clustered subset, of the hybrid
-candidates and of the non-dominated union (NSGA-II front + candidates), and of pymoo's stock NSGA2
-(its defaults: SBX eta 15 p 0.9, PM eta 20, duplicate elimination, random initial population) given
-the hybrid's total number of evaluations. All hypervolumes of one scenario share one normalisation
-(ideal and nadir of all fronts shown), reference point (1.1, 1.1). Two fairness checks, in a
-normalisation of their own: ``all/all`` the HV of every feasible non-dominated path the hybrid
-evaluated (its archive) over that of everything stock evaluated (not only its final population),
-``hyb/sta`` the candidates over stock's archive. Then: full-evaluation rate
-(paths/s, on the final NSGA-II population), the largest relative difference of the candidates' f2
-against a direct numpy sum, how many candidates run along the map's or the flyable area's edge
-(> 10 % of their samples within one terrain cell of it), the number of lattice seeds, and how many
-lattice / lifted seeds are still members of the final NSGA-II front. Envelope limits are derived
-from the aircraft as plan-then-fly derives them.
+Per scenario: wall time of each step (NSGA-II, clustering, local search), evaluations, feasible
+count of the final population, hypervolume of the NSGA-II front, of the local-search starts (``HV
+clu``: the clustered subset in the paper's procedure, the archive's pick in the default), of the
+hybrid candidates and of the non-dominated union (NSGA-II front + candidates), and of pymoo's stock
+NSGA2 (its defaults: SBX eta 15 p 0.9, PM eta 20, duplicate elimination, random initial population)
+given the hybrid's total number of evaluations. All hypervolumes of one scenario share one
+normalisation (ideal and nadir of all fronts shown), reference point (1.1, 1.1). Two fairness
+checks, in a normalisation of their own: ``all/all`` the HV of every feasible non-dominated path the
+hybrid evaluated (its archive) over that of everything stock evaluated (not only its final
+population), ``hyb/sta`` the candidates over stock's archive. Then: full-evaluation rate (paths/s,
+on the final NSGA-II population), the largest relative difference of the candidates' f2 against a
+direct numpy sum, how many candidates run along the map's or the flyable area's edge (> 10 % of
+their samples within one terrain cell of it), the number of lattice seeds, and how many lattice /
+lifted seeds are still members of the final NSGA-II front, and the candidates' length range (km;
+each is flown calm and in every Monte Carlo run). Envelope limits are derived from the aircraft as
+plan-then-fly derives them.
 
 The numba kernels are compiled (or loaded from the on-disk cache) by one warm-up evaluation before
 any timing. Paper: 3-4 minutes on a 2.4 GHz Pentium IV for the whole procedure.
@@ -177,6 +179,7 @@ def bench(name: str, stock_seeded: bool, seed_offset: int = 0, lattice: bool = T
         hyb_stock_archive=_ratio(every["hybrid"], every["stock_archive"]),
         f2_err=exact_f2_error(scenario, r.samples), edge=edge_share(scenario, r.samples),
         survivors=seed_survivors(r), n_lattice=r.seed_kinds.count("lattice"),
+        len_km=(r.F[:, 0].min() / 1e3, r.F[:, 0].max() / 1e3) if len(r.F) else (0.0, 0.0),
     )
 
 
@@ -192,7 +195,8 @@ def main() -> None:
     head = (f"{'scenario':10} {'seed':>4} {'NSGA-II s':>9} {'clust s':>7} {'LS s':>6} {'total s':>7} "
             f"{'evals GA+LS':>12} {'feas':>4} {'front':>5} {'cand':>4} | {'HV GA':>6} {'HV clu':>6} "
             f"{'HV hyb':>6} {'HV uni':>6} {'HV stk':>6} | {'hyb/stk':>7} {'uni/stk':>7} {'GA/stk':>6} {'all/all':>7} {'hyb/sta':>7}"
-            f" {'stock s':>7} | {'paths/s':>7} {'f2 err':>7} {'edge':>4} {'lat':>3} {'surv lat/lift':>13}")
+            f" {'stock s':>7} | {'paths/s':>7} {'f2 err':>7} {'edge':>4} {'lat':>3} {'surv lat/lift':>13}"
+            f" {'cand km':>9}")
     print(head)
     summary = []
     for name in names:
@@ -224,7 +228,8 @@ def _row(b: dict) -> str:
             f"{b['n_cand']:4} | {b['hv_nsga2']:6.3f} {b['hv_clustered']:6.3f} {b['hv_hybrid']:6.3f} "
             f"{b['hv_union']:6.3f} {b['hv_stock']:6.3f} | {b['hyb_ratio']:7.3f} {b['uni_ratio']:7.3f} "
             f"{b['ga_ratio']:6.3f} {b['arc_ratio']:7.3f} {b['hyb_stock_archive']:7.3f} {b['stock_s']:7.2f} | {b['rate']:7.0f} {b['f2_err']:7.1e} {b['edge']:4} "
-            f"{b['n_lattice']:3} {b['survivors']['lattice']:6}/{b['survivors']['lifted']:<6}")
+            f"{b['n_lattice']:3} {b['survivors']['lattice']:6}/{b['survivors']['lifted']:<6} "
+            f"{b['len_km'][0]:4.1f}-{b['len_km'][1]:<4.1f}")
 
 
 if __name__ == "__main__":
