@@ -45,25 +45,26 @@ NSGA-II 2/3 of the total, 80 % of it random, 0.928 / 0.991 / 1.241 / 1.007; no l
 0.03-0.13 of stock's HV over the NSGA-II front; exact HV-optimal subsets (dynamic programming)
 instead of the greedy pick: +-0.007.
 
-Operators and hypervolume local search (5-seed medians of hyb/stk, scenario seed + 0..4, 3-seed
-in brackets, paper-p1 / p2; ``bench_plan``'s normalisation; load 3-7).  The default before: 0.915
-(0.915) / 0.975 (0.985).  Our NSGA-II alone (paper operators, whole budget): 0.847 / 0.924, its
-front 0.84-0.94 of stock's at the same 30,000 evaluations.  The best 10 of stock's own 100-point
-front hold 0.96-0.97 of its HV (p2 0.98-0.99): candidates reach 1 only by dominating stock's
-front.  Measured: NSGA-II 3/4 of the budget 0.952 (0.952) / 0.992 (1.002); pymoo operators,
-composite LS 0.949 (0.970) / 0.995 (0.995), + 3/4 budget 0.964 (0.971) / 0.990; pymoo operators
-in the random population only, 3/4, 0.961 / 0.965; hypervolume LS with eq. (4) steps, reference
-1.1, H = 200: 0.970 (0.983) / 0.989; reference 1.5, no H 0.975 / 0.991; + ends on their own
-objective 0.978 (0.984) / 0.993 (0.994); + adaptive Gaussian steps 0.982 (0.992) / 0.988; + a
-share 0.3 of moves along other members (the default) **0.999 (0.999) / 0.988 (0.994)**.  Left
-off, against the default: along 0.5 / 0.6 0.989 / 0.984, 0.975 / 0.987; ends 3 x the batch
-0.976 / 0.990; reference 2.0 0.993 / 0.987; first step 0.05 0.990 / 0.988; random_share 0.9
-0.979 / 0.990, 0.5 0.965 / 0.980; against the step before the moves along members: 20 members
-0.975 / 0.972, NSGA-II 3/4 0.972 / 0.981, with eq. (4) steps NSGA-II 0.4 0.964 / 0.988.
-paper-p3 / p4 / jacksboro, before -> default: 1.001 (1.110) -> 1.020 (1.012), 1.230 (1.230) ->
-1.239 (1.239), 0.997 (1.003) -> 1.003 (1.022).  Candidates' length range over the 5 seeds,
-before -> default: paper-p1 3.6-8.6 -> 3.6-5.7 km, p2 7.6-12.3 -> 7.6-11.5, p3 4.8-8.9 ->
-4.8-9.9, p4 7.6-12.1 -> 7.6-11.4, jacksboro 31.3-63.3 -> 31.3-39.0.
+Operators and hypervolume local search (5-seed medians of hyb/stk, scenario seed + 0..4, 3-seed in
+brackets, paper-p1 / p2; ``bench_plan``'s normalisation; load 3-7). The default before: 0.915
+(0.915) / 0.975 (0.985). Our NSGA-II alone (paper operators, whole budget): 0.847 / 0.924, its
+front 0.84-0.94 of stock's at the same 30,000 evaluations. The best 10 of stock's own 100-point
+front hold 0.96-0.97 of its HV (p2 0.98-0.99): candidates reach 1 only by dominating stock's front.
+Measured: NSGA-II 3/4 of the budget 0.952 (0.952) / 0.992 (1.002); pymoo operators, composite LS
+0.949 (0.970) / 0.995 (0.995), + 3/4 budget 0.964 (0.971) / 0.990; pymoo operators in the random
+population only, 3/4, 0.961 / 0.965; hypervolume LS with eq. (4) steps, reference 1.1, H = 200:
+0.970 (0.983) / 0.989; reference 1.5, no H 0.975 / 0.991; + ends on their own objective 0.978
+(0.984) / 0.993 (0.994); + adaptive Gaussian steps (x 1.5 / x 0.85) 0.982 (0.992) / 0.988; + a
+share 0.3 of moves along other members 0.999 (0.999) / 0.988 (0.994); steps x 1.2 / x 0.9 (the
+default) **1.000 (1.006) / 0.989 (0.994)**, p3 / p4 / jacksboro 1.036 (1.036) / 1.257 (1.257) /
+1.001 (1.021). Left off, against x 1.5 / x 0.85: along 0.2 0.995 / 0.987, along 0.5 / 0.6 0.989 /
+0.984, 0.975 / 0.987; ends 3 x the batch 0.976 / 0.990; reference 2.0 0.993 / 0.987; first step
+0.05 0.990 / 0.988; random_share 0.9 0.979 / 0.990, 0.5 0.965 / 0.980; against the step before the
+moves along members: 20 members 0.975 / 0.972, NSGA-II 3/4 0.972 / 0.981, with eq. (4) steps
+NSGA-II 0.4 0.964 / 0.988. paper-p3 / p4 / jacksboro before: 1.001 (1.110), 1.230 (1.230), 0.997
+(1.003). Candidates' length range over the 5 seeds, before -> default: paper-p1 3.6-8.6 -> 3.5-5.8
+km, p2 7.6-12.3 -> 7.6-11.1, p3 4.8-8.9 -> 4.8-10.6, p4 7.6-12.1 -> 7.6-11.4, jacksboro 31.3-63.3
+-> 31.3-38.5.
 
 Two further options (:class:`HybridSettings`), measured and left off.  ``risk_seeds``: lattice
 routes of cost length x (1 + c x risk / median risk), c in

@@ -258,8 +258,8 @@ class HypervolumeSearchSettings:
     max_evaluations: int
     batch: int = 10
     step: float = 0.02
-    grow: float = 1.5
-    shrink: float = 0.85
+    grow: float = 1.2
+    shrink: float = 0.9
     min_step: float = 1e-5
     max_step: float = 0.3
     along: float = 0.3
