@@ -82,7 +82,11 @@ class AutopilotGains:
     bank_limit_rad: float
     max_climb_rad: float
     max_descent_rad: float
-    l1_period_s: float = 15.0        # ArduPlane 17-20 s; shorter since our curves are smooth and known
+    # ArduPlane 17-20 s; ours shorter.  Calm missions (four worst built-in candidates): 0.23-0.34 m
+    # RMS off the legs (turns, pitch-overs) at 15 s, 0.16-0.25 at 12, 0.12-0.19 at 10; light turbulence
+    # (bench_dispersion) banked 36.9 / 38.7 / 39.9 / 41.2 deg at 15 / 13 / 12 / 10 s (limit 40,
+    # 3 of 60 flights over it at 10 s); 13 s: cross-track p95 5.2 -> 4.6 m, moderate 38.9 deg.
+    l1_period_s: float = 13.0
     l1_damping: float = 0.75         # ArduPlane's default
     roll_lead_s: float = 0.4         # curvature read ahead by the roll response time
     roll_zeta: float = 0.8
