@@ -105,7 +105,7 @@ def test_front_csv_stages(run):
     _, folder, c = run
     front = pd.read_csv(folder / "front.csv", keep_default_na=False)
     assert list(front.columns) == ["stage", "label", "f1_length_m", "f2_risk", "feasible"]
-    assert set(front["stage"]) == {"nsga2", "clustered", "local_search", "final"}
+    assert set(front["stage"]) == {"nsga2", "local_search_start", "local_search", "final"}
     final = front[front["stage"] == "final"]
     assert list(final["label"]) == list(c["label"])
     np.testing.assert_allclose(final["f1_length_m"], c["f1_length_m"])

@@ -50,8 +50,10 @@ def test_front_table_has_one_row_per_solution_of_each_step(tiny):
     p = tiny.plan
     f = report.front_table(tiny)
     counts = f["stage"].value_counts().to_dict()
-    assert counts == {"nsga2": len(p.nsga2.front), "clustered": len(p.clustered),
+    assert counts == {"nsga2": len(p.nsga2.front), "local_search_start": len(p.local.F_start),
                       "local_search": len(p.local.F_end), "final": len(p.labels)}
+    np.testing.assert_array_equal(f.loc[f["stage"] == "local_search_start", ["f1_length_m", "f2_risk"]],
+                                  p.local.F_start)
     assert (f.loc[f["stage"] != "final", "label"] == "").all()
     np.testing.assert_allclose(f.loc[f["stage"] == "nsga2", ["f1_length_m", "f2_risk"]],
                                p.nsga2.F[p.nsga2.front])

@@ -47,7 +47,7 @@ table.stack td[data-label]::before{content:attr(data-label) ": ";color:#555}}
 """
 
 CAPTIONS = {
-    "pareto.png": "Pareto front: NSGA-II (grey circles), clustered (boxes), local-search moves "
+    "pareto.png": "Pareto front: NSGA-II (grey circles), local-search starts (boxes), its moves "
                   "(arrows) to the final candidates (triangles, each in its candidate's colour).",
     "map.png": "Terrain from above with every candidate: planned (solid, in its colour) and flown "
                "in JSBSim (thin black dashes); the dot on each is its closest terrain approach en "

@@ -24,7 +24,8 @@ from plan_then_fly.report.figures import (
 )
 
 def pareto_plot(plan, path: Path, colour_of: dict, recommended=None, least_F=None) -> None:
-    """NSGA-II front (circles), clustered (boxes), local-search moves (arrows) to the final
+    """NSGA-II front (circles), the local-search starts (boxes: the clustered paths in the paper's
+    procedure, the archive's hypervolume pick in the default), its moves (arrows) to the final
     candidates (triangles in their colours), final front dashed; without a feasible path, the
     final population coloured by its constraint violation and ``least_F`` (2,), the objectives
     of the least-violating path evaluated, as a star."""
@@ -41,9 +42,9 @@ def pareto_plot(plan, path: Path, colour_of: dict, recommended=None, least_F=Non
         ax.set_title(f"{plan.scenario_name}: no feasible path - NSGA-II's final population\n"
                      + "\n".join(_wrap(plan.message, 90)), fontsize=9)
     else:
-        Ff, Fc = ga.F[ga.front], ga.F[plan.clustered]
+        Ff, Fc = ga.F[ga.front], ls.F_start      # where the arrows start, whichever procedure
         ax.plot(Ff[:, 0], Ff[:, 1], "o", mfc="none", mec="0.6", ms=5, label="NSGA-II front")
-        ax.plot(Fc[:, 0], Fc[:, 1], "s", mfc="none", mec="0.2", ms=10, mew=1.2, label="clustered")
+        ax.plot(Fc[:, 0], Fc[:, 1], "s", mfc="none", mec="0.2", ms=10, mew=1.2, label="local-search starts")
         for a, b in zip(ls.F_start, ls.F_end):
             if np.any(a != b):
                 ax.annotate("", xy=b, xytext=a, arrowprops=dict(arrowstyle="->", color="0.35", lw=0.9))

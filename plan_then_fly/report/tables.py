@@ -157,7 +157,8 @@ def enroute_clearance(track_xyz_m: np.ndarray, terrain,
 
 
 def front_table(outcome: ScenarioOutcome) -> pd.DataFrame:
-    """Every solution of each planner step: nsga2 front, clustered, local-search ends, final."""
+    """Every solution of each planner step: nsga2 front, local-search starts (the clustered paths in
+    the paper's procedure, the archive's hypervolume pick in the default) and ends, final."""
     p = outcome.plan
     ga, ls = p.nsga2, p.local
 
@@ -165,7 +166,7 @@ def front_table(outcome: ScenarioOutcome) -> pd.DataFrame:
         return np.all(G <= 0.0, axis=1) if G.shape[1] else np.ones(len(G), bool)
 
     parts = [("nsga2", [""] * len(ga.front), ga.F[ga.front], feasible(ga.G[ga.front])),
-             ("clustered", [""] * len(p.clustered), ga.F[p.clustered], feasible(ga.G[p.clustered])),
+             ("local_search_start", [""] * len(ls.F_start), ls.F_start, feasible(ls.G_start)),
              ("local_search", [""] * len(ls.F_end), ls.F_end, feasible(ls.G_end)),
              ("final", list(p.labels), p.F, feasible(p.G))]
     rows = [{"stage": stage, "label": lab, "f1_length_m": f[0], "f2_risk": f[1], "feasible": bool(ok)}
