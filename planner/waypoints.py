@@ -221,14 +221,52 @@ def fillet_radius_m(xyz: np.ndarray) -> float:
     """Largest turn radius R whose arc at every waypoint fits in half of each adjacent leg,
     R tan(a / 2) <= leg / 2 (a the heading change), as the flight check's turns
     (:mod:`flightcheck.legs`) are flown; inf without turns."""
+    return float(np.min(_fillets_m(xyz), initial=np.inf))
+
+
+def _fillets_m(xyz: np.ndarray) -> np.ndarray:
+    """:func:`fillet_radius_m` of each interior waypoint (inf where the legs are in line)."""
     legs = np.diff(xyz[:, :2], axis=0)
     length = np.hypot(legs[:, 0], legs[:, 1])
     heading = np.arctan2(legs[:, 0], legs[:, 1])
     turn = np.abs((np.diff(heading) + np.pi) % (2 * np.pi) - np.pi)
     half = np.tan(np.minimum(turn, np.pi - 1e-9) / 2.0)
     room = 0.5 * np.minimum(length[:-1], length[1:])
-    with np.errstate(divide="ignore"):
-        return float(np.min(np.where(half > 0, room / half, np.inf), initial=np.inf))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(half > 0, room / half, np.inf)
+
+
+def evened(track_xyz_m, indices, tolerance_m: float, radius_m: float) -> np.ndarray:
+    """Breaks dropped or moved along the track where a short leg leaves a turn tighter than
+    ``radius_m`` (the fewest chords can leave a leg of 4-12 m in a bend: its two turns then share
+    it, 58-105 m on paper-p2 where the curve turned at 170 m), legs kept within the tolerance."""
+    track, idx = np.asarray(track_xyz_m, float), [int(i) for i in indices]
+
+    def worst(ix, j):            # the tightest turn at the waypoints j-1..j+1 of breaks ix
+        lo = max(j - 2, 0)
+        return float(np.min(_fillets_m(track[ix[lo:j + 3]]), initial=np.inf))
+
+    for _ in range(2):
+        j = 1
+        while j < len(idx) - 1:
+            a, b = idx[j - 1], idx[j + 1]
+            if worst(idx, j) < radius_m:
+                best, choice = worst(idx, j), None
+                if _leg_ok(track, a, b, tolerance_m):       # drop it: one leg a -> b
+                    best, choice = worst(idx[:j] + idx[j + 1:], max(j - 1, 1)), []
+                for p in range(a + 1, b):
+                    if choice == [] and best >= radius_m:
+                        break            # dropping is enough: fewer waypoints
+                    if _leg_ok(track, a, p, tolerance_m) and _leg_ok(track, p, b, tolerance_m):
+                        score = worst(idx[:j] + [p] + idx[j + 1:], j)
+                        if score > best:
+                            best, choice = score, [p]
+                if choice is not None:
+                    idx[j:j + 1] = choice
+                    if not choice:
+                        continue
+            j += 1
+    return np.array(idx)
 
 
 def _recheck(idx, xyz, dev, terrain: Terrain, lim: WaypointLimits, tol: float) -> Waypoints:
@@ -267,6 +305,8 @@ def waypoints_for(track_xyz_m, terrain: Terrain, limits: WaypointLimits) -> Wayp
     tol, best = limits.tolerance_m, None
     for _ in range(MAX_HALVINGS + 1):
         idx = simplify(track, tol)
+        if limits.min_turn_radius_m > 0:
+            idx = evened(track, idx, tol, limits.min_turn_radius_m - limits.tolerance_m)
         fitted = fit_legs(track, idx)
         for fit, heights in [(1.0, True)] + [(f, False) for f in FIT_STEPS + (0.0,)]:
             moved = _moved_within(track, idx, tol, fit, heights, fitted) if fit > 0.0 else \

@@ -143,3 +143,22 @@ def test_turn_check_at_the_radius_limit_does_not_halve_to_the_end():
     assert wp.ok and wp.tolerance_m >= 0.5
     assert wp.fillet_radius_m >= 150.0 - 1.0 and wp.max_deviation_m <= wp.tolerance_m
     assert wp.n_waypoints < len(simplify(track, 0.125))
+
+
+def test_evened_removes_a_short_leg_in_a_bend():
+    # Breaks every 80 m along an arc of R = 300 m (sagitta 80^2 / 8R = 2.7 m, tolerance 3 m) and
+    # one 2 m leg after the second break: its two turns (~8 deg) share 2 m, a fillet of 15 m where
+    # equal legs give R cos(a / 2) = 297 m.  Evening drops the extra break (the leg over it is within
+    # the tolerance), moving a neighbour where that evens the legs: the fillets are at least the
+    # 250 m asked for, at most those of equal chords.
+    from planner.waypoints import evened
+
+    radius = 300.0
+    track = _arc(radius, 400.0 / radius, 201)                # 2 m apart, 400 m of arc
+    even = np.arange(0, 201, 40)
+    short = np.sort(np.r_[even, 81])
+    assert fillet_radius_m(track[short]) < 20.0
+    idx = evened(track, short, 3.0, 250.0)
+    assert len(idx) == len(even) and idx[0] == 0 and idx[-1] == 200
+    assert 250.0 <= fillet_radius_m(track[idx]) <= radius * math.cos(40.0 / radius) + 1e-9
+    assert max(deviations_m(track, i, j).max() for i, j in zip(idx[:-1], idx[1:])) <= 3.0
