@@ -201,22 +201,24 @@ def run_loop(fdm, frame, ground, guide, reference, autopilot, st: LoopSettings, 
         prev_agl = agl
         if h > hi_h:
             hi_h, moved = h, moved | 4
-        bank = abs(phi)
-        if bank > hi_bank:
-            hi_bank, moved = bank, moved | 8
+        # |v| > m tested as v > m or -v > m (the same truth value, NaN and -0.0 included), abs() and
+        # sqrt() called only when an extremum moves: these tests run at every step
+        if phi > hi_bank or -phi > hi_bank:
+            hi_bank, moved = abs(phi), moved | 8
         if nz > hi_nz:
             hi_nz, moved = nz, moved | 16
         if vt < lo_vt:
             lo_vt, moved = vt, moved | 32
-        stall = vt / (vs_local * sqrt(nz if nz > 1.0 else 1.0))
+        stall = vt / (vs_local * sqrt(nz)) if nz > 1.0 else vt / vs_local     # sqrt(1) * v = v exactly
         if stall < lo_stall:
             lo_stall, moved = stall, moved | 64
-        if abs(xtrack) > hi_xtrack:
+        if xtrack > hi_xtrack or -xtrack > hi_xtrack:
             hi_xtrack, moved = abs(xtrack), moved | 128
-        if abs(vertical) > hi_vertical:
+        if vertical > hi_vertical or -vertical > hi_vertical:
             hi_vertical, moved = abs(vertical), moved | 256
-        if polygon is None:
-            if x0m - x > hi_outside or x - x1m > hi_outside or y0m - y > hi_outside or y - y1m > hi_outside:
+        if polygon is None:     # inside the extent (x0m - x > 0 exactly when x < x0m) nothing moves
+            if not (x0m <= x <= x1m and y0m <= y <= y1m) and (
+                    x0m - x > hi_outside or x - x1m > hi_outside or y0m - y > hi_outside or y - y1m > hi_outside):
                 hi_outside, moved = max(x0m - x, x - x1m, y0m - y, y - y1m), moved | 512  # > hi_outside >= 0
         elif not (qx0 <= x <= qx1 and qy0 <= y <= qy1):
             d = polygon_sd(x, y, polygon)
