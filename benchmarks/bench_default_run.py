@@ -9,8 +9,9 @@ threads) and wall-s of each plan, calm flight, Monte Carlo flight and report job
 the parent's start-up (imports, loading and checking the scenarios, the envelope trim sweep),
 its run loop, and the workers' own overhead (start-up imports, unpickling, the pool's threads) =
 the children's CPU (``RUSAGE_CHILDREN``, the pool and its manager are reaped by then) less the
-jobs'.  CPU-s are steadier than wall time on a shared machine; the load average is printed at
-the start and the end.  ``--keep-outcomes DIR`` pickles each scenario's outcome there (for
+jobs'.  Per worker: its wall-s in jobs, its idle wall-s and how long before the end its last
+job ended (both cores busy to the end?).  CPU-s are steadier than wall time on a shared machine;
+the load average is printed at the start and the end.  ``--keep-outcomes DIR`` pickles each scenario's outcome there (for
 profiling the report alone: ``python -m cProfile`` on ``write_report``).
 """
 from __future__ import annotations
@@ -41,7 +42,7 @@ def _metered(kind: str, fn, *args):
         with open(Path(os.environ[KEEP_ENV]) / f"{name}.pkl", "wb") as fh:
             pickle.dump(args[0], fh)
     with open(os.environ[LOG_ENV], "a") as fh:
-        fh.write(json.dumps({"kind": kind, "scenario": name, "cpu_s": cpu, "wall_s": wall,
+        fh.write(json.dumps({"kind": kind, "scenario": name, "cpu_s": cpu, "wall_s": wall, "end_unix_s": time.time(),
                              "pid": os.getpid()}) + "\n")
     return result
 
@@ -52,6 +53,20 @@ def _scenario_of(kind, args, result) -> str:
     if kind == "report":
         return args[0].scenario.name
     return ""  # flights do not carry their scenario's name; the log's order tells it
+
+
+def _print_idle(jobs, start_unix_s: float, end_unix_s: float) -> None:
+    """Per worker process: wall-s in jobs, idle wall-s in the run, and how long before the run's
+    end its last job ended (the tail: one worker finishing alone)."""
+    by_pid = defaultdict(list)
+    for j in jobs:
+        by_pid[j["pid"]].append(j)
+    run_s = end_unix_s - start_unix_s
+    for pid, js in sorted(by_pid.items()):
+        busy = sum(j["wall_s"] for j in js)
+        last = max(j["end_unix_s"] for j in js)
+        print(f"  worker {pid}: {len(js)} jobs, {busy:.1f} wall-s in jobs, idle {run_s - busy:.1f} s, "
+              f"last job ended {end_unix_s - last:.1f} s before the end")
 
 
 def _cpu(who) -> float:
@@ -93,7 +108,7 @@ def main(argv=None) -> None:
                              fly=functools.partial(_metered, "fly", pipeline.fly_stage),
                              mc=functools.partial(_metered, "mc", montecarlo.mc_stage),
                              report=functools.partial(_metered, "report", output.write_scenario))
-    t1 = time.perf_counter()
+    t1, t1_unix = time.perf_counter(), time.time()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         rows = schedule.run_all(scenarios, envelopes, options, out, workers, None, stages)
@@ -124,6 +139,8 @@ def main(argv=None) -> None:
     print(f"{'parent run loop':34s} {'':5s} {parent_cpu - startup_cpu:8.1f}")
     if workers > 1:
         print(f"{'workers outside jobs (start, pool)':34s} {'':5s} {children_cpu - in_jobs:8.1f}")
+    if workers > 1:
+        _print_idle(jobs, t1_unix, t1_unix + run_wall)
     total = parent_cpu + children_cpu
     load1 = os.getloadavg()
     print(f"{'total':34s} {'':5s} {total:8.1f} CPU-s; wall {startup_wall + run_wall:.1f} s "
