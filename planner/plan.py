@@ -66,6 +66,22 @@ NSGA-II 0.4 0.964 / 0.988. paper-p3 / p4 / jacksboro before: 1.001 (1.110), 1.23
 km, p2 7.6-12.3 -> 7.6-11.1, p3 4.8-8.9 -> 4.8-10.6, p4 7.6-12.1 -> 7.6-11.4, jacksboro 31.3-63.3
 -> 31.3-38.5.
 
+Safe-end search (``HybridSettings.safe_starts``, left off): before the hypervolume search, a
+share ``safe_share`` of its budget lowers f2 alone (:func:`planner.selection.objective_local_search`)
+from the ``safe_starts`` safest routes of the final population and archive that differ by at least
+``min_distance`` (:func:`planner.selection.distinct_starts`).  hyb/stk medians, 5 seeds (3), load
+3-6, default 0.989 (0.994) on paper-p2, per seed 1.604 / 0.994 / 0.964 / 0.989 / 0.978:
+min_distance 0.15, 4 starts, share 0.1 / 0.2 0.992 (0.996) / 0.993 (0.993); 8 starts 0.4 0.991
+(1.000), 10 starts 0.5 0.993 (1.000), 8 starts 0.6 0.992 (0.993); min_distance 0.3, 8 / 0.4 0.983
+(0.989); min_distance 0.05, 8 / 0.1, 8 / 0.3, 4 / 0.2: 0.992 (0.996), 0.994 (0.994), 0.994
+(0.994).  It lifts seed 4 (0.964 -> 0.98-0.99, least f2 1.12 -> 1.00-1.06 x stock's) but not seed 3
+(0.993-1.000, least f2 already 0.95-0.98 x stock's), and costs paper-p1 (3-seed 1.006 -> 0.990-0.998,
+also with its own generator; share 0.01 alone moves it to 1.000: p1's margin is within the shift any
+change to the search's start set makes); 8 / 0.4 on p3 / p4 / jacksboro 1.075 / 1.268 / 1.019.
+On paper-p2 (seeds 3, 4) stock's front lies below ours over the whole knee (f1 0.003-0.3 of the
+range, f2 0.01-0.03 against our 0.02-0.05): the gap is the NSGA-II front's route family, not the
+safe end.
+
 Two further options (:class:`HybridSettings`), measured and left off.  ``risk_seeds``: lattice
 routes of cost length x (1 + c x risk / median risk), c in
 :data:`planner.lattice_seeds.RISK_SCALES` (f2's own summand at the lattice points), and on
@@ -147,7 +163,8 @@ from planner.optimize import (ArrayProblem, NSGA2Settings, OptimizationResult, P
                               stock_operators)
 from planner.scenario import Scenario
 from planner.selection import (HypervolumeSearchSettings, LocalSearchResult, LocalSearchSettings, cluster_front,
-                               hypervolume_local_search, hypervolume_subset, local_search, non_dominated)
+                               distinct_starts, hypervolume_local_search, hypervolume_subset, local_search,
+                               non_dominated, objective_local_search)
 
 N_SEED_LIFTS = 9
 LOCAL_SEARCH_BATCH = 10
@@ -287,7 +304,8 @@ class HybridSettings:
     (:func:`planner.optimize.run_nsga2_pair`).  ``operators``: NSGA-II's when the scenario
     sets none (:func:`nsga2_settings`).  ``local_search``: ``"composite"`` (the paper's, from the
     clustered front) or ``"hypervolume"`` (:func:`planner.selection.hypervolume_local_search`
-    from the archive's hypervolume pick).
+    from the archive's hypervolume pick).  ``safe_starts`` (0: off): before the hypervolume search,
+    ``safe_share`` of its budget lowers f2 alone from that many distinct safe routes (module doc).
     """
 
     candidates: str = "local"
@@ -297,6 +315,8 @@ class HybridSettings:
     n_local_searches: int | None = None
     operators: str = "paper"
     local_search: str = "composite"
+    safe_starts: int = 0
+    safe_share: float = 0.2
 
     def __post_init__(self):
         if self.candidates not in CANDIDATE_RULES:
@@ -311,6 +331,10 @@ class HybridSettings:
             raise ValueError(f"operators must be one of {', '.join(HYBRID_OPERATORS)}, got {self.operators!r}")
         if self.n_local_searches is not None and self.n_local_searches < 1:
             raise ValueError(f"n_local_searches must be >= 1 or None, got {self.n_local_searches}")
+        if self.safe_starts < 0:
+            raise ValueError(f"safe_starts must be >= 0, got {self.safe_starts}")
+        if not 0.0 <= self.safe_share < 1.0:
+            raise ValueError(f"safe_share must be in [0, 1), got {self.safe_share}")
 
 
 def nsga2_settings(scenario: Scenario, hybrid: HybridSettings | None = None) -> NSGA2Settings:
@@ -458,6 +482,22 @@ def hybrid_settings(scenario: Scenario) -> HybridSettings:
     return base if o.random_share is None else dataclasses.replace(base, random_share=o.random_share)
 
 
+def _safe_end_search(evaluate, enc, ga: OptimizationResult, archive: Archive, hybrid: HybridSettings,
+                     budget: int, rng: np.random.Generator) -> int:
+    """f2 alone from the ``safe_starts`` safest distinct routes of the final population and the
+    archive (:func:`planner.selection.distinct_starts`), ``safe_share`` of ``budget``; its paths
+    reach the candidates through the archive.  Returns the evaluations used."""
+    n = int(round(hybrid.safe_share * budget)) if hybrid.safe_starts else 0
+    if n <= 0:
+        return 0
+    X, F, G = (np.vstack([a, b]) for a, b in ((ga.X, archive.X), (ga.F, archive.F), (ga.G, archive.G)))
+    i = distinct_starts(X, F, G, hybrid.safe_starts, 1, enc.xl, enc.xu)
+    if not len(i):
+        return 0
+    settings = HypervolumeSearchSettings(max_evaluations=n, batch=LOCAL_SEARCH_BATCH)
+    return objective_local_search(evaluate, enc.xl, enc.xu, X[i], F[i], G[i], 1, settings, rng)[3]
+
+
 def plan(scenario: Scenario, *, callback: ProgressCallback | None = None,
          evaluator: Evaluator | None = None, settings: NSGA2Settings | None = None,
          hybrid: HybridSettings | None = None) -> PlanResult:
@@ -500,11 +540,13 @@ def plan(scenario: Scenario, *, callback: ProgressCallback | None = None,
                                       max_evaluations=(0 if scenario.local_search_h <= 0 else ga.n_evaluations
                                                        if hybrid.nsga2_share is None else total - ga.n_evaluations))
     if hybrid.local_search == "hypervolume" and len(archive.F):
+        n_safe = _safe_end_search(evaluate, enc, ga, archive, hybrid, ls_settings.max_evaluations, rng_ls)
         i = hypervolume_subset(archive.F, hybrid.n_local_searches or scenario.n_clusters)
-        hv_settings = HypervolumeSearchSettings(max_evaluations=ls_settings.max_evaluations,
+        hv_settings = HypervolumeSearchSettings(max_evaluations=ls_settings.max_evaluations - n_safe,
                                                 batch=LOCAL_SEARCH_BATCH)
         ls = hypervolume_local_search(evaluate, enc.xl, enc.xu, archive.X[i], archive.F[i], archive.G[i],
                                       hv_settings, rng_ls)
+        ls = dataclasses.replace(ls, n_evaluations=ls.n_evaluations + n_safe)
     else:
         ls = local_search(evaluate, enc.xl, enc.xu, ga.X[clustered], ga.F[clustered], ga.G[clustered],
                           f_min, f_max, ls_settings, rng_ls)

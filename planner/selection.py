@@ -362,6 +362,68 @@ def hypervolume_local_search(
     )
 
 
+def distinct_starts(X: np.ndarray, F: np.ndarray, G: np.ndarray, k: int, objective: int,
+                    xl: np.ndarray, xu: np.ndarray, min_distance: float = 0.15) -> np.ndarray:
+    """Indices of up to ``k`` feasible rows, by increasing ``F[:, objective]``, each at least
+    ``min_distance`` (root-mean-square over the variables, in shares of each one's range) from
+    every row taken before it: the best of several route families, not k variations of one."""
+    X, F = np.asarray(X, float), np.asarray(F, float)
+    rows = np.flatnonzero(_feasible(np.asarray(G, float).reshape(len(X), -1)))
+    rows = rows[np.lexsort((F[rows, 1 - objective], F[rows, objective]))]
+    Z = (X - xl) / np.where(xu > xl, xu - xl, 1.0)
+    chosen: list[int] = []
+    for r in rows:
+        if len(chosen) == k:
+            break
+        if all(np.sqrt(np.mean((Z[r] - Z[c]) ** 2)) >= min_distance for c in chosen):
+            chosen.append(int(r))
+    return np.array(chosen, dtype=int)
+
+
+def objective_local_search(
+    evaluate: Evaluate,
+    xl: np.ndarray,
+    xu: np.ndarray,
+    X: np.ndarray,
+    F: np.ndarray,
+    G: np.ndarray,
+    objective: int,
+    settings: HypervolumeSearchSettings,
+    rng: np.random.Generator,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """Lower ``F[:, objective]`` of each feasible row of ``X (k, n_var)`` on its own: every round
+    ``batch`` Gaussian perturbations per row with :func:`hypervolume_local_search`'s adaptive
+    steps, and the row takes its feasible one of least objective (ties: the other objective,
+    then the earliest) when that is lower.  Returns ``(X, F, G, n_evaluations)`` at the end."""
+    Xc, Fc, Gc = (np.array(a, dtype=float) for a in (X, F, G))
+    if not np.all(_feasible(Gc)):
+        raise ValueError("objective_local_search needs feasible start solutions")
+    k, n_var = Xc.shape
+    step = np.full(k, settings.step)
+    n_eval = 0
+    while k and n_eval < settings.max_evaluations:
+        count = _trim_to_budget(np.full(k, settings.batch), settings.max_evaluations - n_eval)
+        owner = np.repeat(np.arange(k), count)
+        trial = np.clip(Xc[owner] + step[owner, None] * (xu - xl) * rng.standard_normal((len(owner), n_var)),
+                        xl, xu)
+        Ft, Gt = evaluate(trial)
+        Ft, Gt = np.asarray(Ft, float), np.asarray(Gt, float).reshape(len(trial), -1)
+        n_eval += len(trial)
+        ok = _feasible(Gt)
+        moved = np.zeros(k, dtype=bool)
+        for i in range(k):
+            rows = np.flatnonzero((owner == i) & ok)
+            if not len(rows):
+                continue
+            r = rows[np.lexsort((rows, Ft[rows, 1 - objective], Ft[rows, objective]))[0]]
+            if Ft[r, objective] < Fc[i, objective]:
+                Xc[i], Fc[i], Gc[i] = trial[r], Ft[r], Gt[r]
+                moved[i] = True
+        step = np.clip(np.where(moved, step * settings.grow, step * settings.shrink), settings.min_step,
+                       settings.max_step)
+    return Xc, Fc, Gc, n_eval
+
+
 def contributions(S: np.ndarray, P: np.ndarray, ref: np.ndarray) -> np.ndarray:
     """Exact hypervolume (up to ``ref (2,)``) each row of ``P (m, 2)`` alone adds to the rows of
     ``S (s, 2)`` (any set; minimised): the area above and right of the point, below ``ref``,

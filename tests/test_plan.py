@@ -143,6 +143,18 @@ def test_the_papers_procedure_stays_available(small_p1, result):
     assert 0 < s.n_evaluations_local_search <= 2 * 40 * 25 - 40 * 33
 
 
+def test_safe_end_search_shares_the_local_search_budget(result, small_p1):
+    # safe_starts (off by default): f2 alone from distinct safe routes, then the hypervolume
+    # search with the rest; the total local-search evaluations stay those of the default
+    r = plan(small_p1, hybrid=dataclasses.replace(DEFAULT_HYBRID, safe_starts=4, safe_share=0.3))
+    assert r.success and r.n_evaluations_local_search == result.n_evaluations_local_search
+    assert r.n_evaluations_nsga2 == result.n_evaluations_nsga2
+    np.testing.assert_array_equal(r.nsga2.F, result.nsga2.F)  # NSGA-II untouched
+    assert not np.array_equal(r.archive_F, result.archive_F)
+    with pytest.raises(ValueError, match="safe_share"):
+        HybridSettings(safe_share=1.0)
+
+
 def test_local_search_keeps_feasibility_and_never_worsens(result, small_p1):
     assert np.all(result.local.G_end <= 0)
     ls = plan(small_p1, hybrid=PAPER_HYBRID).local
