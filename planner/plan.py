@@ -80,7 +80,7 @@ also with its own generator; share 0.01 alone moves it to 1.000: p1's margin is 
 change to the search's start set makes); 8 / 0.4 on p3 / p4 / jacksboro 1.075 / 1.268 / 1.019.
 On paper-p2 (seeds 3, 4) stock's front lies below ours over the whole knee (f1 0.003-0.3 of the
 range, f2 0.01-0.03 against our 0.02-0.05): the gap is the NSGA-II front's route family, not the
-safe end.  Seed 3: the whole archive (207 paths) holds 0.995 of stock's HV, its best 10 / 12 / 20
+safe end.  Seed 3: the whole archive (125 paths) holds 0.995 of stock's HV, its best 10 / 12 / 20
 0.994 / 0.994 / 0.995, so no pick of candidates reaches 1 there.  ``nsga2_share`` 0.6 / 0.65 / 0.7
 (3-seed p2 / p1): 0.997 / 1.001, 0.993 / 0.992, 0.998 / 0.994; 0.6 + safe 4 / 0.2 0.995 / 0.999.
 
