@@ -63,6 +63,9 @@ class FlightConfig:
     corridor_half_width_m: float = 25.0
     flyable_extent_m: tuple | None = None
     flyable_polygon_m: tuple | None = None
+    # JSBSim's rate.  Roll transients grow with the step (any integrator): a paper-p1 candidate's
+    # peak bank at 480 / 120 / 60 Hz was 16.5 / 18.0 / 19.5 deg calm and 21.0 / 23.1 / 24.9 in light;
+    # 60 Hz saves ~1/3 of a flight's CPU but adds 2-5 deg to the bank the verdict judges (RMS: < 1 %).
     rate_hz: float = 120.0
     control_hz: float = 20.0            # autopilot rate; contact forces are checked at this rate
     output_hz: float = 10.0
