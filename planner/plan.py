@@ -82,7 +82,9 @@ On paper-p2 (seeds 3, 4) stock's front lies below ours over the whole knee (f1 0
 range, f2 0.01-0.03 against our 0.02-0.05): the gap is the NSGA-II front's route family, not the
 safe end.  Seed 3: the whole archive (125 paths) holds 0.995 of stock's HV, its best 10 / 12 / 20
 0.994 / 0.994 / 0.995, so no pick of candidates reaches 1 there.  ``nsga2_share`` 0.6 / 0.65 / 0.7
-(3-seed p2 / p1): 0.997 / 1.001, 0.993 / 0.992, 0.998 / 0.994; 0.6 + safe 4 / 0.2 0.995 / 0.999.
+(3-seed p2 / p1): 0.997 / 1.001, 0.993 / 0.992, 0.998 / 0.994; 0.6 + safe 4 / 0.2 0.995 / 0.999;
+0.6 / 0.7 with random_share 0.9: 0.998 / 1.000, 0.993 / 1.003 (load 2.5-5): p2's seed 3 stays at
+0.993-0.998 whatever the split.
 
 Two further options (:class:`HybridSettings`), measured and left off.  ``risk_seeds``: lattice
 routes of cost length x (1 + c x risk / median risk), c in
