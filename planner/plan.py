@@ -17,8 +17,8 @@ also ``[optimizer] candidates = "local"``), same budget:
 * Local search ``"hypervolume"`` (:func:`planner.selection.hypervolume_local_search`): from
   the archive's ``n_clusters`` hypervolume pick, moves that raise the set's hypervolume (ends:
   their own objective), Gaussian steps of adaptive size or along the line to another member,
-  for the whole local-search budget; the clustering is still computed (reports) but starts
-  nothing.
+  for the whole local-search budget; the clustering is still computed (``PlanResult.clustered``)
+  but starts nothing.
 * Candidates ``"archive-hv"``: the ``n_clusters`` paths picked greedily for hypervolume
   (:func:`planner.selection.hypervolume_subset`) from every feasible non-dominated path evaluated,
   NSGA-II and local search (:class:`planner.archive.Archive`; ``"union-hv"``: from the final
@@ -561,8 +561,10 @@ def plan(scenario: Scenario, *, callback: ProgressCallback | None = None,
     never = tuple(n for n, ok in zip(ev.constraint_names, rec.ever_satisfied) if not ok)
     pairs = _never_together(ev.constraint_names, rec.together)
     success = len(ga.front) > 0
+    starts = (f"{len(clustered)} clustered" if hybrid.local_search == "composite"
+              else f"{len(ls.F_start)} hypervolume-picked local-search starts")
     message = (f"{len(X)} candidate paths from {len(ga.front)} feasible non-dominated NSGA-II "
-               f"solutions, {len(clustered)} clustered" if success
+               f"solutions and {len(archive.F)} in the archive, {starts}" if success
                else _diagnosis(scenario, ga.n_evaluations, never, pairs, found))
     return PlanResult(
         scenario_name=scenario.name, seed=scenario.seed, success=success, message=message,
