@@ -41,6 +41,9 @@ def errors_against(points_xyz_m: np.ndarray, reference_xyz_m: np.ndarray) -> tup
     """(horizontal distance, height above the foot point) of every point to a polyline, by
     brute force over its segments (the foot clamped to each segment, as the flight check does)."""
     p, r = np.asarray(points_xyz_m, float), np.asarray(reference_xyz_m, float)
+    if len(p) > 256:   # in blocks: (points x segments) arrays of a 15 km Jacksboro path took 7 GB
+        parts = [errors_against(p[i:i + 256], r) for i in range(0, len(p), 256)]
+        return np.concatenate([h for h, _ in parts]), np.concatenate([v for _, v in parts])
     a, d = r[:-1], np.diff(r, axis=0)
     dd = np.maximum(np.einsum("ij,ij->i", d[:, :2], d[:, :2]), 1e-300)
     rel = p[:, None, :2] - a[None, :, :2]                                   # (m, n, 2)
