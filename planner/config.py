@@ -442,8 +442,9 @@ class SelectionSpec:
 
 #: The default waypoint tolerance.  The calm flight along the legs is judged against the curve:
 #: at 2.5 m the chords alone were 1.5-1.7 m RMS from it, at 1 m (fitted legs) 0.27-0.30 m, the
-#: flights 0.28-0.47 m median per built-in (issue 9's target 0.6 m) for ~1.6x the waypoints, 72-156
-#: (234 where a turn at the radius limit halves the tolerance; benchmarks/bench_tracking.py).
+#: flights 0.28-0.33 m median per built-in (issue 9's target 0.6 m; the worst 0.60) for ~1.6x the
+#: waypoints, at most 39-149 per built-in (234 before the turn check stopped tightening with each
+#: halving; benchmarks/bench_tracking.py).
 DEFAULT_WAYPOINT_TOLERANCE_M = 1.0
 
 
