@@ -217,6 +217,22 @@ def _moved_within(track, idx, tolerance_m, fit, fit_heights, fitted):
     return (idx, xyz, float(dev)) if dev <= tolerance_m else None
 
 
+def _largest_fit(track, idx, tolerance_m, fitted, steps: int = 8) -> float:
+    """The largest fraction (to 2^-steps) of the way to the fitted legs, heights too, that stays
+    within the tolerance (1 when the whole fit does), by bisection from the chords (0, within
+    it): the largest such fraction where the deviation grows along the way, else one within it
+    (every fraction returned is within the tolerance; the caller re-checks the limits).  A long
+    gentle climb or descent whose whole fit just leaves the tolerance otherwise kept the chords'
+    heights: Jacksboro A's legs sagged 0.68 m RMS below the curve, 0.34 m at this fraction."""
+    if _moved_within(track, idx, tolerance_m, 1.0, True, fitted) is not None:
+        return 1.0
+    lo, hi = 0.0, 1.0
+    for _ in range(steps):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if _moved_within(track, idx, tolerance_m, mid, True, fitted) is not None else (lo, mid)
+    return lo
+
+
 def fillet_radius_m(xyz: np.ndarray) -> float:
     """Largest turn radius R whose arc at every waypoint fits in half of each adjacent leg,
     R tan(a / 2) <= leg / 2 (a the heading change), as the flight check's turns
@@ -293,7 +309,8 @@ def _recheck(idx, xyz, dev, terrain: Terrain, lim: WaypointLimits, tol: float) -
 
 def waypoints_for(track_xyz_m, terrain: Terrain, limits: WaypointLimits) -> Waypoints:
     """The waypoints of one dense track, re-checked: the fitted legs (heights too), else moved
-    towards them horizontally by each of :data:`FIT_STEPS` in turn, else the chords, at the first
+    towards them heights too by the largest fraction within the tolerance (:func:`_largest_fit`)
+    and by 1/2 and 1/4, else horizontally by each of :data:`FIT_STEPS` in turn, else the chords, at the first
     tolerance where one of them is within it and breaks no limit (a fit can steepen a leg past the
     climb limit or turn a leg one sample long, tightening its turns); the tolerance halved while
     all break one.  A fit outside the tolerance is skipped, not replaced by the chords: the chords
@@ -308,7 +325,9 @@ def waypoints_for(track_xyz_m, terrain: Terrain, limits: WaypointLimits) -> Wayp
         if limits.min_turn_radius_m > 0:
             idx = evened(track, idx, tol, limits.min_turn_radius_m - limits.tolerance_m)
         fitted = fit_legs(track, idx)
-        for fit, heights in [(1.0, True)] + [(f, False) for f in FIT_STEPS + (0.0,)]:
+        most = _largest_fit(track, idx, tol, fitted)
+        tries = [(1.0, True)] + [(f, True) for f in dict.fromkeys((most,) + FIT_STEPS[1:]) if 0.0 < f < 1.0]
+        for fit, heights in tries + [(f, False) for f in FIT_STEPS + (0.0,)]:
             moved = _moved_within(track, idx, tol, fit, heights, fitted) if fit > 0.0 else \
                 (idx, track[idx], float(_fit_deviation(track, idx, track[idx])))
             if moved is None:

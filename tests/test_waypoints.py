@@ -162,3 +162,25 @@ def test_evened_removes_a_short_leg_in_a_bend():
     assert len(idx) == len(even) and idx[0] == 0 and idx[-1] == 200
     assert 250.0 <= fillet_radius_m(track[idx]) <= radius * math.cos(40.0 / radius) + 1e-9
     assert max(deviations_m(track, i, j).max() for i, j in zip(idx[:-1], idx[1:])) <= 3.0
+
+
+def test_a_gentle_profile_whose_whole_fit_leaves_the_tolerance_gets_part_of_its_heights_fit():
+    # 20 km level in plan with four gentle humps and dips: the chords sag within 1 m, the whole
+    # least-squares fit (heights too) leaves 1 m somewhere, so the waypoints used to keep the
+    # chords' heights (Jacksboro A: 0.68 m RMS below the curve); now they go the largest part of
+    # the way to the fit that stays within the tolerance, and sag less.
+    s = np.arange(0.0, 20000.0, 10.0)
+    z = 500.0 + sum(a * np.exp(-((s - c) / w) ** 2) for c, w, a in
+                    ((9717, 3613, 34.7), (7156, 2500, -14.3), (11886, 1683, -8.7), (17805, 1295, 9.9)))
+    track = np.c_[s, 0.0 * s, z]
+    _, chords, _ = legs_within(track, 1.0, fit=0.0)
+    # legs_within gives the chords back when the moved legs leave the tolerance
+    assert np.all(legs_within(track, 1.0, fit=1.0, fit_heights=True)[1] == chords)
+    wp = waypoints_for(track, flat_terrain(0.0, half_size_m=30000.0), WaypointLimits(1.0, 10.0, 1000.0))
+    assert wp.ok and wp.max_deviation_m <= 1.0 and len(wp.xyz_m) == len(chords)
+
+    def vertical_rms(xyz):
+        return np.sqrt(np.mean((np.interp(s, xyz[:, 0], xyz[:, 2]) - z) ** 2))
+
+    assert not np.all(wp.xyz_m[:, 2] == chords[:, 2])
+    assert vertical_rms(wp.xyz_m) < 0.85 * vertical_rms(chords)     # 0.49 m against 0.59 m
