@@ -11,8 +11,9 @@ its run loop, and the workers' own overhead (start-up imports, unpickling, the p
 the children's CPU (``RUSAGE_CHILDREN``, the pool and its manager are reaped by then) less the
 jobs'.  Per worker: its wall-s in jobs, its idle wall-s and how long before the end its last
 job ended (both cores busy to the end?).  CPU-s are steadier than wall time on a shared machine;
-the load average is printed at the start and the end.  ``--keep-outcomes DIR`` pickles each scenario's outcome there (for
-profiling the report alone: ``python -m cProfile`` on ``write_report``).
+the load average is printed at the start and the end.  ``--keep-outcomes DIR`` pickles each
+scenario's outcome there (for profiling the report alone: ``python -m cProfile`` on
+``write_report``).
 """
 from __future__ import annotations
 
@@ -33,7 +34,8 @@ KEEP_ENV = "BENCH_DEFAULT_RUN_KEEP"
 
 
 def _metered(kind: str, fn, *args):
-    """Run one job, appending ``kind, scenario, cpu_s, wall_s`` to the log (one line per job)."""
+    """Run one job, appending ``kind, scenario, cpu_s, wall_s, end_unix_s, pid`` to the log (one
+    line per job)."""
     c0, w0 = time.process_time(), time.perf_counter()
     result = fn(*args)
     cpu, wall = time.process_time() - c0, time.perf_counter() - w0
@@ -42,8 +44,8 @@ def _metered(kind: str, fn, *args):
         with open(Path(os.environ[KEEP_ENV]) / f"{name}.pkl", "wb") as fh:
             pickle.dump(args[0], fh)
     with open(os.environ[LOG_ENV], "a") as fh:
-        fh.write(json.dumps({"kind": kind, "scenario": name, "cpu_s": cpu, "wall_s": wall, "end_unix_s": time.time(),
-                             "pid": os.getpid()}) + "\n")
+        fh.write(json.dumps({"kind": kind, "scenario": name, "cpu_s": cpu, "wall_s": wall,
+                             "end_unix_s": time.time(), "pid": os.getpid()}) + "\n")
     return result
 
 
@@ -139,7 +141,6 @@ def main(argv=None) -> None:
     print(f"{'parent run loop':34s} {'':5s} {parent_cpu - startup_cpu:8.1f}")
     if workers > 1:
         print(f"{'workers outside jobs (start, pool)':34s} {'':5s} {children_cpu - in_jobs:8.1f}")
-    if workers > 1:
         _print_idle(jobs, t1_unix, t1_unix + run_wall)
     total = parent_cpu + children_cpu
     load1 = os.getloadavg()
