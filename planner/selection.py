@@ -10,6 +10,10 @@ is exactly that of the sequential procedure fed the same perturbations; the pert
 first improvement are speculative evaluations, counted in ``n_evaluations``. A solution's batch is
 cut to the perturbations it has left before reaching ``H``, so each search stops exactly where the
 sequential one would.
+
+The default hybrid's local search is :func:`hypervolume_local_search` instead: every start moves
+to raise the hypervolume of the set as a whole (the two ends along their own objective), for the
+whole budget; :func:`objective_local_search` lowers one objective alone (``safe_starts``).
 """
 
 from __future__ import annotations
@@ -226,8 +230,7 @@ def local_search(
                                     rng, at_least_once=True)
         if repair is not None:
             trial = np.clip(repair(trial), xl, xu)
-        Ft, Gt = evaluate(trial)
-        Ft, Gt = np.asarray(Ft, float), np.asarray(Gt, float).reshape(len(trial), -1)
+        Ft, Gt = _evaluated(evaluate, trial)
         n_eval += len(trial)
         ct = composite(Ft, w[owner], f_min, f_max)
         good = _feasible(Gt) & (ct < cur[owner])
@@ -309,7 +312,7 @@ def hypervolume_local_search(
     X0, F0, G0 = (np.array(a, dtype=float) for a in (X, F, G))
     if not np.all(_feasible(G0)):
         raise ValueError("hypervolume_local_search needs feasible start solutions")
-    k, n_var = X0.shape
+    k = len(X0)
     lo, hi = F0.min(axis=0), F0.max(axis=0)
     ref = np.full(2, 1.0 + settings.ref_margin)
     Xc, Fc, Gc, Zc = X0.copy(), F0.copy(), G0.copy(), _normalise(F0, lo, hi)
@@ -318,15 +321,12 @@ def hypervolume_local_search(
     ends = {} if k < 2 else {int(np.argmin(F0[:, 0])): 0, int(np.argmin(F0[:, 1])): 1}
     n_eval = 0
     while n_eval < settings.max_evaluations:
-        count = _trim_to_budget(np.full(k, settings.batch), settings.max_evaluations - n_eval)
-        owner = np.repeat(np.arange(k), count)
-        trial = Xc[owner] + step[owner, None] * (xu - xl) * rng.standard_normal((len(owner), n_var))
+        owner, trial = _gaussian_round(Xc, step, settings, settings.max_evaluations - n_eval, xl, xu, rng)
         partner = (owner + rng.integers(1, max(k, 2), size=len(owner))) % k
         along = rng.random(len(owner)) < settings.along
         u = rng.uniform(-0.5, 0.5, size=(len(owner), 1))
         trial = np.clip(np.where(along[:, None], Xc[owner] + u * (Xc[partner] - Xc[owner]), trial), xl, xu)
-        Ft, Gt = evaluate(trial)
-        Ft, Gt = np.asarray(Ft, float), np.asarray(Gt, float).reshape(len(trial), -1)
+        Ft, Gt = _evaluated(evaluate, trial)
         n_eval += len(trial)
         Zt, ok = _normalise(Ft, lo, hi), _feasible(Gt)
         moved = np.zeros(k, dtype=bool)
@@ -350,8 +350,7 @@ def hypervolume_local_search(
                 moved[i] = True
         accepted += moved
         misses = np.where(moved, 0, misses + 1)
-        step = np.clip(np.where(moved, step * settings.grow, step * settings.shrink), settings.min_step,
-                       settings.max_step)
+        step = _adapted(step, moved, settings)
     order = non_dominated(Fc)
     front = order[np.lexsort((Fc[order, 1], Fc[order, 0]))]
     return LocalSearchResult(
@@ -398,16 +397,13 @@ def objective_local_search(
     Xc, Fc, Gc = (np.array(a, dtype=float) for a in (X, F, G))
     if not np.all(_feasible(Gc)):
         raise ValueError("objective_local_search needs feasible start solutions")
-    k, n_var = Xc.shape
+    k = len(Xc)
     step = np.full(k, settings.step)
     n_eval = 0
     while k and n_eval < settings.max_evaluations:
-        count = _trim_to_budget(np.full(k, settings.batch), settings.max_evaluations - n_eval)
-        owner = np.repeat(np.arange(k), count)
-        trial = np.clip(Xc[owner] + step[owner, None] * (xu - xl) * rng.standard_normal((len(owner), n_var)),
-                        xl, xu)
-        Ft, Gt = evaluate(trial)
-        Ft, Gt = np.asarray(Ft, float), np.asarray(Gt, float).reshape(len(trial), -1)
+        owner, trial = _gaussian_round(Xc, step, settings, settings.max_evaluations - n_eval, xl, xu, rng)
+        trial = np.clip(trial, xl, xu)
+        Ft, Gt = _evaluated(evaluate, trial)
         n_eval += len(trial)
         ok = _feasible(Gt)
         moved = np.zeros(k, dtype=bool)
@@ -419,9 +415,27 @@ def objective_local_search(
             if Ft[r, objective] < Fc[i, objective]:
                 Xc[i], Fc[i], Gc[i] = trial[r], Ft[r], Gt[r]
                 moved[i] = True
-        step = np.clip(np.where(moved, step * settings.grow, step * settings.shrink), settings.min_step,
-                       settings.max_step)
+        step = _adapted(step, moved, settings)
     return Xc, Fc, Gc, n_eval
+
+
+def _gaussian_round(Xc, step, settings, left, xl, xu, rng):
+    """``(owner, trial)``: ``settings.batch`` Gaussian perturbations of each row of ``Xc`` (its own
+    ``step``, a share of each variable's range), cut to the ``left`` evaluations; not clipped."""
+    owner = np.repeat(np.arange(len(Xc)), _trim_to_budget(np.full(len(Xc), settings.batch), left))
+    return owner, Xc[owner] + step[owner, None] * (xu - xl) * rng.standard_normal((len(owner), Xc.shape[1]))
+
+
+def _adapted(step, moved, settings):
+    """Each step x ``grow`` where its row moved, else x ``shrink``, kept in [min_step, max_step]."""
+    return np.clip(np.where(moved, step * settings.grow, step * settings.shrink), settings.min_step,
+                   settings.max_step)
+
+
+def _evaluated(evaluate, trial):
+    """``evaluate(trial)`` as float arrays, ``G`` as ``(len(trial), n_con)``."""
+    F, G = evaluate(trial)
+    return np.asarray(F, float), np.asarray(G, float).reshape(len(trial), -1)
 
 
 def contributions(S: np.ndarray, P: np.ndarray, ref: np.ndarray) -> np.ndarray:

@@ -195,10 +195,14 @@ def legs_within(track_xyz_m, tolerance_m: float, fit: float = 1.0,
 
 
 def _moved(track, idx, tolerance_m, fit, fit_heights, fitted):
-    """:func:`legs_within` for the chords ``idx`` and their fitted legs ``fitted`` (computed once
-    per tolerance by :func:`waypoints_for`)."""
+    """:func:`legs_within` for the chords ``idx`` and their fitted legs ``fitted``."""
     moved = _moved_within(track, idx, tolerance_m, fit, fit_heights, fitted) if fit > 0.0 else None
-    return moved if moved is not None else (idx, track[idx], float(_fit_deviation(track, idx, track[idx])))
+    return moved if moved is not None else _chords(track, idx)
+
+
+def _chords(track, idx):
+    """(indices, waypoints, deviation) of the chords themselves."""
+    return idx, track[idx], float(_fit_deviation(track, idx, track[idx]))
 
 
 def _moved_within(track, idx, tolerance_m, fit, fit_heights, fitted):
@@ -310,8 +314,8 @@ def _recheck(idx, xyz, dev, terrain: Terrain, lim: WaypointLimits, tol: float) -
 def waypoints_for(track_xyz_m, terrain: Terrain, limits: WaypointLimits) -> Waypoints:
     """The waypoints of one dense track, re-checked: the fitted legs (heights too), else moved
     towards them heights too by the largest fraction within the tolerance (:func:`_largest_fit`)
-    and by 1/2 and 1/4, else horizontally by each of :data:`FIT_STEPS` in turn, else the chords, at the first
-    tolerance where one of them is within it and breaks no limit (a fit can steepen a leg past the
+    and by 1/2 and 1/4, else horizontally by each of :data:`FIT_STEPS` in turn, else the chords,
+    at the first tolerance where one of them is within it and breaks no limit (a fit can steepen a leg past the
     climb limit or turn a leg one sample long, tightening its turns); the tolerance halved while
     all break one.  A fit outside the tolerance is skipped, not replaced by the chords: the chords
     of a 26-waypoint paper-p3 curve were taken so (0.60 m RMS from the curve) where the
@@ -328,8 +332,7 @@ def waypoints_for(track_xyz_m, terrain: Terrain, limits: WaypointLimits) -> Wayp
         most = _largest_fit(track, idx, tol, fitted)
         tries = [(1.0, True)] + [(f, True) for f in dict.fromkeys((most,) + FIT_STEPS[1:]) if 0.0 < f < 1.0]
         for fit, heights in tries + [(f, False) for f in FIT_STEPS + (0.0,)]:
-            moved = _moved_within(track, idx, tol, fit, heights, fitted) if fit > 0.0 else \
-                (idx, track[idx], float(_fit_deviation(track, idx, track[idx])))
+            moved = _moved_within(track, idx, tol, fit, heights, fitted) if fit > 0.0 else _chords(track, idx)
             if moved is None:
                 continue
             result = _recheck(*moved, terrain, limits, tol)
@@ -356,6 +359,6 @@ def scenario_limits(scenario) -> WaypointLimits:
         return max(0.5 * allowance, allowance - WAYPOINT_SHARE_M)
 
     tolerance = scenario.export.tolerance_m(min(c.allowance_m, c.ground_allowance_m))
-    return WaypointLimits(tolerance, c.clearance_margin_m + keep(c.ground_allowance_m), c.ceiling_m - keep(c.allowance_m),
-                          c.min_turn_radius_m or 0.0, c.max_climb_angle_deg or 0.0,
-                          c.max_descent_angle_deg or 0.0)
+    return WaypointLimits(tolerance, c.clearance_margin_m + keep(c.ground_allowance_m),
+                          c.ceiling_m - keep(c.allowance_m), c.min_turn_radius_m or 0.0,
+                          c.max_climb_angle_deg or 0.0, c.max_descent_angle_deg or 0.0)
