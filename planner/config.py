@@ -377,8 +377,9 @@ class OptimizerSettings:
     lines in the initial population; ``lattice_seeds``: routes of a lattice search
     (:mod:`planner.lattice`) too.  ``operators``: ``"paper"`` (SBX + the non-uniform mutation of
     eq. 4), ``"sbx-pm"`` (SBX + polynomial mutation) or ``"pymoo"`` (pymoo NSGA2's operators and
-    parameters: SBX eta 15 / 0.9, polynomial mutation eta 20, duplicate elimination; then
-    ``p_crossover``, ``eta_crossover`` and ``mutation_b`` are not used); None: ``"paper"`` with
+    parameters: SBX eta 15 / 0.9, polynomial mutation eta 20 at 1 / n_var, duplicate elimination;
+    then ``p_crossover``, ``eta_crossover``, ``mutation_b`` and ``p_mutation`` are not used for
+    NSGA-II); None: ``"paper"`` with
     ``candidates = "local"``, else :data:`planner.plan.DEFAULT_HYBRID`'s (``"pymoo"``).
     ``candidates``: ``"archive-hv"`` (picked for hypervolume from every feasible non-dominated
     path evaluated), ``"union-hv"`` (from the

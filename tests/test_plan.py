@@ -9,7 +9,7 @@ from pymoo.indicators.hv import HV
 
 from planner.objectives import Evaluator
 from planner.plan import (DEFAULT_HYBRID, PAPER_HYBRID, HybridSettings, PlanResult, candidate_labels,
-                          hybrid_settings, lowest_crossing_m, plan)
+                          hybrid_settings, lowest_crossing_m, nsga2_settings, plan)
 from planner.scenario import load_scenario
 from planner.selection import non_dominated
 from planner.terrain import terrain_from_grid
@@ -243,6 +243,13 @@ def test_scenario_chooses_the_candidate_rule_and_the_operators(small_p1, result)
     np.testing.assert_array_equal(pymoo.F, result.F)
     mixed = plan(small_p1.with_optimizer(operators="paper"))
     assert not np.array_equal(mixed.nsga2.F, result.nsga2.F)
+    # "pymoo" is stock's whole setting: the paper operators' parameters in the file are not used
+    custom = small_p1.with_optimizer(p_crossover=0.5, eta_crossover=5.0, mutation_b=2.0, p_mutation=0.3)
+    s = nsga2_settings(custom, DEFAULT_HYBRID)
+    assert (s.operators, s.p_crossover, s.eta_crossover, s.p_mutation, s.eliminate_duplicates) == \
+        ("sbx-pm", 0.9, 15.0, None, True)
+    s = nsga2_settings(custom, PAPER_HYBRID)
+    assert (s.operators, s.p_crossover, s.eta_crossover, s.mutation_b, s.p_mutation) == ("paper", 0.5, 5.0, 2.0, 0.3)
     from planner.config import ScenarioError
     with pytest.raises(ScenarioError, match=r"optimizer\.operators"):
         small_p1.with_optimizer(operators="pm")
