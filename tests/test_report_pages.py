@@ -376,3 +376,21 @@ def test_index_counts_the_candidates_robust_in_wind_only_where_they_were_judged(
     assert table.loc["windy", "robust_feasible"] == 2 and pd.isna(table.loc["calm", "robust_feasible"])
     page = index.index_page(table.reset_index(), tmp_path)
     assert "<th>robust in wind</th>" in page and "<td>2</td>" in page and "<NA>" not in page
+
+
+def test_dispersion_band_ends_where_the_runs_ended():
+    # the runs end at the capture, 30 m before the goal; held beyond it, their last altitude drew
+    # the band metres above a plan still descending to the goal (paper-p1: +2.4 m at every end)
+    from types import SimpleNamespace
+
+    from plan_then_fly.report.dispersion import altitude_band
+
+    def run(z, end_m):
+        along = np.array([0.0, end_m / 2.0, end_m])
+        return SimpleNamespace(track_along_m=along, track_xyz_m=np.c_[along, 0 * along, np.full(3, z)])
+
+    s, lo, hi = altitude_band([run(10.0, 300.0), run(30.0, 350.0)], 400.0)
+    assert s[-1] == 340.0                       # 360-400 m: beyond both runs' ends
+    np.testing.assert_allclose(lo[s <= 300.0], 11.0)    # numpy's 5 % of (10, 30)
+    np.testing.assert_allclose(hi[s <= 300.0], 29.0)
+    np.testing.assert_allclose([lo[s > 300.0], hi[s > 300.0]], 30.0)     # the one run still flying

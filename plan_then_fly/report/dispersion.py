@@ -25,14 +25,18 @@ GRID_M = 20.0            # along-track spacing of the band
 
 def altitude_band(runs, length_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(along-track grid, low, high) of the flown altitude over `runs` (BAND percentiles of the
-    runs' altitudes interpolated onto a GRID_M grid over [0, length_m])."""
+    runs' altitudes interpolated onto a GRID_M grid over [0, length_m]), each run only up to
+    where it ended: held beyond, a capture 30 m before the goal read as a climb of metres above
+    the plan's final descent.  Grid points beyond every run's end are left out."""
     s = np.arange(0.0, length_m + GRID_M, GRID_M)
     z = []
     for r in runs:
         order = np.argsort(r.track_along_m, kind="stable")
-        z.append(np.interp(s, r.track_along_m[order], r.track_xyz_m[order, 2]))
-    lo, hi = np.percentile(np.array(z), BAND, axis=0)
-    return s, lo, hi
+        z.append(np.interp(s, r.track_along_m[order], r.track_xyz_m[order, 2], right=np.nan))
+    z = np.array(z)
+    flown = ~np.isnan(z).all(axis=0)
+    lo, hi = np.nanpercentile(z[:, flown], BAND, axis=0)
+    return s[flown], lo, hi
 
 
 def write(outcome, folder: Path) -> str:
