@@ -16,8 +16,9 @@ CONFIG = FlightConfig(clearance_margin_m=20.0, ceiling_m=2000.0)
 
 
 def _climb_with_a_dip(x):
-    """Planned height of a track along x from 0: 100 m at the start, climbing 0.1 m/m to 200 m
-    at 1000 m, then level, over ground 100 m high with a 60 m hump centred at 1500 m."""
+    """Planned height (m ASL) of a track along x from 0: 200 m at the start, climbing 0.1 m/m to
+    300 m at 1000 m, then level; over `_hump_terrain` the clearance climbs from 100 m to 200 m
+    and dips to 140 m over the hump's top at 1500 m."""
     return 200.0 + np.minimum(0.1 * x, 100.0)
 
 
@@ -57,10 +58,10 @@ def test_flown_closest_approach_is_the_dip_over_the_hump(envelope):
     assert r.flown_min_clearance_enroute_m == r.agl_m[row[0]]
     assert abs(r.flown_min_clearance_along_m - 1500.0) <= 25.0     # over the hump's top
     assert r.flown_min_clearance_enroute_m == pytest.approx(140.0, abs=5.0)
-    # the lowest dip: no AGL en route falls below it and rises again except inside the radius
+    # not the running minimum beyond the radius: that is the climb-out's edge, ~100 m
     beyond = np.hypot(r.x_m - x[0], r.y_m) > CONFIG.capture_radius_m
     beyond &= np.hypot(r.x_m - x[-1], r.y_m) > CONFIG.capture_radius_m
-    assert r.agl_m[beyond].min() <= r.flown_min_clearance_enroute_m   # the start edge is lower
+    assert r.agl_m[beyond].min() < r.flown_min_clearance_enroute_m - 20.0
 
 
 def test_flown_climb_out_over_flat_ground_has_no_approach_en_route(flat, envelope):
