@@ -5,7 +5,8 @@ within ``tolerance_m`` (3-D distance of every track point to its leg) of the cur
 between legs are track points: for each point the farthest point a chord can reach within a
 tolerance is found (doubling, then bisection), and the fewest chords over those reaches are
 chosen (a minimum-jump search; a shorter chord it picks is checked again); chords of equal
-length along the track replace them when those are within tolerance too.  The waypoints are
+length along the track replace them when those are within tolerance too; where a short leg
+leaves a turn tighter than the turn check asks, a break is dropped or moved (:func:`evened`).  The waypoints are
 then moved off the curve towards the least-squares fit of the polyline with those breaks
 (:func:`fit_legs`, as far as the legs stay within the tolerance): a chord lies wholly inside a
 bend, the fitted legs straddle it, so the RMS distance to the curve falls from about 0.65 x the
