@@ -27,8 +27,8 @@ import math
 from dataclasses import dataclass
 
 from flightcheck import properties as P
-from flightcheck.turbulence import w20_mps
 from flightcheck.errors import FlightCheckError
+from flightcheck.turbulence import w20_mps
 
 #: Dryden turbulence model number in JSBSim.
 MILSPEC_DRYDEN = 3
@@ -47,6 +47,7 @@ TURBULENCE = {"none": 0, "light": 3, "moderate": 4, "severe": 6}
 #: turbulence keyed to the height above the terrain (flightcheck.turbulence, without JSBSim's
 #: turbulence roll rates; --runs 8, 50-600 m above the ground) the largest bank was 37.1 deg in
 #: light, 37.8 in moderate and 37.7 in severe turbulence (severe at 600 m loses the path, 40.6).
+#: With the L1 period 13 s (was 15; --runs 6 --heights 50 300): 38.7 light, 38.9 moderate.
 #: Re-measure when the autopilot changes; a level that needs more gets it here.
 BANK_GUARD_DEG = {"none": 6.0, "light": 6.0, "moderate": 6.0, "severe": 6.0}
 #: "agl": flightcheck.turbulence (height above the terrain); "jsbsim": JSBSim's (above sea level)

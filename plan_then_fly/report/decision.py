@@ -96,7 +96,7 @@ def headroom_row(row, limits: Limits) -> dict:
         required_bank_deg(_num(row, "planned_min_turn_radius_m"), limits.cruise_speed_mps)
     time_s = _num(row, "flight_time_s") if flown else \
         _num(row, "f1_length_m") / limits.cruise_speed_mps
-    return {"label": row["label"], "source": "flown" if flown else "planned",
+    return {"label": row["label"], "source": source,
             "length_km": _num(row, "f1_length_m") / 1000.0, "flight_time_min": time_s / 60.0,
             "risk": _num(row, "f2_risk"), "verdict": verdict_text(row), "wind": wind_text(row),
             "clearance_enroute_m": clearance, "clearance_along_km": along / 1000.0,

@@ -26,6 +26,7 @@ def robust_count(column) -> int | None:
     judged = judged[judged.isin(("true", "false"))]
     return int(judged.eq("true").sum()) if len(judged) else None
 
+
 INDEX_COLUMNS = ("scenario", "status", "error", "run_date_utc", "recommended", "candidates",
                  "planner_feasible", "flown_feasible", "robust_feasible", "min_f1_length_m", "min_f2_risk",
                  "plan_wall_time_s", "fly_wall_time_s")

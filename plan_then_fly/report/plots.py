@@ -18,10 +18,11 @@ import numpy as np
 from matplotlib.lines import Line2D
 
 from plan_then_fly.report import profiles
-from plan_then_fly.report.terrain_map import TERRAIN_CMAP, ends, no_fly, terrain_image
 from plan_then_fly.report.figures import (
     KM, annotate_labels, colours, figure, place_labels, point_at, save_png, thumbnail,
 )
+from plan_then_fly.report.terrain_map import TERRAIN_CMAP, ends, no_fly, terrain_image
+
 
 def pareto_plot(plan, path: Path, colour_of: dict, recommended=None, least_F=None) -> None:
     """NSGA-II front (circles), the local-search starts (boxes: the clustered paths in the paper's

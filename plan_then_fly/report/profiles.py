@@ -95,7 +95,8 @@ def tracking_plot(scenario, labels, tables: dict, path: Path, colour_of: dict,
     """Per flown candidate: cross-track and vertical error against along-track distance, with the
     tracking allowances the planner kept inside the ceiling (above the plan, ``allowance_m``) and
     above terrain + margin (below it, ``ground_allowance_m``; the two differ where the allowance
-    is derived from turbulence, which grows with height) shaded."""
+    is derived from turbulence, which grows with height) shaded, and the flight check's corridor
+    half-width, the cross-track limit, dotted."""
     allowance, below = scenario.constraints.allowance_m, scenario.constraints.ground_allowance_m
     flown = [lab for lab in labels if lab in tables]
     worst = max(float(max(tables[l]["xtrack_m"].abs().max(), tables[l]["vertical_err_m"].abs().max()))
