@@ -149,7 +149,8 @@ class PathSpec:
     vertices, :mod:`planner.area`).  In the file it may instead be given as
     ``flyable_area_lla = [[lat_min, lon_min], [lat_max, lon_max]]`` (deg, georeferenced terrain):
     the largest local box inside it (:func:`planner.lla.flyable_box_m`); or as a polygon
-    ``[[lat, lon], ...]`` (>= 3 vertices), converted vertex by vertex.  ``allow_loops`` lets the ground track cross itself."""
+    ``[[lat, lon], ...]`` (>= 3 vertices), converted vertex by vertex.  ``allow_loops`` lets the
+    ground track cross itself."""
 
     start_m: tuple[float, ...]
     goal_m: tuple[float, ...]
@@ -350,7 +351,8 @@ class WindSpec:
         _require(0 <= lo <= hi <= MAX_WIND_MPS, "wind.speed_mps",
                  f"must be a number or [min, max] with 0 <= min <= max <= {MAX_WIND_MPS:g} m/s")
         if isinstance(self.from_deg, str):
-            _require(self.from_deg == "any", "wind.from_deg", f"must be a number (deg) or \"any\", got {self.from_deg!r}")
+            _require(self.from_deg == "any", "wind.from_deg",
+                     f"must be a number (deg) or \"any\", got {self.from_deg!r}")
         else:
             _require(0 <= self.from_deg <= 360, "wind.from_deg", "must be in [0, 360] degrees or \"any\"")
         _require(self.turbulence in WIND_TURBULENCE, "wind.turbulence",
@@ -379,10 +381,9 @@ class OptimizerSettings:
     eq. 4), ``"sbx-pm"`` (SBX + polynomial mutation) or ``"pymoo"`` (pymoo NSGA2's operators and
     parameters: SBX eta 15 / 0.9, polynomial mutation eta 20 at 1 / n_var, duplicate elimination;
     then ``p_crossover``, ``eta_crossover``, ``mutation_b`` and ``p_mutation`` are not used for
-    NSGA-II); None: ``"paper"`` with
-    ``candidates = "local"``, else :data:`planner.plan.DEFAULT_HYBRID`'s (``"pymoo"``).
-    ``candidates``: ``"archive-hv"`` (picked for hypervolume from every feasible non-dominated
-    path evaluated), ``"union-hv"`` (from the
+    NSGA-II); None: ``"paper"`` with ``candidates = "local"``, else
+    :data:`planner.plan.DEFAULT_HYBRID`'s (``"pymoo"``).  ``candidates``: ``"archive-hv"`` (picked
+    for hypervolume from every feasible non-dominated path evaluated), ``"union-hv"`` (from the
     NSGA-II front and the local-search results) or ``"local"`` (the paper: the local-search
     results, and the paper's whole procedure); ``random_share``: the share of NSGA-II's
     generations run by a second population started at random (None: 0 with ``"local"``, else

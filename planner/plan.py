@@ -182,12 +182,13 @@ class PlanResult:
     """Everything the three steps produced for one scenario; every field always present.
 
     ``nsga2``: final population ``X, F, G`` and ``front`` (its feasible non-dominated members).
-    ``clustered``: indices into the final population of the clustered subset (sorted by f1).
+    ``clustered``: indices into the final population of the clustered subset (sorted by f1; the
+    local search's starts only in the paper's procedure).
     ``local``: each local search's start and end (``X/F/G_start``, ``X/F/G_end``) -- the arrows of
     the paper's Fig. 5 -- and ``front``, the non-dominated ends.
-    Candidates (m rows, by increasing f1; chosen as :class:`HybridSettings` says): ``labels``, ``X (m, n_var)``, ``control_points
-    (m, n_ctrl, 3)``, ``samples (m, n_line, 3)`` (the points of f1, f2 and the turn-angle
-    constraint), ``track (m, n_track, 3)`` (the same curves about ``TRACK_SPACING_M`` apart, to
+    Candidates (m rows, by increasing f1; chosen as :class:`HybridSettings` says): ``labels``,
+    ``X (m, n_var)``, ``control_points (m, n_ctrl, 3)``, ``samples (m, n_line, 3)`` (the points of
+    f1, f2 and the turn-angle constraint), ``track (m, n_track, 3)`` (the same curves about ``TRACK_SPACING_M`` apart, to
     be flown), ``F (m, 2)``, ``G (m, n_con)``.
     Wall times: per step, and the total including building the evaluator.
     ``success`` is False when no feasible path was found; ``message`` then names the constraints
