@@ -188,8 +188,8 @@ class PlanResult:
     the paper's Fig. 5 -- and ``front``, the non-dominated ends.
     Candidates (m rows, by increasing f1; chosen as :class:`HybridSettings` says): ``labels``,
     ``X (m, n_var)``, ``control_points (m, n_ctrl, 3)``, ``samples (m, n_line, 3)`` (the points of
-    f1, f2 and the turn-angle constraint), ``track (m, n_track, 3)`` (the same curves about ``TRACK_SPACING_M`` apart, to
-    be flown), ``F (m, 2)``, ``G (m, n_con)``.
+    f1, f2 and the turn-angle constraint), ``track (m, n_track, 3)`` (the same curves about
+    ``TRACK_SPACING_M`` apart, to be flown), ``F (m, 2)``, ``G (m, n_con)``.
     Wall times: per step, and the total including building the evaluator.
     ``success`` is False when no feasible path was found; ``message`` then names the constraints
     that no evaluated path ever satisfied (``never_satisfied``; when that is clearance and the
