@@ -194,7 +194,8 @@ def main() -> None:
     names = args.scenarios or sorted(p.stem for p in SCENARIOS.glob("*.toml"))
     head = (f"{'scenario':10} {'seed':>4} {'NSGA-II s':>9} {'clust s':>7} {'LS s':>6} {'total s':>7} "
             f"{'evals GA+LS':>12} {'feas':>4} {'front':>5} {'cand':>4} | {'HV GA':>6} {'HV clu':>6} "
-            f"{'HV hyb':>6} {'HV uni':>6} {'HV stk':>6} | {'hyb/stk':>7} {'uni/stk':>7} {'GA/stk':>6} {'all/all':>7} {'hyb/sta':>7}"
+            f"{'HV hyb':>6} {'HV uni':>6} {'HV stk':>6} | {'hyb/stk':>7} {'uni/stk':>7} {'GA/stk':>6} "
+            f"{'all/all':>7} {'hyb/sta':>7}"
             f" {'stock s':>7} | {'paths/s':>7} {'f2 err':>7} {'edge':>4} {'lat':>3} {'surv lat/lift':>13}"
             f" {'cand km':>9}")
     print(head)
@@ -227,7 +228,8 @@ def _row(b: dict) -> str:
             f"{b['total_s']:7.2f} {b['ev_ga']:>6}+{b['ev_ls']:<5} {b['feasible']:4} {b['n_front']:5} "
             f"{b['n_cand']:4} | {b['hv_nsga2']:6.3f} {b['hv_clustered']:6.3f} {b['hv_hybrid']:6.3f} "
             f"{b['hv_union']:6.3f} {b['hv_stock']:6.3f} | {b['hyb_ratio']:7.3f} {b['uni_ratio']:7.3f} "
-            f"{b['ga_ratio']:6.3f} {b['arc_ratio']:7.3f} {b['hyb_stock_archive']:7.3f} {b['stock_s']:7.2f} | {b['rate']:7.0f} {b['f2_err']:7.1e} {b['edge']:4} "
+            f"{b['ga_ratio']:6.3f} {b['arc_ratio']:7.3f} {b['hyb_stock_archive']:7.3f} {b['stock_s']:7.2f} | "
+            f"{b['rate']:7.0f} {b['f2_err']:7.1e} {b['edge']:4} "
             f"{b['n_lattice']:3} {b['survivors']['lattice']:6}/{b['survivors']['lifted']:<6} "
             f"{b['len_km'][0]:4.1f}-{b['len_km'][1]:<4.1f}")
 
