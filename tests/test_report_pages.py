@@ -394,3 +394,24 @@ def test_dispersion_band_ends_where_the_runs_ended():
     np.testing.assert_allclose(lo[s <= 300.0], 11.0)    # numpy's 5 % of (10, 30)
     np.testing.assert_allclose(hi[s <= 300.0], 29.0)
     np.testing.assert_allclose([lo[s > 300.0], hi[s > 300.0]], 30.0)     # the one run still flying
+
+
+def test_tracking_plot_names_the_corridor_off_the_axis_of_small_errors(monkeypatch, tmp_path):
+    # sub-metre calm-air errors keep an axis of their own (2 allowances); the corridor is named
+    from plan_then_fly.pipeline import RunOptions, prepare
+    from plan_then_fly.report import profiles
+    from planner.scenario import load_scenario
+
+    s = prepare(load_scenario(Path(__file__).parent / "scenarios" / "tiny.toml"), RunOptions(plan_only=True))
+    c = s.constraints
+    table = pd.DataFrame({"along_track_m": [0.0, 500.0, 1000.0], "xtrack_m": [0.0, 0.4, 0.0],
+                          "vertical_err_m": [0.0, -0.2, 0.0]})
+    drawn = {}
+    monkeypatch.setattr(profiles, "save_png", lambda fig, path, keep=(): drawn.setdefault("fig", fig))
+    profiles.tracking_plot(s, ["A"], {"A": table}, tmp_path / "t.png", {"A": "tab:blue"})
+    ax = drawn["fig"].axes[0]
+    assert c.corridor_m > 2.0 * (2.0 * c.allowance_m)    # the case: beyond twice the errors' axis
+    assert ax.get_ylim()[1] == 2.0 * c.allowance_m
+    assert not [line for line in ax.lines if line.get_linestyle() == ":"]
+    names = [t.get_text() for t in drawn["fig"].legends[0].get_texts()]
+    assert f"cross-track (+ right); limit: corridor +-{c.corridor_m:g} m, off the axis" in names

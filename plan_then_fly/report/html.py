@@ -130,7 +130,7 @@ def decision_html(candidates: pd.DataFrame, limits: dec.Limits, weights=()) -> s
             "risk f2", "verdict<br><small>(calm air)</small>"] + (["wind"] if wind else []) + [
         "closest terrain en route<br><small>(m)</small>", "where<br><small>(km along)</small>",
         f"below ceiling<br><small>({limits.ceiling_m:.0f} m ASL; m)</small>",
-        f"above margin<br><small>({limits.clearance_margin_m:g} m; m)</small>",
+        f"above margin<br><small>(lowest point; {limits.clearance_margin_m:g} m; m)</small>",
         f"inside bank limit<br><small>({limits.bank_limit_deg:g} deg; deg)</small>", "values<br><small>from</small>"]
     rows = []
     for r in d.to_dict("records"):

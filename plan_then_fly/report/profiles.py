@@ -103,7 +103,13 @@ def tracking_plot(scenario, labels, tables: dict, path: Path, colour_of: dict,
                 for l in flown)
     scale = allowance if allowance > 0 else 1.0  # an allowance of 0 still needs an axis
     corridor = scenario.constraints.corridor_m      # the cross-track limit of the flight check
-    lim = max(2.0 * scale, 1.15 * corridor, min(1.1 * worst, 10.0 * scale))  # beyond: clipped
+    lim = max(2.0 * scale, min(1.1 * worst, 10.0 * scale))  # beyond: clipped
+    # the axis stretches to the corridor only for errors of at least about half of it: always
+    # stretched, a calm flight's sub-metre errors became a line (+-28.75 m for a 25 m corridor);
+    # off the axis the corridor is named in the legend
+    corridor_on_axis = corridor <= 2.0 * lim
+    if corridor_on_axis:
+        lim = max(lim, 1.15 * corridor)
     fig, axes = _panels(len(flown), 4.4, 2.4)
     for ax, label in zip(axes, flown):
         f = tables[label]
@@ -113,10 +119,12 @@ def tracking_plot(scenario, labels, tables: dict, path: Path, colour_of: dict,
                     else f"vertical allowance -{below:g} / +{allowance:g} m")
             ax.axhspan(-below, allowance, color="0.88", lw=0, label=band)
         # the band is the vertical error's; the cross-track one is judged against the corridor
-        for sign in (1.0, -1.0):
+        for sign in (1.0, -1.0) if corridor_on_axis else ():
             ax.axhline(sign * corridor, color=colour_of[label], ls=":", lw=1.0,
                        label=f"corridor +-{corridor:g} m (cross-track limit)" if sign > 0 else None)
-        ax.plot(s, f["xtrack_m"], "-", color=colour_of[label], lw=1.2, label="cross-track (+ right)")
+        ax.plot(s, f["xtrack_m"], "-", color=colour_of[label], lw=1.2,
+                label="cross-track (+ right)" + ("" if corridor_on_axis else
+                                                 f"; limit: corridor +-{corridor:g} m, off the axis"))
         ax.plot(s, f["vertical_err_m"], "--", color="k", lw=1.0, label="vertical (flown - planned)")
         xt, vt = f["xtrack_m"].abs().max(), f["vertical_err_m"].abs().max()
         note = (f": max {number(xt, 2, max_decimals=1)} m across, {number(vt, 2, max_decimals=1)} m "
