@@ -310,6 +310,8 @@ def hypervolume_local_search(
     """
     start = time.perf_counter()
     X0, F0, G0 = (np.array(a, dtype=float) for a in (X, F, G))
+    if not len(X0):
+        raise ValueError("hypervolume_local_search needs at least one start solution")
     if not np.all(_feasible(G0)):
         raise ValueError("hypervolume_local_search needs feasible start solutions")
     k = len(X0)

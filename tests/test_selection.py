@@ -259,3 +259,12 @@ def test_objective_search_lowers_its_objective_only_and_stays_feasible():
     with pytest.raises(ValueError, match="feasible"):
         objective_local_search(_concave, xl, xu, np.array([[0.95, 0.0]]), *_concave(np.array([[0.95, 0.0]])), 1,
                                settings, np.random.default_rng(0))
+
+
+def test_hypervolume_local_search_says_what_it_needs_of_its_starts():
+    xl, xu, settings = np.zeros(2), np.ones(2), HypervolumeSearchSettings(max_evaluations=10, batch=2)
+    rng = np.random.default_rng(0)
+    with pytest.raises(ValueError, match="at least one start"):
+        hypervolume_local_search(_concave, xl, xu, np.zeros((0, 2)), np.zeros((0, 2)), np.zeros((0, 1)), settings, rng)
+    with pytest.raises(ValueError, match="feasible start"):
+        hypervolume_local_search(_concave, xl, xu, np.zeros((1, 2)), np.zeros((1, 2)), np.ones((1, 1)), settings, rng)

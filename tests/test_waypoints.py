@@ -183,4 +183,6 @@ def test_a_gentle_profile_whose_whole_fit_leaves_the_tolerance_gets_part_of_its_
         return np.sqrt(np.mean((np.interp(s, xyz[:, 0], xyz[:, 2]) - z) ** 2))
 
     assert not np.all(wp.xyz_m[:, 2] == chords[:, 2])
-    assert vertical_rms(wp.xyz_m) < 0.85 * vertical_rms(chords)     # 0.49 m against 0.59 m
+    # between the chords (0.59 m) and the whole fit, which leaves the tolerance: 0.49 m
+    whole = fit_legs(track, simplify(track, 1.0))
+    assert vertical_rms(whole) < vertical_rms(wp.xyz_m) < vertical_rms(chords)
