@@ -331,7 +331,8 @@ def waypoints_for(track_xyz_m, terrain: Terrain, limits: WaypointLimits) -> Wayp
             idx = evened(track, idx, tol, limits.min_turn_radius_m - limits.tolerance_m)
         fitted = fit_legs(track, idx)
         most = _largest_fit(track, idx, tol, fitted)
-        tries = [(1.0, True)] + [(f, True) for f in dict.fromkeys((most,) + FIT_STEPS[1:]) if 0.0 < f < 1.0]
+        # the whole fit when it is within the tolerance (most = 1), else the largest part of it
+        tries = [(f, True) for f in dict.fromkeys((most,) + FIT_STEPS[1:]) if f > 0.0]
         for fit, heights in tries + [(f, False) for f in FIT_STEPS + (0.0,)]:
             moved = _moved_within(track, idx, tol, fit, heights, fitted) if fit > 0.0 else _chords(track, idx)
             if moved is None:
