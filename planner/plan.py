@@ -24,82 +24,8 @@ also ``[optimizer] candidates = "local"``), same budget:
   NSGA-II and local search (:class:`planner.archive.Archive`; ``"union-hv"``: from the final
   NSGA-II front and the local-search ends only; paper: the non-dominated local-search ends).
 
-Hybrid candidates' HV over stock NSGA2's at the same total evaluations (``bench_plan``'s
-normalisation), medians of 5 seeds (scenario seed + 0..4; 3-seed medians in brackets), paper-p1 /
-p2 / p4 / jacksboro: union-hv, one population 0.966 (0.897) / 0.940 / 1.364 (0.990) / 0.984
-(0.984); archive-hv 0.953 (0.902) / 0.952 / 1.365 (0.992) / 0.988; + random_share 0.33, 0.5,
-0.67, 0.75, 0.9: p1 0.974, 0.959, 0.920, 0.983, 0.952 (3-seed 0.911, 0.959, 0.901, 0.983,
-0.952); p2 0.976, 0.981, 0.988, 0.975, 0.997; p4 1.392 (0.946), 1.365 (0.977), 1.175 (0.966),
-1.371 (0.985), 1.056 (0.984); jacksboro 0.990, 0.991, 0.993, 0.990, 0.997 (load 9-11).
-Those were measured before the derived allowances changed (light turbulence measured at 450 m,
-Jacksboro in wind); after, union-hv with one population -> this default, 3-seed / 5-seed
-medians: paper-p1 0.950 / 0.917 -> 0.915 / 0.915, p2 0.900 / 0.900 -> 0.985 / 0.975, p3
-1.051 / 1.007 -> 1.110 / 1.001, p4 1.241 / 1.241 -> 1.230 / 1.230, jacksboro 0.951 / 0.928 ->
-1.003 / 0.997 (load 8-15).  paper-p1 stays short at the safe end (least f2 1.06-1.21 x stock's).
-Stock's seed-to-seed spread is as large as these differences (paper-p1 0.85-1.00 for one variant).
-Measured and left off (5-seed medians p1 / p2 / p4 / jacksboro): the random population with
-stock's operators (SBX 15 / 0.9, PM 20, duplicate elimination) 0.964 / 0.986 / 1.130 / 0.994;
-20 local searches instead of ``n_clusters`` (``n_local_searches``) 0.970 / 0.968 / - / -;
-NSGA-II 2/3 of the total, 80 % of it random, 0.928 / 0.991 / 1.241 / 1.007; no local search
-(NSGA-II the whole budget, half random) 0.903 / 0.961 / 1.169 / 0.994: the local search adds
-0.03-0.13 of stock's HV over the NSGA-II front; exact HV-optimal subsets (dynamic programming)
-instead of the greedy pick: +-0.007.
-
-Operators and hypervolume local search (5-seed medians of hyb/stk, scenario seed + 0..4, 3-seed in
-brackets, paper-p1 / p2; ``bench_plan``'s normalisation; load 3-7). The default before: 0.915
-(0.915) / 0.975 (0.985). Our NSGA-II alone (paper operators, whole budget): 0.847 / 0.924, its
-front 0.84-0.94 of stock's at the same 30,000 evaluations. The best 10 of stock's own 100-point
-front hold 0.96-0.97 of its HV (p2 0.98-0.99): candidates reach 1 only by dominating stock's front.
-Measured: NSGA-II 3/4 of the budget 0.952 (0.952) / 0.992 (1.002); pymoo operators, composite LS
-0.949 (0.970) / 0.995 (0.995), + 3/4 budget 0.964 (0.971) / 0.990; pymoo operators in the random
-population only, 3/4, 0.961 / 0.965; hypervolume LS with eq. (4) steps, reference 1.1, H = 200:
-0.970 (0.983) / 0.989; reference 1.5, no H 0.975 / 0.991; + ends on their own objective 0.978
-(0.984) / 0.993 (0.994); + adaptive Gaussian steps (x 1.5 / x 0.85) 0.982 (0.992) / 0.988; + a
-share 0.3 of moves along other members 0.999 (0.999) / 0.988 (0.994); steps x 1.2 / x 0.9 (the
-default) **1.000 (1.006) / 0.989 (0.994)**, p3 / p4 / jacksboro 1.036 (1.036) / 1.257 (1.257) /
-1.001 (1.021). Left off, against x 1.5 / x 0.85: along 0.2 0.995 / 0.987, along 0.5 / 0.6 0.989 /
-0.984, 0.975 / 0.987; ends 3 x the batch 0.976 / 0.990; reference 2.0 0.993 / 0.987; first step
-0.05 0.990 / 0.988; random_share 0.9 0.979 / 0.990, 0.5 0.965 / 0.980; against the step before the
-moves along members: 20 members 0.975 / 0.972, NSGA-II 3/4 0.972 / 0.981, with eq. (4) steps
-NSGA-II 0.4 0.964 / 0.988. paper-p3 / p4 / jacksboro before: 1.001 (1.110), 1.230 (1.230), 0.997
-(1.003). Candidates' length range over the 5 seeds, before -> default: paper-p1 3.6-8.6 -> 3.5-5.8
-km, p2 7.6-12.3 -> 7.6-11.1, p3 4.8-8.9 -> 4.8-10.6, p4 7.6-12.1 -> 7.6-11.4, jacksboro 31.3-63.3
--> 31.3-38.5.
-
-Safe-end search (``HybridSettings.safe_starts``, left off): before the hypervolume search, a
-share ``safe_share`` of its budget lowers f2 alone (:func:`planner.selection.objective_local_search`)
-from the ``safe_starts`` safest routes of the final population and archive that differ by at least
-``min_distance`` (:func:`planner.selection.distinct_starts`).  hyb/stk medians, 5 seeds (3), load
-3-6, default 0.989 (0.994) on paper-p2, per seed 1.604 / 0.994 / 0.964 / 0.989 / 0.978:
-min_distance 0.15, 4 starts, share 0.1 / 0.2 0.992 (0.996) / 0.993 (0.993); 8 starts 0.4 0.991
-(1.000), 10 starts 0.5 0.993 (1.000), 8 starts 0.6 0.992 (0.993); min_distance 0.3, 8 / 0.4 0.983
-(0.989); min_distance 0.05, 8 / 0.1, 8 / 0.3, 4 / 0.2: 0.992 (0.996), 0.994 (0.994), 0.994
-(0.994).  It lifts seed 4 (0.964 -> 0.98-0.99, least f2 1.12 -> 1.00-1.06 x stock's) but not seed 3
-(0.993-1.000, least f2 already 0.95-0.98 x stock's), and costs paper-p1 (3-seed 1.006 -> 0.990-0.998,
-also with its own generator; share 0.01 alone moves it to 1.000: p1's margin is within the shift any
-change to the search's start set makes); 8 / 0.4 on p3 / p4 / jacksboro 1.075 / 1.268 / 1.019.
-On paper-p2 (seeds 3, 4) stock's front lies below ours over the whole knee (f1 0.003-0.3 of the
-range, f2 0.01-0.03 against our 0.02-0.05): the gap is the NSGA-II front's route family, not the
-safe end.  Seed 3: the whole archive (125 paths) holds 0.995 of stock's HV, its best 10 / 12 / 20
-0.994 / 0.994 / 0.995, so no pick of candidates reaches 1 there.  ``nsga2_share`` 0.6 / 0.65 / 0.7
-(3-seed p2 / p1): 0.997 / 1.001, 0.993 / 0.992, 0.998 / 0.994; 0.6 + safe 4 / 0.2 0.995 / 0.999;
-0.6 / 0.7 with random_share 0.9: 0.998 / 1.000, 0.993 / 1.003 (load 2.5-5): p2's seed 3 stays at
-0.993-0.998 whatever the split.
-
-Two further options (:class:`HybridSettings`), measured and left off.  ``risk_seeds``: lattice
-routes of cost length x (1 + c x risk / median risk), c in
-:data:`planner.lattice_seeds.RISK_SCALES` (f2's own summand at the lattice points), and on
-scenarios without via points detours forced through the middle of the map at 8 lateral offsets
-(:func:`planner.lattice.detour_routes`), meant to start the population on both sides of the
-obstacles: stock's front on paper-p1 runs south of them (f2 529 at f1 3,850 m against 705 for
-the paper's hybrid) while the seeded population stays in the straight line's basin.
-``nsga2_share``: NSGA-II gets that share of the total 2 x pop_size x generations, the local search
-the rest.  Medians of hybrid HV / stock's over 3 seeds (jacksboro, paper-p1..p4): paper 0.978,
-0.890, 0.940, 2.810, 0.982; union-hv + risk seeds 0.935, 0.921, 0.940, 2.839, 0.906; union-hv +
-risk seeds + share 2/3 0.972, 0.917, 0.994, 2.873, 0.968 (load 2-2.5).  Neither is better on
-every scenario; stock's own seed-to-seed spread is as large (paper-p4: its three fronts
-1.067/1.044/0.719 in one normalisation).  The gap to stock is in NSGA-II's front itself (GA/stk
-0.87-0.98), not the ends nor the local search (steps and acceptance: +-0.01).
+What was measured against stock NSGA2 (every variant above and those left off, with numbers)
+is recorded in ``docs/planner-measurements.md``.
 
 Local search: H = ``optimizer.local_search_h`` (default 200; the paper's 10,000 would cost at least
 10 x 10,000 = 100,000 evaluations, about 7 NSGA-II runs), ``LOCAL_SEARCH_BATCH`` perturbations per
@@ -310,7 +236,8 @@ class HybridSettings:
     sets none (:func:`nsga2_settings`).  ``local_search``: ``"composite"`` (the paper's, from the
     clustered front) or ``"hypervolume"`` (:func:`planner.selection.hypervolume_local_search`
     from the archive's hypervolume pick).  ``safe_starts`` (0: off): before the hypervolume search,
-    ``safe_share`` of its budget lowers f2 alone from that many distinct safe routes (module doc).
+    ``safe_share`` of its budget lowers f2 alone from that many distinct safe routes
+    (measured in ``docs/planner-measurements.md``).
     """
 
     candidates: str = "local"
@@ -474,7 +401,8 @@ def _candidates(ga: OptimizationResult, ls: LocalSearchResult, rule: str, k: int
 
 #: The paper's procedure (section 5): seeds as before, its budget split, candidates = LS ends.
 PAPER_HYBRID = HybridSettings()
-#: The default (module doc: measured against stock NSGA2 at the same total budget).
+#: The default (module doc; measured against stock NSGA2 at the same total budget in
+#: docs/planner-measurements.md).
 DEFAULT_HYBRID = HybridSettings(candidates="archive-hv", random_share=0.75, operators="pymoo",
                                 local_search="hypervolume")
 
