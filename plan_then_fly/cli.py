@@ -226,6 +226,26 @@ def _run_locked(scenarios: list, envelopes: dict, options, args, executor=None) 
         return _write_and_report(rows, args, options)
 
 
+def _deferred_signals(fn):
+    """``fn()`` with SIGINT, SIGTERM and SIGHUP held until it returns, then raised as usual: a
+    KeyboardInterrupt inside a C extension's import (numpy's, importing datetime) comes out as
+    that library's ImportError with a traceback, not as our stop line."""
+    if threading.current_thread() is not threading.main_thread():
+        return fn()
+    caught = []
+    before = {sig: signal.signal(sig, lambda signum, _frame: caught.append(signum))
+              for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
+    try:
+        return fn()
+    finally:
+        for sig, handler in before.items():
+            signal.signal(sig, handler)
+        if caught:
+            if caught[0] == signal.SIGINT:
+                raise KeyboardInterrupt
+            raise Stopped(caught[0])
+
+
 def _user_errors() -> tuple:
     """The exceptions a user can cause: one line on stderr, exit 2."""
     from flightcheck.errors import FlightCheckError
@@ -247,7 +267,7 @@ def main(argv: list[str] | None = None) -> int:
         except UsageError as exc:
             print(f"plan-then-fly: error: {exc}", file=sys.stderr)
             return 2
-        user_errors = _user_errors()  # the first of the heavy imports
+        user_errors = _deferred_signals(_user_errors)  # the first of the heavy imports
         try:
             from plan_then_fly import dask_executor
             from plan_then_fly.options import RunOptions

@@ -13,6 +13,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+from plan_then_fly import cli
 from plan_then_fly.executor import RetryingPool, WorkerDied
 
 TINY = Path(__file__).parent / "scenarios" / "tiny.toml"
@@ -312,3 +313,21 @@ def test_a_signal_during_the_start_up_is_the_stop_line_without_a_traceback(tmp_p
     assert proc.returncode == code, "".join(messages)
     assert messages == [STOP_LINE.format(code) + "\n"]
     assert not (out / "summary.csv").exists()
+
+
+@pytest.mark.parametrize("sig, raised", [(signal.SIGINT, KeyboardInterrupt), (signal.SIGTERM, cli.Stopped)])
+def test_a_signal_during_the_heavy_imports_is_held_until_they_are_done(sig, raised):
+    # a KeyboardInterrupt inside numpy's C-extension import came out as numpy's ImportError with a
+    # traceback (CI, SIGINT 0.05 s into the start-up): the imports finish, then the signal acts
+    done = []
+
+    def imports():
+        os.kill(os.getpid(), sig)
+        time.sleep(0.05)             # the handler runs here: it must not raise into this code
+        done.append(True)
+        return "imported"
+
+    before = signal.getsignal(signal.SIGINT)
+    with pytest.raises(raised):
+        cli._deferred_signals(imports)
+    assert done == [True] and signal.getsignal(signal.SIGINT) is before
