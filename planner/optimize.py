@@ -177,6 +177,8 @@ def feasible_front(F: np.ndarray, G: np.ndarray) -> np.ndarray:
 
 
 Repair = Callable[[np.ndarray], np.ndarray]
+#: ``family(X (n, n_var)) -> labels (n,)`` of integers: survival ranks within each label (niching).
+Family = Callable[[np.ndarray], np.ndarray]
 
 
 def _initial_population(problem: ArrayProblem, n: int, seeds, rng: np.random.Generator):
@@ -241,12 +243,18 @@ def run_nsga2(
     seeds: np.ndarray | None = None,
     repair: Repair | None = None,
     callback: ProgressCallback | None = None,
+    family: Family | None = None,
+    family_generations: int | None = None,
+    family_reserve: bool = False,
 ) -> OptimizationResult:
     """Run NSGA-II for ``settings.generations`` generations; all randomness comes from ``rng``.
 
     ``seeds`` (k, n_var), optional, replace the first k random initial members (feasible seeds).
     ``repair`` (pure array function) is applied to every new solution, then clipped to the bounds.
     ``callback`` is called after each generation; raising ``StopIteration`` in it ends the run.
+    ``family`` (optional) labels route families: the survival that forms the populations of the
+    first ``family_generations`` generations (None: all) ranks each family on its own (:func:`planner.survival.survive`;
+    ``family_reserve``: the overall front first, then each family's own).
     """
     start = time.perf_counter()
     if seeds is not None:
@@ -262,7 +270,11 @@ def run_nsga2(
     if settings.island_generations > 1:
         island[2 * (n // 4):] = 1
     sizes = np.bincount(island)
-    keep, rank, crowd, island = _survive_islands(F, cv, island, sizes)
+    def niched(g):  # the population of generation g comes from niched survival
+        return family is not None and (family_generations is None or g <= family_generations)
+
+    labels = family(X) if niched(1) else None
+    keep, rank, crowd, island = _survive_islands(F, cv, island, sizes, labels, family_reserve)
     X, F, G, cv = X[keep], F[keep], G[keep], cv[keep]
     n_eval, generation, stopped = n, 1, False
     make = _unique_offspring if settings.eliminate_duplicates else _offspring
@@ -289,7 +301,9 @@ def run_nsga2(
         island = np.concatenate([island, np.repeat(np.arange(len(sizes)), [len(p) for p in parts])])
         if generation + 1 == settings.island_generations:  # merge: one population from here on
             island[:], sizes = 0, np.array([n])
-        keep, rank, crowd, island = _survive_islands(F, constraint_violation(G), island, sizes)
+        labels = family(X) if niched(generation + 1) else None
+        keep, rank, crowd, island = _survive_islands(F, constraint_violation(G), island, sizes, labels,
+                                                     family_reserve)
         X, F, G = X[keep], F[keep], G[keep]
         cv = constraint_violation(G)
         generation += 1
@@ -299,13 +313,13 @@ def run_nsga2(
     )
 
 
-def _survive_islands(F, cv, island, sizes):
+def _survive_islands(F, cv, island, sizes, labels=None, reserve=False):
     """:func:`planner.survival.survive` within each island to its size; the survivors in island
     order, with their ranks, crowding and island labels."""
     keep, rank, crowd = [], [], []
     for i, size in enumerate(sizes):
         rows = np.flatnonzero(island == i)
-        k, r, c = survive(F[rows], cv[rows], int(size))
+        k, r, c = survive(F[rows], cv[rows], int(size), None if labels is None else labels[rows], reserve)
         keep.append(rows[k]), rank.append(r), crowd.append(c)
     keep = np.concatenate(keep)
     return keep, np.concatenate(rank), np.concatenate(crowd), island[keep]
@@ -326,7 +340,11 @@ def run_nsga2_pair(
     *,
     seeds: np.ndarray | None = None,
     random_share: float = 0.0,
+    random_islands: bool = False,
     callback: ProgressCallback | None = None,
+    family: Family | None = None,
+    niche_share: float = 1.0,
+    family_reserve: bool = False,
 ) -> OptimizationResult:
     """NSGA-II as two populations of ``pop_size``: one started from ``seeds`` for the first
     ``1 - random_share`` of the generations, then one started at random (no seeds, ``rng_random``)
@@ -334,10 +352,15 @@ def run_nsga2_pair(
     basin; the random one, like stock NSGA2, finds route families the seeds never lead to.  The
     result is the elitist survival of both final populations to ``pop_size``.  ``callback`` sees
     one run of ``settings.generations`` generations; ``random_share = 0`` is :func:`run_nsga2`.
+    ``random_islands``: the random population as two halves evolved apart, merged in its last
+    survival.  ``family`` (with ``family_reserve``) niches the random population's survival for
+    its first ``niche_share`` of generations (:func:`run_nsga2`; of the one run at share 0).
     """
     n_random = int(round(random_share * settings.generations))
     if n_random < 1 or n_random >= settings.generations:
-        return run_nsga2(problem, settings, rng, seeds=seeds, callback=callback)
+        return run_nsga2(problem, settings, rng, seeds=seeds, callback=callback, family=family,
+                         family_generations=int(round(niche_share * settings.generations)),
+                         family_reserve=family_reserve)
     n_seeded = settings.generations - n_random
 
     def shifted(offset, evaluations):
@@ -351,8 +374,9 @@ def run_nsga2_pair(
     if first.stopped_early:
         return first
     second = run_nsga2(problem, replace(settings, generations=n_random, seed_generation=1,
-                                        island_generations=0), rng_random,
-                       callback=shifted(n_seeded, first.n_evaluations))
+                                        island_generations=n_random if random_islands else 0), rng_random,
+                       callback=shifted(n_seeded, first.n_evaluations), family=family,
+                       family_generations=int(round(niche_share * n_random)), family_reserve=family_reserve)
     X, F, G = (np.vstack([getattr(first, a), getattr(second, a)]) for a in "XFG")
     keep = survive(F, constraint_violation(G), settings.pop_size)[0]
     X, F, G = X[keep], F[keep], G[keep]

@@ -87,6 +87,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
 from planner.archive import Archive
+from planner.families import FamilySettings, route_families
 from planner.lattice_seeds import lattice_seeds, no_route_reason
 from planner.objectives import Evaluator
 from planner.optimize import (ArrayProblem, NSGA2Settings, OptimizationResult, ProgressCallback, run_nsga2_pair,
@@ -215,6 +216,7 @@ def candidate_labels(m: int) -> tuple[str, ...]:
 CANDIDATE_RULES = ("local", "union-hv", "archive-hv")
 HYBRID_OPERATORS = ("paper", "sbx-pm", "pymoo")
 LOCAL_SEARCHES = ("composite", "hypervolume")
+NICHING = ("off", "rank", "reserve")
 
 
 @dataclass(frozen=True)
@@ -237,7 +239,12 @@ class HybridSettings:
     clustered front) or ``"hypervolume"`` (:func:`planner.selection.hypervolume_local_search`
     from the archive's hypervolume pick).  ``safe_starts`` (0: off): before the hypervolume search,
     ``safe_share`` of its budget lowers f2 alone from that many distinct safe routes
-    (measured in ``docs/planner-measurements.md``).
+    (measured in ``docs/planner-measurements.md``).  ``random_islands``: the random population
+    as two halves evolved apart.  ``niching`` (``"off"``; ``"rank"``, ``"reserve"``): the random
+    population's survival ranks each route family (:func:`planner.families.route_families` with
+    ``families``) on its own, or keeps each family's front after the overall one, for its first
+    ``niche_share`` of generations (:func:`planner.optimize.run_nsga2`); all three measured and
+    left off (``docs/planner-measurements.md``).
     """
 
     candidates: str = "local"
@@ -249,6 +256,10 @@ class HybridSettings:
     local_search: str = "composite"
     safe_starts: int = 0
     safe_share: float = 0.2
+    random_islands: bool = False
+    niching: str = "off"
+    niche_share: float = 1.0
+    families: FamilySettings = FamilySettings()
 
     def __post_init__(self):
         if self.candidates not in CANDIDATE_RULES:
@@ -267,6 +278,10 @@ class HybridSettings:
             raise ValueError(f"safe_starts must be >= 0, got {self.safe_starts}")
         if not 0.0 <= self.safe_share < 1.0:
             raise ValueError(f"safe_share must be in [0, 1), got {self.safe_share}")
+        if self.niching not in NICHING:
+            raise ValueError(f"niching must be one of {', '.join(NICHING)}, got {self.niching!r}")
+        if not 0.0 < self.niche_share <= 1.0:
+            raise ValueError(f"niche_share must be in (0, 1], got {self.niche_share}")
 
 
 def nsga2_settings(scenario: Scenario, hybrid: HybridSettings | None = None) -> NSGA2Settings:
@@ -459,7 +474,10 @@ def plan(scenario: Scenario, *, callback: ProgressCallback | None = None,
         settings = dataclasses.replace(settings, generations=max(
             settings.seed_generation, round(hybrid.nsga2_share * 2 * settings.generations)))
     ga = run_nsga2_pair(problem, settings, rng_ga, rng_random, seeds=seeds if len(seeds) else None,
-                        random_share=hybrid.random_share, callback=callback)
+                        random_share=hybrid.random_share, random_islands=hybrid.random_islands,
+                        callback=callback, niche_share=hybrid.niche_share,
+                        family=None if hybrid.niching == "off" else route_families(enc, hybrid.families),
+                        family_reserve=hybrid.niching == "reserve")
 
     t1 = time.perf_counter()
     clustered = ga.front[cluster_front(ga.F[ga.front], hybrid.n_local_searches or scenario.n_clusters)]

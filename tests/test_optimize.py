@@ -244,3 +244,23 @@ def test_seeded_and_random_populations_share_the_budget():
                           seeds=seeds, random_share=0.0)
     assert np.array_equal(plain.X, zero.X)
     assert len(a.front) >= 1 and np.all(a.cv[a.front] == 0)
+
+
+def test_niching_by_route_family_contracts():
+    # one family for all is plain NSGA-II (ranked as one, reserve or not); two families change
+    # the run but not its budget, and the same generator gives the same answer
+    settings = NSGA2Settings(pop_size=20, generations=15)
+    one = lambda X: np.zeros(len(X), dtype=np.int64)  # noqa: E731
+    halves = lambda X: (X[:, 0] > 0.5).astype(np.int64)  # noqa: E731
+
+    def run(**kw):
+        return run_nsga2(_zdt1_problem(), settings, np.random.default_rng(3), **kw)
+
+    plain = run()
+    for reserve in (False, True):
+        assert np.array_equal(run(family=one, family_reserve=reserve).X, plain.X)
+    a, b = run(family=halves), run(family=halves)
+    assert np.array_equal(a.X, b.X) and a.n_evaluations == plain.n_evaluations == 300
+    assert not np.array_equal(a.X, plain.X)
+    # no niched generation is the plain run
+    assert np.array_equal(run(family=halves, family_generations=0).X, plain.X)

@@ -155,6 +155,19 @@ def test_safe_end_search_shares_the_local_search_budget(result, small_p1):
         HybridSettings(safe_share=1.0)
 
 
+def test_route_family_niching_keeps_the_budget(result, small_p1):
+    # niching and random islands (off by default) change the random population, not the budget
+    for kw in (dict(niching="rank"), dict(niching="reserve", niche_share=0.5), dict(random_islands=True)):
+        r = plan(small_p1, hybrid=dataclasses.replace(DEFAULT_HYBRID, **kw))
+        assert r.success and r.n_evaluations_nsga2 == result.n_evaluations_nsga2
+        assert r.n_evaluations_local_search == result.n_evaluations_local_search
+        assert not np.array_equal(r.nsga2.F, result.nsga2.F)
+    with pytest.raises(ValueError, match="niching"):
+        HybridSettings(niching="both")
+    with pytest.raises(ValueError, match="niche_share"):
+        HybridSettings(niche_share=0.0)
+
+
 def test_local_search_keeps_feasibility_and_never_worsens(result, small_p1):
     assert np.all(result.local.G_end <= 0)
     ls = plan(small_p1, hybrid=PAPER_HYBRID).local
