@@ -10,8 +10,9 @@ numbers as heights above sea level) `runs` times (default 20) in 5 m/s of wind f
 direction drawn per run and each turbulence `level` (default none light moderate severe), the
 weather drawn as the workflow draws it (plan_then_fly.montecarlo.conditions).  Prints per level
 and height the p50 / p95 / p99 over flights of the largest |vertical error| and the largest
-cross-track error of each flight, the p99 over all recorded samples of both, and the largest
-bank; the tables of planner.allowance and flightcheck.wind.BANK_GUARD_DEG are taken from these numbers.
+cross-track error of each flight, the p99 over all recorded samples of both, the largest bank
+and the largest per-flight vertical RMS (``v rms``); the tables of planner.allowance and
+flightcheck.wind.BANK_GUARD_DEG are taken from these numbers.
 """
 from __future__ import annotations
 
@@ -23,7 +24,8 @@ from pathlib import Path
 import numpy as np
 
 from flightcheck import FlightConfig, flight_envelope, fly
-from flightcheck.wind import TURBULENCE_MODELS, limits_in_wind
+from flightcheck.turbulence import scales
+from flightcheck.wind import TURBULENCE_MODELS, limits_in_turbulence, limits_in_wind
 from plan_then_fly.montecarlo import conditions
 from planner.config import WindSpec
 from planner.terrain import flat_terrain
@@ -36,9 +38,14 @@ HEIGHTS_M = (50.0, 150.0, 300.0, 600.0)
 
 def _fly_level(level: str, runs: int, height_m: float, env, terrain, config, model: str = "agl") -> dict:
     spec = WindSpec(speed_mps=5.0, from_deg="any", turbulence=level, runs=runs, turbulence_model=model)
-    vmax, xmax, vall, xall, bank, ok, fails = [], [], [], [], [], 0, []
-    # Curves the planner could plan in this wind (its limits, flightcheck.wind.limits_in_wind).
-    lim = limits_in_wind(env.planner_limits(0.8), 25.0, 5.0)
+    vmax, xmax, vall, xall, bank, ok, fails, vrms = [], [], [], [], [], 0, [], []
+    # Curves the planner could plan in this wind and turbulence: climbs and descents leave the
+    # gust reserve of a scenario flown up to this height (flightcheck.wind.limits_in_turbulence,
+    # as plan_then_fly.pipeline.with_derived_limits), then limits_in_wind.  The turns keep the
+    # envelope's radius (tighter than the derived one, so the measured banks are on the safe side).
+    sigma_w = scales(level, height_m)[2]
+    lim = limits_in_wind(limits_in_turbulence(env.planner_limits(0.8), 25.0, env.max_climb_rad,
+                                              env.max_descent_rad, sigma_w), 25.0, 5.0)
     paths = curves(lim["min_turn_radius_m"], lim["max_climb_angle_deg"], -lim["max_descent_angle_deg"])
     for i, path in enumerate(paths.values()):
         path = path + np.array([0.0, 0.0, height_m - 300.0])
@@ -47,6 +54,7 @@ def _fly_level(level: str, runs: int, height_m: float, env, terrain, config, mod
             ok += bool(r.flown_feasible)
             fails.extend(r.flown_reasons)
             vmax.append(r.vertical_max_m)
+            vrms.append(r.vertical_rms_m)
             xmax.append(r.xtrack_max_m)
             vall.append(np.abs(r.vertical_err_m))
             xall.append(np.abs(r.xtrack_m))
@@ -55,7 +63,7 @@ def _fly_level(level: str, runs: int, height_m: float, env, terrain, config, mod
     va, xa = np.concatenate(vall), np.concatenate(xall)
     return {"n": len(vmax), "ok": ok, "v": [p(vmax, q) for q in (50, 95, 99)],
             "x": [p(xmax, q) for q in (50, 95, 99)], "v_all99": p(va, 99), "x_all99": p(xa, 99),
-            "bank": max(bank), "fails": sorted(set(fails))}
+            "bank": max(bank), "fails": sorted(set(fails)), "vrms": max(vrms)}
 
 
 def main(runs: int, levels, heights, model: str = "agl") -> None:
@@ -67,14 +75,14 @@ def main(runs: int, levels, heights, model: str = "agl") -> None:
     print(f"{runs} runs per curve and height, 5 m/s from any direction, turbulence model {model}; "
           f"per-flight maxima: p50/p95/p99")
     print(f"{'level':9s} {'h':>6s} {'n':>4s} {'ok':>4s} {'|v| max p50/p95/p99 m':>22s} "
-          f"{'xt max p50/p95/p99 m':>21s} {'|v| p99':>7s} {'xt p99':>6s} {'bank':>5s} {'wall s':>6s}")
+          f"{'xt max p50/p95/p99 m':>21s} {'|v| p99':>7s} {'xt p99':>6s} {'bank':>5s} {'v rms':>5s} {'wall s':>6s}")
     for level in levels:
         for h in heights:
             t0 = time.perf_counter()
             s = _fly_level(level, runs if level != "none" else 1, h, env, terrain, config, model)
             v, x = "/".join(f"{a:.1f}" for a in s["v"]), "/".join(f"{a:.1f}" for a in s["x"])
             print(f"{level:9s} {h:6.0f} {s['n']:4d} {s['ok']:4d} {v:>22s} {x:>21s} {s['v_all99']:7.1f} "
-                  f"{s['x_all99']:6.1f} {s['bank']:5.1f} {time.perf_counter() - t0:6.1f} {','.join(s['fails'])}", flush=True)
+                  f"{s['x_all99']:6.1f} {s['bank']:5.1f} {s['vrms']:5.2f} {time.perf_counter() - t0:6.1f} {','.join(s['fails'])}", flush=True)
 
 
 if __name__ == "__main__":

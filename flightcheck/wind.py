@@ -139,6 +139,40 @@ def limits_in_wind(limits: dict, airspeed_mps: float, wind_mps: float) -> dict:
     return out
 
 
+#: The climb and descent rate a plan leaves for the vertical gusts of its declared turbulence,
+#: in sigma_w (the spec's vertical gust sigma, flightcheck.turbulence.scales, at the scenario's
+#: largest height above the terrain).  A climb has only the throttle: in a downdraft at full
+#: throttle the aircraft can trade no more than its few metres of kinetic energy, so a climb
+#: planned at 80 % of the full-throttle rate (1 m/s left at 25 m/s) sank 66 m below the path
+#: in a 20 s downdraft of ~3 m/s (Jacksboro, 500 m above the ground, sigma_w 2.2 m/s).  A
+#: descent can also dive, gaining speed (AutopilotGains.dive_factor), so it keeps half as much.
+#: Measured on Jacksboro's 200 light-turbulence runs (10 candidates x 20; the new dive_factor
+#: 4): per-run vertical RMS above 3 m on 10 runs with no reserve, 2 with the climb reserve
+#: alone, 0 with both (largest 2.3 m; median 0.51 m).
+GUST_CLIMB_RESERVE_SIGMA = 1.0
+GUST_DESCENT_RESERVE_SIGMA = 0.5
+#: the smallest planned climb or descent angle a reserve may leave (rad): a plan must still climb
+MIN_RESERVED_ANGLE_RAD = math.radians(1.0)
+
+
+def limits_in_turbulence(limits: dict, airspeed_mps: float, max_climb_rad: float, max_descent_rad: float,
+                         sigma_w_mps: float) -> dict:
+    """Calm-air planner limits (`FlightEnvelope.planner_limits`, air-relative) that leave the
+    vertical gusts a reserve of climb and descent rate: the planned climb rate V sin(gamma) at most
+    the full-throttle climb rate V sin(`max_climb_rad`) minus GUST_CLIMB_RESERVE_SIGMA x
+    `sigma_w_mps`, the descent rate at most the idle descent rate (`max_descent_rad` < 0) minus
+    GUST_DESCENT_RESERVE_SIGMA x sigma_w (never below MIN_RESERVED_ANGLE_RAD); no tighter
+    than needed: a limit that already leaves the reserve stays.  Before `limits_in_wind`."""
+    out = dict(limits)
+    v = airspeed_mps
+    for name, full_rad, k in (("max_climb_angle_deg", max_climb_rad, GUST_CLIMB_RESERVE_SIGMA),
+                              ("max_descent_angle_deg", abs(max_descent_rad), GUST_DESCENT_RESERVE_SIGMA)):
+        rate = v * math.sin(full_rad) - k * sigma_w_mps
+        reserved = max(math.asin(max(min(rate / v, 1.0), -1.0)), MIN_RESERVED_ANGLE_RAD)
+        out[name] = min(limits[name], math.degrees(reserved))
+    return out
+
+
 def bank_guard_deg(turbulence: str, bank_limit_deg: float) -> float:
     """The bank guard for ``turbulence`` (:data:`BANK_GUARD_DEG`), at most half the bank limit
     (the autopilot must still be able to turn)."""

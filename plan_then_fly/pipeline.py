@@ -164,14 +164,23 @@ def with_derived_limits(scenario: Scenario, env) -> Scenario:
     The turn radius is the one the autopilot can fly: for the bank it commands at most (the
     trimmed bank, at most the limit minus the turbulence's bank guard, as ``flight_config``),
     so that a planned turn at the worst-case ground speed leaves the guard to the gusts
-    (a radius for the full limit had 5 of 340 light-turbulence runs overbank at fillets)."""
-    from flightcheck.wind import bank_guard_deg, commanded_turn_radius_m, limits_in_wind
+    (a radius for the full limit had 5 of 340 light-turbulence runs overbank at fillets).  In
+    turbulence the climb and descent angles also leave the vertical gusts a reserve of climb
+    and descent rate (``limits_in_turbulence``), sized by the gusts at the scenario's largest
+    height above the terrain, the ceiling over the lowest terrain (the ceiling itself for
+    JSBSim's model, keyed to sea level), as the ceiling's tracking allowance."""
+    from flightcheck.turbulence import scales
+    from flightcheck.wind import bank_guard_deg, commanded_turn_radius_m, limits_in_turbulence, limits_in_wind
 
-    a, keep = scenario.aircraft, scenario.constraints.envelope_keep_fraction
+    a, keep, w = scenario.aircraft, scenario.constraints.envelope_keep_fraction, scenario.wind
     limits = env.planner_limits(keep)
-    bank = min(env.max_bank_trimmed_deg, a.bank_limit_deg - bank_guard_deg(scenario.wind.turbulence, a.bank_limit_deg))
+    bank = min(env.max_bank_trimmed_deg, a.bank_limit_deg - bank_guard_deg(w.turbulence, a.bank_limit_deg))
     limits["min_turn_radius_m"] = commanded_turn_radius_m(a.cruise_speed_mps, bank, keep)
-    limits = limits_in_wind(limits, a.cruise_speed_mps, scenario.wind.speed_range_mps[1])
+    c = scenario.constraints
+    height_m = c.ceiling_m - (float(np.min(scenario.terrain.z_m)) if w.turbulence_model == "agl" else 0.0)
+    limits = limits_in_turbulence(limits, a.cruise_speed_mps, env.max_climb_rad, env.max_descent_rad,
+                                  scales(w.turbulence, height_m)[2])
+    limits = limits_in_wind(limits, a.cruise_speed_mps, w.speed_range_mps[1])
     return scenario.with_envelope(limits)
 
 

@@ -6,7 +6,8 @@ from pathlib import Path
 import pytest
 
 from flightcheck import flight_envelope
-from flightcheck.wind import limits_in_wind
+from flightcheck.turbulence import scales
+from flightcheck.wind import limits_in_turbulence, limits_in_wind
 from plan_then_fly.cli import load_all
 from plan_then_fly.pipeline import RunOptions
 from planner.scenario import load_scenario
@@ -23,11 +24,22 @@ def aerosonde_limits():
 def test_builtins_leave_the_envelope_to_the_aircraft_and_get_it(aerosonde_limits):
     scenarios, envelopes = load_all(SCENARIOS, RunOptions(quick=True, plan_only=True))
     assert len(envelopes) == 1                   # one aircraft setting: measured once
+    env = flight_envelope("aerosonde", 25.0, 40.0)
     for f, s in zip(SCENARIOS, scenarios):
         assert load_scenario(f).constraints.envelope_derived == LIMITS, f.name
-        expected = limits_in_wind(aerosonde_limits, 25.0, s.wind.speed_range_mps[1])   # calm: unchanged
+        # The gust reserve is sized at the ceiling's height above the lowest terrain.
+        sigma_w = scales(s.wind.turbulence, s.constraints.ceiling_m - float(s.terrain.z_m.min()))[2]
+        reserved = limits_in_turbulence(aerosonde_limits, 25.0, env.max_climb_rad, env.max_descent_rad, sigma_w)
+        expected = limits_in_wind(reserved, 25.0, s.wind.speed_range_mps[1])
         for name in LIMITS[1:]:
             assert getattr(s.constraints, name) == pytest.approx(expected[name], rel=1e-12), f.name
+        if f.stem == "jacksboro":
+            # 907 m above its lowest terrain, light sigma_w 2.197 m/s: climb 25 sin 11.66 deg -
+            # 2.197 = 2.85 m/s (6.55 deg air, 5.46 over the ground in a 5 m/s tailwind), below
+            # the kept 9.3 deg; descent 25 sin 7.05 - 1.10 = 1.97 m/s (4.51 deg air).
+            assert reserved["max_climb_angle_deg"] == pytest.approx(6.55, abs=0.02)
+            assert s.constraints.max_climb_angle_deg == pytest.approx(5.46, abs=0.02)
+            assert reserved["max_descent_angle_deg"] == pytest.approx(4.51, abs=0.02)
         # The radius is for the bank the autopilot commands, 40 - 6 deg guard, keeping 80 % of
         # its tangent: 25^2 / (9.81 x 0.8 x tan 34) = 118.1 m calm, x (30 / 25)^2 in 5 m/s.
         w = s.wind.speed_range_mps[1]

@@ -149,6 +149,28 @@ def test_planner_limits_hold_in_the_declared_wind():
     assert w["max_descent_angle_deg"] == pytest.approx(4.667, abs=1e-3)
 
 
+def test_climb_and_descent_leave_the_vertical_gusts_a_reserve():
+    from flightcheck.wind import (GUST_CLIMB_RESERVE_SIGMA, GUST_DESCENT_RESERVE_SIGMA,
+                                  limits_in_turbulence)
+
+    assert (GUST_CLIMB_RESERVE_SIGMA, GUST_DESCENT_RESERVE_SIGMA) == (1.0, 0.5)
+    # At 20 m/s a full-throttle climb of asin(0.25) climbs 5 m/s, an idle descent of asin(0.2)
+    # sinks 4 m/s.  sigma_w 2 m/s: climb 5 - 2 = 3 m/s, descent 4 - 0.5 x 2 = 3 m/s, both
+    # asin(3 / 20) = 8.627 deg, below the kept 12 and 9 deg; the radius is not touched.
+    keep = {"min_turn_radius_m": 95.0, "max_climb_angle_deg": 12.0, "max_descent_angle_deg": 9.0}
+    climb, descent = math.asin(0.25), -math.asin(0.2)
+    out = limits_in_turbulence(keep, 20.0, climb, descent, 2.0)
+    assert out["max_climb_angle_deg"] == pytest.approx(8.627, abs=1e-3)
+    assert out["max_descent_angle_deg"] == pytest.approx(8.627, abs=1e-3)
+    assert out["min_turn_radius_m"] == 95.0
+    assert limits_in_turbulence(keep, 20.0, climb, descent, 0.0) == keep            # calm air
+    shallow = dict(keep, max_climb_angle_deg=5.0, max_descent_angle_deg=4.0)      # reserve left already
+    assert limits_in_turbulence(shallow, 20.0, climb, descent, 2.0) == shallow
+    # Gusts stronger than the climb: the plan keeps 1 deg, it must still climb.
+    strong = limits_in_turbulence(keep, 20.0, climb, descent, 20.0)
+    assert strong["max_climb_angle_deg"] == strong["max_descent_angle_deg"] == pytest.approx(1.0)
+
+
 def test_turn_radius_is_for_the_commanded_bank_and_the_guard_follows_the_turbulence():
     from flightcheck.wind import BANK_GUARD_DEG, bank_guard_deg, commanded_turn_radius_m
 
