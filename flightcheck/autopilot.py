@@ -7,8 +7,8 @@ is K V^2 / L1 sin(eta) with L1 = zeta T V / pi and K = 4 zeta^2, which makes the
 linearised cross-track error a second-order system of period T and damping zeta.  eta is
 taken against the planned curve itself (heading error to the local tangent plus
 asin(cross-track / L1)), and the curve's own centripetal acceleration Vg^2 kappa is fed
-forward from a point roll_lead_s ahead, at the *ground* speed Vg (a tailwind turn over the
-ground needs more bank).  Bank command atan(a / g), clipped at the limit.
+forward from a point roll_lead_s ahead (kappa its mean over curvature_window_s of flight
+around that point), at the *ground* speed Vg (a tailwind turn over the ground needs more bank).  Bank command atan(a / g), clipped at the limit.
 
 Attitude loops.  Each axis is written as the angular acceleration wanted, then divided by
 the control effectiveness measured on the trimmed model (`model.control_derivatives`), so
@@ -89,6 +89,13 @@ class AutopilotGains:
     l1_period_s: float = 13.0
     l1_damping: float = 0.75         # ArduPlane's default
     roll_lead_s: float = 0.4         # curvature read ahead by the roll response time
+    # The curvature feed-forward is the mean over this much flight around the lead point (0: the
+    # point's own).  A bend flown as short legs (40-55 m) with a fillet at each waypoint is a train
+    # of curvature pulses: the point value rolled 0 -> 20 -> 0 deg every 2 s, and in light
+    # turbulence gusts on top of a pulse reached 40.0 deg (Jacksboro J, run 10).  1.5 s (~40 m)
+    # spans a pulse and its gap: that run 30.5 deg, calm peaks 23.6-23.9 -> 18.5-22.4 deg on the
+    # built-ins, calm cross-track RMS within +-0.02 m (2.5 s: 33.1 deg on that run).
+    curvature_window_s: float = 1.5
     roll_zeta: float = 0.8
     bank_guard_rad: float = math.radians(6.0)  # commands stop inside the limit: gusts roll 5-6 deg (light)
     roll_integral_gain: float = 0.3  # fraction of w_r^2 per rad s: trims the aileron in long turns
@@ -110,7 +117,12 @@ class AutopilotGains:
     energy_integral_per_s: float = 0.1
     energy_integral_max_mps: float = 3.0  # m/s of climb rate, ~the full-throttle climb rate
     vdot_filter_s: float = 0.3       # low-pass on the differentiated airspeed (turbulence)
-    dive_factor: float = 2.0         # x the idle descent angle: pitch may dive while speed allows
+    # x the idle descent angle (7 deg for the Aerosonde): pitch may dive while the speed allows.  At
+    # 2 an updraft at idle throttle lifted Jacksboro candidates 25-40 m above the path with the
+    # airspeed still at 27-29 m/s (overspeed at 33.75).  Candidate F's run 0 there: vertical RMS
+    # 2.6 / 1.3 / 0.9 m at 2 / 3 / 4; the 24 worst of the 200 light-turbulence runs: RMS above 3 m
+    # on 16 at 2, 10 at 4 (the rest downdrafts in full-throttle climbs: wind.GUST_CLIMB_RESERVE_SIGMA).
+    dive_factor: float = 4.0
     zoom_factor: float = 1.5         # x the full-throttle climb angle: may climb while speed allows
     overspeed_ratio: float = 1.35    # V / V_c where the dive is limited to the idle descent
     underspeed_ratio: float = 0.75   # V / V_c where the climb command is cut back
@@ -192,7 +204,12 @@ class Autopilot:
         r = e / l1
         eta = wrap_pi(heading_p - math.atan2(vx, vy)) - math.asin(-0.9 if r < -0.9 else (0.9 if r > 0.9 else r))
         eta = -_HALF_PI if eta < -_HALF_PI else (_HALF_PI if eta > _HALF_PI else eta)
-        kappa = self.track.curvature(s + vg * g.roll_lead_s, self.k)
+        ahead = s + vg * g.roll_lead_s
+        if g.curvature_window_s > 0.0:
+            half = 0.5 * (vg if vg > 1.0 else 1.0) * g.curvature_window_s
+            kappa = self.track.mean_curvature(ahead - half, ahead + half, self.k)
+        else:
+            kappa = self.track.curvature(ahead, self.k)
         a_lat = self._l1_gain * vg * vg / l1 * math.sin(eta) + vg * vg * kappa
         limit = self._bank_cmd_max
         phi_c = math.atan(a_lat / G)

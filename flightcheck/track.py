@@ -46,6 +46,11 @@ class PathTrack:
                                        [heading[-1] + 0.5 * end_turn[1]]])
         self._node_heading = node_heading.tolist()
         self._kappa = kappa_nodes.tolist()
+        # The tangent heading turned since the start at each node (unwrapped; `at` interpolates
+        # the heading linearly between nodes): the mean curvature over any stretch is the
+        # heading turned over it divided by its length (mean_curvature).
+        step = (np.diff(node_heading) + np.pi) % (2 * np.pi) - np.pi
+        self._turned = np.concatenate([[0.0], np.cumsum(step)]).tolist()
         self._slope = (np.diff(p[:, 2]) / seg).tolist()
         self.n_seg = len(seg)
 
@@ -111,6 +116,26 @@ class PathTrack:
             return self._kappa[-1]
         f = min(max((s - self._s[k]) / self._seg[k], 0.0), 1.0)
         return (1.0 - f) * self._kappa[k] + f * self._kappa[k + 1]
+
+    def turned(self, s: float, k: int) -> tuple[float, int]:
+        """(tangent heading turned from the start to arc length s, clamped to [0, L]; the
+        segment of s), searching from segment k on; linear between nodes, as `at`'s heading."""
+        n, ss = self.n_seg, self._s
+        while k < n - 1 and ss[k + 1] < s:
+            k += 1
+        if s <= 0.0:
+            return 0.0, k
+        if s >= self.length_m:
+            return self._turned[-1], k
+        t = self._turned
+        f = (s - ss[k]) / self._seg[k]
+        return t[k] + f * (t[k + 1] - t[k]), k
+
+    def mean_curvature(self, s0: float, s1: float, k: int) -> float:
+        """Mean curvature (heading turned / length) over [s0, s1] (s1 > s0), searching from k."""
+        a, k = self.turned(s0, k)
+        b, _ = self.turned(s1, k)
+        return (b - a) / (s1 - s0)
 
     def start_heading_rad(self) -> float:
         return self._node_heading[0]

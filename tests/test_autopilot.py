@@ -52,6 +52,22 @@ def test_reference_is_clamped_to_the_path_ends():
     assert track.offset(along, e) == pytest.approx(-50.0)       # left of track, 50 m from start
 
 
+def test_mean_curvature_is_the_heading_turned_over_the_length():
+    # A 250 m circle sampled at 400 points: 1 / 250 anywhere inside it.
+    track = PathTrack(circle(250.0))
+    assert track.mean_curvature(300.0, 340.0, 0) == pytest.approx(1 / 250.0, rel=1e-3)
+    # 200 m north, then a quarter circle of 100 m radius to the east (157 m), 5 m samples: over
+    # [150, 250] half the window is straight, so the mean is half the arc's 1 / 100.
+    s = np.arange(0.0, 200.0, 5.0)
+    th = np.linspace(0.0, 0.5 * math.pi, 32)
+    arc = np.c_[100.0 - 100.0 * np.cos(th), 200.0 + 100.0 * np.sin(th)]
+    track = PathTrack(np.c_[np.r_[0 * s, arc[:, 0]], np.r_[s, arc[:, 1]], np.full(len(s) + 32, 50.0)])
+    assert track.mean_curvature(150.0, 250.0, 0) == pytest.approx(0.5 / 100.0, rel=0.03)
+    # The whole path turned a quarter (right, positive); the window never leaves [0, L].
+    assert track.turned(track.length_m + 50.0, 0)[0] == pytest.approx(0.5 * math.pi, rel=1e-6)
+    assert track.turned(-10.0, 0)[0] == 0.0
+
+
 def _autopilot(path):
     d = ControlDerivatives(50.0, -20.0, -14.0, -4.6, -88.0, -9.6, -2.4, 29.0, 3.3)
     g = AutopilotGains(25.0, 0.06, 0.06, 0.0, 0.33, -0.33, 0.015, -0.001, d, math.radians(40.0),
@@ -62,10 +78,11 @@ def _autopilot(path):
 def test_on_circle_commands_the_circle_bank():
     radius = 250.0
     ap = _autopilot(circle(radius))
-    # On the path, flying its tangent at 25 m/s, wings at the circle's bank: aileron ~ trim.
+    # On the path a quarter turn in (the curvature feed-forward's window then lies on the circle),
+    # flying its tangent (south) at 25 m/s, wings at the circle's bank: aileron ~ trim.
     phi = math.atan(25.0**2 / (9.80665 * radius))
-    ail, _ele, _rud, _thr = ap.step(0.05, 0.0, 0.0, 100.0, 25.0, 0.0, 0.0, 25.0, phi, 0.06, 0.0, 0.0, 0.0, 0.06, 0.0)
-    assert abs(ap.xtrack) < 1e-9
+    ail, _ele, _rud, _thr = ap.step(0.05, radius, -radius, 100.0, 0.0, -25.0, 0.0, 25.0, phi, 0.06, 0.0, 0.0, 0.0, 0.06, 0.0)
+    assert abs(ap.xtrack) < 0.05     # the 400-point polygon's chord, not the circle
     assert ail == pytest.approx(0.015, abs=0.02)
 
 

@@ -78,10 +78,11 @@ def test_a_missed_goal_ends_at_the_closest_approach(flat, envelope):
 
 def test_passing_high_over_the_goal_is_not_reaching_it(flat, envelope):
     # Guards the horizontal-only capture that counted flights 150-400 m above the goal as
-    # reached.  100 m level at 400 m, then 300 m down at 20 deg (109 m), far steeper than the
-    # 7 deg the aircraft can descend at 25 m/s: it passes over the goal some 70 m high.
+    # reached.  100 m level at 400 m, then 300 m down at 30 deg (173 m), far steeper than the
+    # 7 deg the aircraft can descend at 25 m/s even diving (AutopilotGains.dive_factor, gaining
+    # speed, steepens it for a while): it passes over the goal some 100 m high.
     s = np.linspace(0.0, 400.0, 81)
-    z = 400.0 - np.maximum(s - 100.0, 0.0) * math.tan(math.radians(20.0))
+    z = 400.0 - np.maximum(s - 100.0, 0.0) * math.tan(math.radians(30.0))
     r = fly(np.c_[0 * s, s, z], flat, CONFIG, envelope)
     assert not r.reached_goal and r.termination == "missed_goal"
     assert "goal_not_reached" in r.flown_reasons

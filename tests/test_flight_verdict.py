@@ -31,10 +31,12 @@ def s_turn(radius_m):
 
 
 def test_overbanking_fails_without_tolerance(flat, envelope):
-    # An S-turn of 80 m radius needs atan(V^2 / (g R)) = 38.6 deg in steady flight, but the
-    # reversal overshoots the 40 deg limit by a few degrees: the old verdict's 5 deg tolerance
-    # passed it; now it fails, and the peak is judged at the JSBSim step where it occurred.
-    r = fly(s_turn(80.0), flat, CONFIG, envelope)
+    # An S-turn of 50 m radius, far tighter than the 76 m the aircraft can turn: bank commands
+    # stop at 34 deg (the limit minus the 6 deg guard), and the reversal overshoots the 40 deg
+    # limit by a little: the old verdict's 5 deg tolerance passed it; now it fails, and the peak
+    # is judged at the JSBSim step where it occurred.  (At 80 m, before the autopilot's curvature
+    # feed-forward was averaged over AutopilotGains.curvature_window_s, it overshot too: 40-45 deg.)
+    r = fly(s_turn(50.0), flat, CONFIG, envelope)
     assert r.reached_goal
     assert 40.0 < r.max_bank_deg < 45.0
     assert r.flown_reasons == ["bank_limit_exceeded"]
