@@ -48,6 +48,8 @@ TURBULENCE = {"none": 0, "light": 3, "moderate": 4, "severe": 6}
 #: turbulence roll rates; --runs 8, 50-600 m above the ground) the largest bank was 37.1 deg in
 #: light, 37.8 in moderate and 37.7 in severe turbulence (severe at 600 m loses the path, 40.6).
 #: With the L1 period 13 s (was 15; --runs 6 --heights 50 300): 38.7 light, 38.9 moderate.
+#: With the curvature feed-forward averaged over 1.5 s and dive_factor 4 (--runs 8, 50-600 m):
+#: 38.5 light, 39.3 moderate, 39.0 severe at 50 m (41.8 at 600 m, where it loses the path).
 #: Re-measure when the autopilot changes; a level that needs more gets it here.
 BANK_GUARD_DEG = {"none": 6.0, "light": 6.0, "moderate": 6.0, "severe": 6.0}
 #: "agl": flightcheck.turbulence (height above the terrain); "jsbsim": JSBSim's (above sea level)

@@ -17,36 +17,43 @@ highest terrain + margin + allowance, as before.  The corridor left out is 5 x t
 need: the calm allowance or the measured cross-track dispersion, whichever is larger
 (:data:`CROSS_TRACK_DISPERSION_M`).
 
-Measured (load average 8-11 on 2 cores; 40 flights a cell: five ~3 km curves x 8 seeded runs
-in 5 m/s from any direction, over flat ground; per flight the largest |vertical| / cross-track
-error against the curve; p95 over the flights) with
-``python benchmarks/bench_dispersion.py --runs 8`` and ``... light moderate --runs 8 --heights
-450`` (about 25 min at that load; 300 and 600 m re-flown after the autopilot's final version
-(89e7dda) gave the same numbers to the digit) (re-measure when the autopilot changes)::
+Measured (load average 1-3 on 2 cores; 40 flights a cell: five ~3 km curves x 8 seeded runs
+in 5 m/s from any direction, over flat ground, their climbs and descents at the planner's limits
+with the gust reserve of a scenario flown up to that height (flightcheck.wind.limits_in_turbulence);
+per flight the largest |vertical| / cross-track error against the curve; p95 over the flights)
+with ``python benchmarks/bench_dispersion.py light --runs 8 --heights 50 150 300 450 600`` (and
+``moderate``; ``severe --runs 4 --heights 50 300 600``; ``none --runs 1``), on the autopilot of
+2026-12-15 (dive_factor 4, curvature window 1.5 s, L1 period 13 s; re-measure when it changes)::
 
-    level     h AGL  ok     |v| max p50/p95/p99 m   xt max p50/p95/p99 m   max bank
-    none     50-600   5/5      0.1/1.0/1.2            3.9/5.1/5.2          33.5   (steady 5 m/s)
-    light       50   40/40     0.7/1.3/1.4            4.2/5.3/5.6          36.7
-    light      150   40/40     0.7/1.3/1.4            4.2/5.3/5.5          36.7
-    light      300   40/40     0.7/3.1/5.6            4.2/5.3/5.4          36.9
-    light      450   39/40     1.3/19.2/30.5          4.2/5.3/5.5          37.1   (goal_not_reached)
-    light      600   38/40     1.8/37.6/40.1          4.2/5.3/5.7          36.8   (goal_not_reached)
-    moderate    50   40/40     1.5/3.6/3.8            4.1/5.5/5.8          37.2
-    moderate   150   40/40     1.5/5.1/6.9            4.2/5.4/5.6          36.9
-    moderate   300   39/40     1.5/18.9/35.3          4.2/5.3/5.6          37.1
-    moderate   450   37/40     2.8/65.9/82.2          4.2/5.3/5.7          37.2
-    moderate   600   36/40     7.3/87.0/124.5         4.5/5.6/5.8          37.8
-    severe      50   19/20     4.8/19.4/24.0          4.5/5.1/5.9          37.7   (--runs 4)
-    severe     300   18/20     4.2/88.9/103.4         4.5/5.1/5.3          37.2
-    severe     600    7/20    46.2/209.5/232.6        5.4/9.5/20.6         40.6   (path lost: stall, bank)
+    level     h AGL  ok     |v| max p50/p95/p99 m   xt max p50/p95/p99 m   max bank  v rms max
+    none     50-600   5/5      0.1/0.9/1.1            3.4/4.4/4.5          34.5      0.1   (steady 5 m/s)
+    light       50   40/40     0.7/1.2/1.2            3.7/4.7/4.8          38.1      0.3
+    light      150   40/40     0.7/1.2/1.3            3.7/4.7/4.8          38.1      0.4
+    light      300   40/40     0.7/3.1/5.7            3.7/4.7/4.8          38.4      1.4
+    light      450   39/40     1.2/14.5/24.5          3.7/4.6/4.9          38.5      6.9   (goal_not_reached)
+    light      600   39/40     1.7/19.0/24.7          3.7/4.7/4.9          38.5      9.6   (goal_not_reached)
+    moderate    50   40/40     1.5/2.6/3.2            3.6/4.7/5.0          38.4      0.7
+    moderate   150   40/40     1.5/2.5/2.8            3.6/4.7/4.9          38.2      0.8
+    moderate   300   39/40     1.4/13.3/24.6          3.7/4.7/4.9          38.5      7.0   (goal_not_reached)
+    moderate   450   38/40     2.1/39.1/45.0          3.7/4.7/4.9          38.4     15.6   (goal_not_reached)
+    moderate   600   37/40     3.9/49.6/65.8          3.9/4.8/5.1          39.3     30.3   (goal_not_reached)
+    severe      50   20/20     4.3/11.6/12.8          3.9/4.5/5.1          39.0      2.9   (--runs 4)
+    severe     300   18/20     2.8/59.6/62.8          4.0/4.3/4.6          38.4     18.9   (goal_not_reached)
+    severe     600    8/20    47.3/121.9/132.7        4.5/10.6/17.5        41.8     51.6   (path lost: stall, bank)
+
+Before (dive_factor 2, no gust reserve, the point curvature), light: 1.3 / 1.3 / 3.1 / 19.2 /
+37.6 m at 50 / 150 / 300 / 450 / 600 m; moderate 3.6 / 5.1 / 18.9 / 65.9 / 87.0 m; severe 19.4 /
+88.9 / 209.5 m at 50 / 300 / 600 m.  The largest errors left at 450-600 m are below the path
+in the climbing helix (a sustained climbing turn, where the turn's drag eats part of the reserve,
+meets a long downdraft).
 
 Below ~300 m (1000 ft) the spec's sigma_w is 0.1 W20 whatever the height and only the scale
-lengths grow (L_w = h): light turbulence stays within 1.3-3.1 m.  Between 300 and 600 m the
+lengths grow (L_w = h): light turbulence stays within 1.2-3.1 m.  Between 300 and 600 m the
 spec blends into its high-altitude form (sigma 2.1 m/s light, L 533 m), which above 610 m
 changes slowly with height (sigma +6 % up to 1200 m): the 600 m value is used above it.
-A few flights in that form end far above the path (an updraft the idle descent cannot follow):
-the p95 is set by them.  Severe turbulence needs 22-212 m: loading a built-in with it fails,
-naming the derived allowance (not flyable with today's autopilot).
+A few flights in that form end far from the path (a long downdraft in a climb, an updraft in a
+descent, beyond the gust reserve): the p95 is set by them.  Severe turbulence needs 14-124 m:
+loading a built-in with it fails, naming the derived allowance (not flyable with today's autopilot).
 """
 
 from __future__ import annotations
@@ -60,9 +67,9 @@ WAYPOINT_SHARE_M = 0.5 * CALM_ALLOWANCE_M
 #: level -> ((height above the terrain m, p95 of the per-flight largest |vertical error| m), ...):
 #: the default turbulence ([wind] turbulence_model = "agl", flightcheck.turbulence)
 VERTICAL_DISPERSION_M = {
-    "light": ((50.0, 1.3), (150.0, 1.3), (300.0, 3.1), (450.0, 19.2), (600.0, 37.6)),
-    "moderate": ((50.0, 3.6), (150.0, 5.1), (300.0, 18.9), (450.0, 65.9), (600.0, 87.0)),
-    "severe": ((50.0, 19.4), (300.0, 88.9), (600.0, 209.5)),
+    "light": ((50.0, 1.2), (150.0, 1.2), (300.0, 3.1), (450.0, 14.5), (600.0, 19.0)),
+    "moderate": ((50.0, 2.6), (150.0, 2.5), (300.0, 13.3), (450.0, 39.1), (600.0, 49.6)),
+    "severe": ((50.0, 11.6), (300.0, 59.6), (600.0, 121.9)),
 }
 #: the same for JSBSim's own turbulence (turbulence_model = "jsbsim"), keyed to the height above
 #: sea level (measured on the TECS autopilot of 2026-12-14 with --model jsbsim --runs 12)
@@ -72,8 +79,8 @@ VERTICAL_DISPERSION_ASL_M = {
     "severe": ((300.0, 43.6), (400.0, 68.8), (600.0, 173.9), (1000.0, 309.7)),
 }
 #: level -> p95 of the per-flight largest cross-track error (m), the largest over the heights
-#: and both models
-CROSS_TRACK_DISPERSION_M = {"light": 5.4, "moderate": 5.4, "severe": 11.4}
+#: (the table above; JSBSim's own model, last measured with the L1 period 15 s, gave 5.1-5.6 m)
+CROSS_TRACK_DISPERSION_M = {"light": 4.8, "moderate": 4.8, "severe": 10.6}
 
 
 def vertical_dispersion_m(turbulence: str, height_m: float, model: str = "agl") -> float:

@@ -282,9 +282,9 @@ def test_explicit_allowance_wins_over_the_turbulence(tmp_path):
 def test_a_derived_allowance_that_leaves_no_room_says_where_it_comes_from(tmp_path):
     text = GOOD.format(path_extra="", constraints_extra="", optimizer_extra="")
     ground = float(load_scenario(write(tmp_path, text=text)).terrain.height_m(300.0, 1000.0))
-    # 50 m above the ground at the start: room for the 30 m margin + 5 m (calm), not for the
-    # ~70 m severe turbulence needs.
-    text = text.replace("[300.0, 1000.0, 300.0]", f"[300.0, 1000.0, {ground + 50.0}]")
+    # 40 m above the ground at the start: room for the 30 m margin + 5 m (calm), not for the
+    # 14 m (the table's 11.6 m at 50 m + the legs' 2.5 m) severe turbulence needs.
+    text = text.replace("[300.0, 1000.0, 300.0]", f"[300.0, 1000.0, {ground + 40.0}]")
     load_scenario(write(tmp_path, text=text))
     with pytest.raises(ScenarioError, match=r"path\.start_m: .*derived from \[wind\] turbulence = 'severe'"):
         load_scenario(write(tmp_path, text=text + WIND.format(level="severe")))
