@@ -8,7 +8,8 @@ linearised cross-track error a second-order system of period T and damping zeta.
 taken against the planned curve itself (heading error to the local tangent plus
 asin(cross-track / L1)), and the curve's own centripetal acceleration Vg^2 kappa is fed
 forward from a point roll_lead_s ahead (kappa its mean over curvature_window_s of flight
-around that point), at the *ground* speed Vg (a tailwind turn over the ground needs more bank).  Bank command atan(a / g), clipped at the limit.
+around that point), at the *ground* speed Vg (a tailwind turn over the ground needs more
+bank).  Bank command atan(a / g), clipped at the limit.
 
 Attitude loops.  Each axis is written as the angular acceleration wanted, then divided by
 the control effectiveness measured on the trimmed model (`model.control_derivatives`), so

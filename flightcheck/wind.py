@@ -148,9 +148,10 @@ def limits_in_wind(limits: dict, airspeed_mps: float, wind_mps: float) -> dict:
 #: planned at 80 % of the full-throttle rate (1 m/s left at 25 m/s) sank 66 m below the path
 #: in a 20 s downdraft of ~3 m/s (Jacksboro, 500 m above the ground, sigma_w 2.2 m/s).  A
 #: descent can also dive, gaining speed (AutopilotGains.dive_factor), so it keeps half as much.
-#: Measured on Jacksboro's 200 light-turbulence runs (10 candidates x 20; the new dive_factor
-#: 4): per-run vertical RMS above 3 m on 10 runs with no reserve, 2 with the climb reserve
-#: alone, 0 with both (largest 2.3 m; median 0.51 m).
+#: Measured on Jacksboro's light-turbulence runs (10 candidates x 20, dive_factor 4, the 40.1 m
+#: allowance of then): per-run vertical RMS above 3 m on 10 of the 24 worst runs with no reserve,
+#: on 2 of 200 with the climb reserve alone, on none with both (largest 2.3 m, median 0.51 m);
+#: with the averaged curvature and the allowance re-measured (21.5 m): none, largest 1.75 m.
 GUST_CLIMB_RESERVE_SIGMA = 1.0
 GUST_DESCENT_RESERVE_SIGMA = 0.5
 #: the smallest planned climb or descent angle a reserve may leave (rad): a plan must still climb
