@@ -163,6 +163,7 @@ class Autopilot:
         g, d = gains, gains.derivs
         self._l1_per_vg = g.l1_damping * g.l1_period_s
         self._l1_gain = 4.0 * g.l1_damping ** 2
+        self._half_window_s = 0.5 * g.curvature_window_s     # x 0.5 is exact: the same half-window
         self._bank_cmd_max = g.bank_limit_rad - g.bank_guard_rad
         w = g.roll_omega
         self._roll_w2, self._roll_damp = w * w, max(2.0 * g.roll_zeta * w + d.l_p, 0.0)
@@ -206,8 +207,8 @@ class Autopilot:
         eta = wrap_pi(heading_p - math.atan2(vx, vy)) - math.asin(-0.9 if r < -0.9 else (0.9 if r > 0.9 else r))
         eta = -_HALF_PI if eta < -_HALF_PI else (_HALF_PI if eta > _HALF_PI else eta)
         ahead = s + vg * g.roll_lead_s
-        if g.curvature_window_s > 0.0:
-            half = 0.5 * (vg if vg > 1.0 else 1.0) * g.curvature_window_s
+        if self._half_window_s > 0.0:
+            half = (vg if vg > 1.0 else 1.0) * self._half_window_s
             kappa = self.track.mean_curvature(ahead - half, ahead + half, self.k)
         else:
             kappa = self.track.curvature(ahead, self.k)
