@@ -3,7 +3,6 @@ distances along a path.  No state: every function takes what it uses."""
 
 from __future__ import annotations
 
-import io
 from pathlib import Path
 
 import numpy as np
@@ -16,9 +15,22 @@ KM = 1000.0
 
 def figure(w_in: float, h_in: float) -> Figure:
     """A bare Figure on its own Agg canvas: no pyplot state, nothing to close globally."""
-    fig = Figure(figsize=(w_in, h_in), dpi=DPI, layout="constrained")
+    fig = Figure(figsize=(w_in, h_in), dpi=DPI, layout="constrained", facecolor="white")
     FigureCanvasAgg(fig)
     return fig
+
+
+def fix_layout(fig: Figure) -> None:
+    """Run the figure's constrained layout once and keep it: the axes stay where it put them.
+
+    A figure that must be measured before its last artists are added (``place_labels``) was drawn
+    whole for it, and ``savefig`` then traverses a figure with a layout engine twice (a layout
+    pass, then the drawing): about half of a report's drawing time.  Fixed here, labels are placed
+    in the final layout and :func:`save_png` draws once.  Calling it again does nothing."""
+    engine = fig.get_layout_engine()
+    if engine is not None and engine.__class__.__name__ != "PlaceHolderLayoutEngine":
+        engine.execute(fig)
+        fig.set_layout_engine("none")
 
 
 def colours(labels) -> dict:
@@ -43,13 +55,11 @@ def save_png(fig: Figure, path: Path, keep=()) -> None:
     from matplotlib.colors import to_rgb
     from PIL import Image
 
-    # the RGBA pixels as drawn, without a round trip through a PNG file that is decoded at once
-    # (its zlib work thrown away); the same pixels either way
-    buf = io.BytesIO()
-    fig.savefig(buf, format="raw", facecolor="white")
-    renderer = fig.canvas.get_renderer()
-    image = Image.frombuffer("RGBA", (int(renderer.width), int(renderer.height)), buf.getvalue(),
-                             "raw", "RGBA", 0, 1).convert("RGB")
+    # The RGBA pixels as drawn by the canvas itself, on white (``figure`` makes every figure
+    # white): ``savefig`` would lay the figure out in a pass of its own before drawing it.
+    fix_layout(fig)
+    fig.canvas.draw()
+    image = Image.fromarray(np.asarray(fig.canvas.buffer_rgba())).convert("RGB")
     exact = list(dict.fromkeys(tuple(round(255 * v) for v in to_rgb(c))
                                for c in (*keep, *FLAT_COLOURS)))
     counts = sorted(image.getcolors(maxcolors=image.width * image.height), reverse=True)
@@ -122,7 +132,7 @@ def place_labels(ax, anchors: dict, fontsize: float = 10.0, avoid=None) -> dict:
     ``anchors``: label -> list of candidate anchor points (data coordinates), tried in order;
     each label is a box of about 0.65 x fontsize per character by 1.2 x fontsize.  Greedy, in the
     order given; a label that fits nowhere takes its first choice.  The figure's layout must be
-    final (call ``fig.canvas.draw()`` first).  Returns label -> (anchor, offset_pt)."""
+    final (call :func:`fix_layout` first).  Returns label -> (anchor, offset_pt)."""
     to_px = ax.transData.transform
     pt = ax.figure.dpi / 72.0
     box = ax.get_window_extent()

@@ -19,7 +19,7 @@ from matplotlib.lines import Line2D
 
 from plan_then_fly.report import profiles
 from plan_then_fly.report.figures import (
-    KM, annotate_labels, colours, figure, place_labels, point_at, save_png, thumbnail,
+    KM, annotate_labels, colours, figure, fix_layout, place_labels, point_at, save_png, thumbnail,
 )
 from plan_then_fly.report.terrain_map import TERRAIN_CMAP, ends, no_fly, terrain_image
 
@@ -57,15 +57,16 @@ def pareto_plot(plan, path: Path, colour_of: dict, recommended=None, least_F=Non
                     mew=1.8 if big else 0.6, zorder=5)
         ax.plot([], [], "^", color="0.5", mec="k", ms=9, label="final candidates")
         ax.set_title(f"{plan.scenario_name}: Pareto front and local search")
-        fig.canvas.draw()
-        placed = place_labels(ax, {lab: [f] for lab, f in zip(plan.labels, plan.F)}, 11,
-                              avoid=np.concatenate([plan.F, Ff, Fc]))
-        annotate_labels(ax, placed, colour_of, 11)
         ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     ax.set_xlabel("f1: path length (m)")
     ax.set_ylabel("f2: terrain risk (dimensionless)")
     ax.ticklabel_format(useOffset=False, style="plain")   # not 0.1 ... 0.4 "+1.4e3" on a narrow range
     ax.grid(alpha=0.3)
+    if plan.success:        # labels last, in the final layout (everything else is in it)
+        fix_layout(fig)
+        placed = place_labels(ax, {lab: [f] for lab, f in zip(plan.labels, plan.F)}, 11,
+                              avoid=np.concatenate([plan.F, Ff, Fc]))
+        annotate_labels(ax, placed, colour_of, 11)
     save_png(fig, path, colour_of.values())
 
 
@@ -97,8 +98,6 @@ def map_plot(scenario, labels, samples, tables: dict, path: Path, colour_of: dic
             q = point_at(xyz, closest[label])
             ax.plot(q[0] / KM, q[1] / KM, "o", color=c, mec="k", ms=6, zorder=5, path_effects=white)
     ends(ax, scenario)
-    fig.canvas.draw()
-    _map_labels(ax, scenario, labels, samples, colour_of, closest)
     handles += [Line2D([], [], color=colour_of[lab], lw=3.2 if lab == recommended else 2,
                        label=f"{lab} (recommended)" if lab == recommended else lab) for lab in labels]
     handles += [Line2D([], [], color="0.3", lw=2, label="planned (solid)")]
@@ -112,6 +111,8 @@ def map_plot(scenario, labels, samples, tables: dict, path: Path, colour_of: dic
     ax.set_xlabel("x east (km)")
     ax.set_ylabel("y north (km)")
     ax.set_title(title or f"{scenario.name}: candidates planned and flown")
+    fix_layout(fig)             # labels last, in the final layout (everything else is in it)
+    _map_labels(ax, scenario, labels, samples, colour_of, closest)
     save_png(fig, path, colour_of.values())
 
 
