@@ -16,9 +16,11 @@ also ``[optimizer] candidates = "local"``), same budget:
   elimination) in both populations; ``[optimizer] operators`` set in the file wins.
 * Local search ``"hypervolume"`` (:func:`planner.selection.hypervolume_local_search`): from
   the archive's ``n_clusters`` hypervolume pick, moves that raise the set's hypervolume (ends:
-  their own objective), Gaussian steps of adaptive size or along the line to another member,
-  for the whole local-search budget; the clustering is still computed (``PlanResult.clustered``)
-  but starts nothing.
+  their own objective), Gaussian steps of adaptive size (first 10 % of each variable's range)
+  on one free control point at a time (``ls_points = 1``: a change of the curve near that
+  point only; on paper-p1 / p4 it was accepted 25 % more often than a move of every variable),
+  or along the line to another member, for the whole local-search budget; the clustering is
+  still computed (``PlanResult.clustered``) but starts nothing.
 * Candidates ``"archive-hv"``: the ``n_clusters`` paths picked greedily for hypervolume
   (:func:`planner.selection.hypervolume_subset`) from every feasible non-dominated path evaluated,
   NSGA-II and local search (:class:`planner.archive.Archive`; ``"union-hv"``: from the final
@@ -244,7 +246,10 @@ class HybridSettings:
     population's survival ranks each route family (:func:`planner.families.route_families` with
     ``families``) on its own, or keeps each family's front after the overall one, for its first
     ``niche_share`` of generations (:func:`planner.optimize.run_nsga2`); all three measured and
-    left off (``docs/planner-measurements.md``).
+    left off (``docs/planner-measurements.md``).  ``ls_step``, ``ls_points``: the hypervolume
+    search's first Gaussian step (share of each variable's range) and how many free control
+    points each Gaussian perturbation moves (0: every variable;
+    :class:`planner.selection.HypervolumeSearchSettings`).
     """
 
     candidates: str = "local"
@@ -260,6 +265,8 @@ class HybridSettings:
     niching: str = "off"
     niche_share: float = 1.0
     families: FamilySettings = FamilySettings()
+    ls_step: float = 0.02
+    ls_points: int = 0
 
     def __post_init__(self):
         if self.candidates not in CANDIDATE_RULES:
@@ -282,6 +289,10 @@ class HybridSettings:
             raise ValueError(f"niching must be one of {', '.join(NICHING)}, got {self.niching!r}")
         if not 0.0 < self.niche_share <= 1.0:
             raise ValueError(f"niche_share must be in (0, 1], got {self.niche_share}")
+        if not 0.0 < self.ls_step <= HypervolumeSearchSettings.max_step:
+            raise ValueError(f"ls_step must be in (0, {HypervolumeSearchSettings.max_step}], got {self.ls_step}")
+        if self.ls_points < 0:
+            raise ValueError(f"ls_points must be >= 0, got {self.ls_points}")
 
 
 def nsga2_settings(scenario: Scenario, hybrid: HybridSettings | None = None) -> NSGA2Settings:
@@ -419,7 +430,7 @@ PAPER_HYBRID = HybridSettings()
 #: The default (module doc; measured against stock NSGA2 at the same total budget in
 #: docs/planner-measurements.md).
 DEFAULT_HYBRID = HybridSettings(candidates="archive-hv", random_share=0.75, operators="pymoo",
-                                local_search="hypervolume")
+                                local_search="hypervolume", ls_step=0.1, ls_points=1)
 
 
 def hybrid_settings(scenario: Scenario) -> HybridSettings:
@@ -494,7 +505,8 @@ def plan(scenario: Scenario, *, callback: ProgressCallback | None = None,
         n_safe = _safe_end_search(evaluate, enc, ga, archive, hybrid, ls_settings.max_evaluations, rng_ls)
         i = hypervolume_subset(archive.F, hybrid.n_local_searches or scenario.n_clusters)
         hv_settings = HypervolumeSearchSettings(max_evaluations=ls_settings.max_evaluations - n_safe,
-                                                batch=LOCAL_SEARCH_BATCH)
+                                                batch=LOCAL_SEARCH_BATCH, step=hybrid.ls_step,
+                                                points=hybrid.ls_points)
         ls = hypervolume_local_search(evaluate, enc.xl, enc.xu, archive.X[i], archive.F[i], archive.G[i],
                                       hv_settings, rng_ls)
         ls = dataclasses.replace(ls, n_evaluations=ls.n_evaluations + n_safe)

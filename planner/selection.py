@@ -256,7 +256,9 @@ class HypervolumeSearchSettings:
     variable's range), grown x ``grow`` after a round that moved the member, else x ``shrink``,
     kept in [``min_step``, ``max_step``]; ``along`` the share of perturbations taken along the
     line to another member instead; ``ref_margin`` places the reference point at
-    1 + ref_margin of the start set's normalised range; ``max_evaluations`` the budget."""
+    1 + ref_margin of the start set's normalised range; ``max_evaluations`` the budget.
+    ``points`` (0: every variable): a Gaussian perturbation moves that many free control points
+    (the variables as consecutive (x, y, z) triples), drawn at random, and leaves the rest."""
 
     max_evaluations: int
     batch: int = 10
@@ -267,6 +269,7 @@ class HypervolumeSearchSettings:
     max_step: float = 0.3
     along: float = 0.3
     ref_margin: float = 0.5
+    points: int = 0
 
     def __post_init__(self) -> None:
         if self.max_evaluations < 0:
@@ -282,6 +285,8 @@ class HypervolumeSearchSettings:
             raise ValueError(f"along must be in [0, 1], got {self.along}")
         if self.ref_margin <= 0.0:
             raise ValueError(f"ref_margin must be > 0, got {self.ref_margin}")
+        if self.points < 0:
+            raise ValueError(f"points must be >= 0, got {self.points}")
 
 
 def hypervolume_local_search(
@@ -297,7 +302,8 @@ def hypervolume_local_search(
     """Improve the hypervolume of the feasible set ``X (k, n_var)`` as a whole.
 
     Objectives are normalised by the start set's range.  Each round every member gets ``batch``
-    perturbations: Gaussian of its own step size on every variable, or (share ``along``) a move
+    perturbations: Gaussian of its own step size on every variable (or on ``points`` control
+    points), or (share ``along``) a move
     ``x + u (x_j - x)``, ``u ~ U(-0.5, 0.5)``, towards or away from another member j.  Then, in
     row order, each member takes its feasible perturbation that raises the set's hypervolume most
     (the others as they are at that moment), if any does; the two extremes instead take the
@@ -425,7 +431,21 @@ def _gaussian_round(Xc, step, settings, left, xl, xu, rng):
     """``(owner, trial)``: ``settings.batch`` Gaussian perturbations of each row of ``Xc`` (its own
     ``step``, a share of each variable's range), cut to the ``left`` evaluations; not clipped."""
     owner = np.repeat(np.arange(len(Xc)), _trim_to_budget(np.full(len(Xc), settings.batch), left))
-    return owner, Xc[owner] + step[owner, None] * (xu - xl) * rng.standard_normal((len(owner), Xc.shape[1]))
+    noise = rng.standard_normal((len(owner), Xc.shape[1]))
+    n_points = Xc.shape[1] // 3
+    if 0 < settings.points < n_points:
+        noise *= np.repeat(_point_mask(len(owner), n_points, settings.points, rng), 3, axis=1)
+    return owner, Xc[owner] + step[owner, None] * (xu - xl) * noise
+
+
+def _point_mask(n: int, n_points: int, k: int, rng: np.random.Generator) -> np.ndarray:
+    """``(n, n_points)`` bool, ``k`` distinct control points drawn uniformly in each row."""
+    mask = np.zeros((n, n_points), dtype=bool)
+    if k == 1:
+        mask[np.arange(n), rng.integers(0, n_points, size=n)] = True
+    else:
+        mask[np.arange(n)[:, None], np.argsort(rng.random((n, n_points)), axis=1)[:, :k]] = True
+    return mask
 
 
 def _adapted(step, moved, settings):

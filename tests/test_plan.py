@@ -168,6 +168,19 @@ def test_route_family_niching_keeps_the_budget(result, small_p1):
         HybridSettings(niche_share=0.0)
 
 
+def test_local_search_step_options_keep_the_budget(result, small_p1):
+    # the default moves one control point per Gaussian step; every variable at once is an option
+    assert (DEFAULT_HYBRID.ls_points, DEFAULT_HYBRID.ls_step) == (1, 0.1)
+    r = plan(small_p1, hybrid=dataclasses.replace(DEFAULT_HYBRID, ls_points=0, ls_step=0.02))
+    assert r.success and r.n_evaluations_local_search == result.n_evaluations_local_search
+    np.testing.assert_array_equal(r.nsga2.F, result.nsga2.F)  # NSGA-II untouched
+    assert not np.array_equal(r.local.F_end, result.local.F_end)
+    with pytest.raises(ValueError, match="ls_points"):
+        HybridSettings(ls_points=-1)
+    with pytest.raises(ValueError, match="ls_step"):
+        HybridSettings(ls_step=0.0)
+
+
 def test_local_search_keeps_feasibility_and_never_worsens(result, small_p1):
     assert np.all(result.local.G_end <= 0)
     ls = plan(small_p1, hybrid=PAPER_HYBRID).local

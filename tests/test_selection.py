@@ -268,3 +268,52 @@ def test_hypervolume_local_search_says_what_it_needs_of_its_starts():
         hypervolume_local_search(_concave, xl, xu, np.zeros((0, 2)), np.zeros((0, 2)), np.zeros((0, 1)), settings, rng)
     with pytest.raises(ValueError, match="feasible start"):
         hypervolume_local_search(_concave, xl, xu, np.zeros((1, 2)), np.zeros((1, 2)), np.ones((1, 1)), settings, rng)
+
+
+def _changed_points(X_trial: np.ndarray, X_start: np.ndarray) -> np.ndarray:
+    """Per trial row, how many (x, y, z) triples differ from its start row."""
+    return np.any((X_trial != X_start).reshape(len(X_trial), -1, 3), axis=2).sum(axis=1)
+
+
+def test_point_perturbations_move_exactly_that_many_control_points():
+    # 4 control points (12 variables) inside the box, one round of Gaussian moves only
+    # (along = 0, small step: nothing reaches a bound, so clipping changes nothing)
+    rng0 = np.random.default_rng(0)
+    X = 0.4 + 0.2 * rng0.random((3, 12))
+    xl, xu, seen = np.zeros(12), np.ones(12), []
+
+    def evaluate(T):
+        seen.append(np.array(T))
+        return np.c_[T[:, 0], 1.0 - T[:, 0]], np.full((len(T), 1), -1.0)
+
+    F, G = evaluate(X)
+    seen.clear()
+    for points, expected in ((1, 1), (2, 2), (0, 4), (4, 4), (9, 4)):
+        settings = HypervolumeSearchSettings(max_evaluations=3 * 5, batch=5, step=0.01, along=0.0,
+                                             points=points)
+        hypervolume_local_search(evaluate, xl, xu, X, F, G, settings, np.random.default_rng(1))
+        T = seen.pop()
+        np.testing.assert_array_equal(_changed_points(T, np.repeat(X, 5, axis=0)), expected)
+    # different points are drawn, not always the same one
+    settings = HypervolumeSearchSettings(max_evaluations=3 * 5, batch=5, step=0.01, along=0.0, points=1)
+    hypervolume_local_search(evaluate, xl, xu, X, F, G, settings, np.random.default_rng(1))
+    moved = np.any((seen.pop() != np.repeat(X, 5, axis=0)).reshape(15, 4, 3), axis=2)
+    assert moved.any(axis=0).sum() > 1
+    with pytest.raises(ValueError, match="points"):
+        HypervolumeSearchSettings(max_evaluations=10, points=-1)
+
+
+def test_point_perturbations_still_reach_the_concave_front_deterministically():
+    # the concave test problem as 6 variables (two triples); only x0 and x1 matter
+    def concave6(X):
+        return _concave(X[:, :2])
+
+    xl, xu = np.zeros(6), np.ones(6)
+    X = np.c_[np.linspace(0.1, 0.8, 6), np.full(6, 0.3), np.full((6, 4), 0.5)]
+    F, G = concave6(X)
+    settings = HypervolumeSearchSettings(max_evaluations=3000, batch=10, step=0.1, points=1)
+    r = hypervolume_local_search(concave6, xl, xu, X, F, G, settings, np.random.default_rng(3))
+    assert r.n_evaluations == 3000 and np.all(r.G_end <= 0.0)
+    assert np.all(r.X_end[:, 1] < 0.05)
+    again = hypervolume_local_search(concave6, xl, xu, X, F, G, settings, np.random.default_rng(3))
+    np.testing.assert_array_equal(again.X_end, r.X_end)
