@@ -1,6 +1,13 @@
 """Path-following autopilot: L1 guidance along the sampled curve with curvature feed-forward,
-inverse-dynamics attitude loops, and a total-energy (TECS) height/airspeed controller.  Pure
-Python on floats; every gain and clamp is a named field of `AutopilotGains` with its reason.
+inverse-dynamics attitude loops, and a total-energy (TECS) height/airspeed controller.  Every
+gain and clamp is a named field of `AutopilotGains` with its reason.
+
+The laws are plain functions over floats and three arrays (state, gains, the path's samples),
+compiled by numba (``cache=True``): one update costs ~2 us, against 17 us interpreted (a fifth
+of a flight's CPU time; a recorded Jacksboro flight replayed, 29,490 updates).  Compiled, the
+commands differ from the interpreted ones by at most 2e-16 (one rounding).
+``Autopilot(..., compiled=False)`` runs the same source interpreted: the reference the tests
+compare the compiled laws with.
 
 Guidance (lateral).  Park, Deyst & How (2004) as in ArduPlane: the lateral acceleration
 is K V^2 / L1 sin(eta) with L1 = zeta T V / pi and K = 4 zeta^2, which makes the
@@ -42,14 +49,18 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba as nb
+import numpy as np
+
 from flightcheck.track import PathTrack, wrap_pi
 
 __all__ = ["Autopilot", "AutopilotGains", "ControlDerivatives", "PathTrack", "wrap_pi", "G"]
 
 G = 9.80665
 _HALF_PI = 0.5 * math.pi
-# Clamps in the step are conditional expressions, not min(max(...)): each builtin call costs about
-# 0.1 us and a step made ~35 of them.  Same value (lo <= hi; a NaN passes through either way).
+_TWO_PI = 2.0 * math.pi
+# Clamps are conditional expressions, not min(max(...)): the same value (lo <= hi; a NaN passes
+# through either way) in both the compiled and the interpreted laws.
 
 
 @dataclass(frozen=True)
@@ -134,7 +145,116 @@ class AutopilotGains:
         return min(max(-self.derivs.l_p / (2.0 * self.roll_zeta), 4.0), 10.0)
 
 
-def _integrate(i: float, rate: float, dt: float, limit: float, pushing: float) -> float:
+# -- the packed arrays the kernels read ------------------------------------------------------------
+#: The gains array's entries, in order: trim and envelope, products of gains formed once (in the
+#: order the laws multiply them), then the gains as they are (``Autopilot._packed``).
+GAIN_NAMES = (
+    "trim_airspeed_mps", "trim_alpha_rad", "trim_theta_rad", "trim_gamma_rad", "trim_throttle",
+    "trim_elevator", "trim_aileron", "trim_rudder", "b_aileron", "b_elevator", "m_alpha", "b_rudder",
+    "b_throttle", "max_climb_rad", "max_descent_rad", "v_cmd_mps",
+    "l1_per_vg", "l1_gain", "half_window_s", "bank_cmd_max_rad", "roll_w2", "roll_damp", "roll_ki",
+    "aileron_sign", "pitch_w2", "pitch_damp", "pitch_ki", "elevator_sign", "n_beta", "yaw_damp",
+    "roll_lead_s", "roll_integral_max_rad_s", "pitch_integral_max_rad_s", "height_time_s",
+    "height_integral_s", "height_integral_max_m_s", "climb_rate_gain", "balance_integral_per_s",
+    "balance_integral_max_rad", "speed_weight", "speed_gain", "speed_rate_max_mps2", "energy_rate_gain",
+    "energy_integral_per_s", "energy_integral_max_mps", "vdot_filter_s", "dive_factor", "zoom_factor",
+    "overspeed_ratio", "underspeed_ratio",
+)
+#: The state array's entries: the segment the aircraft is on, the integrators, the saturation
+#: flags (+1 / -1 / 0) the anti-windup reads, the last airspeed (NaN before the first update) and
+#: its filtered derivative, then the errors of the last update.
+STATE_NAMES = ("k", "i_roll", "i_pitch", "i_height", "i_energy", "i_balance", "sat_roll", "sat_pitch",
+               "sat_throttle", "sat_gamma", "v_prev", "vdot", "xtrack", "vertical_err", "along", "line_xtrack")
+#: The path array's rows (n_seg + 1 columns; the per-segment rows end with an unused 0).
+TRACK_ROWS = ("x", "y", "z", "s", "node_heading", "turned", "kappa", "tx", "ty", "seg", "slope")
+
+
+# Index constants (numba reads module-level ints as compile-time constants).
+_G_TRIM_AIRSPEED_MPS = GAIN_NAMES.index("trim_airspeed_mps")
+_G_TRIM_ALPHA_RAD = GAIN_NAMES.index("trim_alpha_rad")
+_G_TRIM_THETA_RAD = GAIN_NAMES.index("trim_theta_rad")
+_G_TRIM_GAMMA_RAD = GAIN_NAMES.index("trim_gamma_rad")
+_G_TRIM_THROTTLE = GAIN_NAMES.index("trim_throttle")
+_G_TRIM_ELEVATOR = GAIN_NAMES.index("trim_elevator")
+_G_TRIM_AILERON = GAIN_NAMES.index("trim_aileron")
+_G_TRIM_RUDDER = GAIN_NAMES.index("trim_rudder")
+_G_B_AILERON = GAIN_NAMES.index("b_aileron")
+_G_B_ELEVATOR = GAIN_NAMES.index("b_elevator")
+_G_M_ALPHA = GAIN_NAMES.index("m_alpha")
+_G_B_RUDDER = GAIN_NAMES.index("b_rudder")
+_G_B_THROTTLE = GAIN_NAMES.index("b_throttle")
+_G_MAX_CLIMB_RAD = GAIN_NAMES.index("max_climb_rad")
+_G_MAX_DESCENT_RAD = GAIN_NAMES.index("max_descent_rad")
+_G_V_CMD_MPS = GAIN_NAMES.index("v_cmd_mps")
+_G_L1_PER_VG = GAIN_NAMES.index("l1_per_vg")
+_G_L1_GAIN = GAIN_NAMES.index("l1_gain")
+_G_HALF_WINDOW_S = GAIN_NAMES.index("half_window_s")
+_G_BANK_CMD_MAX_RAD = GAIN_NAMES.index("bank_cmd_max_rad")
+_G_ROLL_W2 = GAIN_NAMES.index("roll_w2")
+_G_ROLL_DAMP = GAIN_NAMES.index("roll_damp")
+_G_ROLL_KI = GAIN_NAMES.index("roll_ki")
+_G_AILERON_SIGN = GAIN_NAMES.index("aileron_sign")
+_G_PITCH_W2 = GAIN_NAMES.index("pitch_w2")
+_G_PITCH_DAMP = GAIN_NAMES.index("pitch_damp")
+_G_PITCH_KI = GAIN_NAMES.index("pitch_ki")
+_G_ELEVATOR_SIGN = GAIN_NAMES.index("elevator_sign")
+_G_N_BETA = GAIN_NAMES.index("n_beta")
+_G_YAW_DAMP = GAIN_NAMES.index("yaw_damp")
+_G_ROLL_LEAD_S = GAIN_NAMES.index("roll_lead_s")
+_G_ROLL_INTEGRAL_MAX_RAD_S = GAIN_NAMES.index("roll_integral_max_rad_s")
+_G_PITCH_INTEGRAL_MAX_RAD_S = GAIN_NAMES.index("pitch_integral_max_rad_s")
+_G_HEIGHT_TIME_S = GAIN_NAMES.index("height_time_s")
+_G_HEIGHT_INTEGRAL_S = GAIN_NAMES.index("height_integral_s")
+_G_HEIGHT_INTEGRAL_MAX_M_S = GAIN_NAMES.index("height_integral_max_m_s")
+_G_CLIMB_RATE_GAIN = GAIN_NAMES.index("climb_rate_gain")
+_G_BALANCE_INTEGRAL_PER_S = GAIN_NAMES.index("balance_integral_per_s")
+_G_BALANCE_INTEGRAL_MAX_RAD = GAIN_NAMES.index("balance_integral_max_rad")
+_G_SPEED_WEIGHT = GAIN_NAMES.index("speed_weight")
+_G_SPEED_GAIN = GAIN_NAMES.index("speed_gain")
+_G_SPEED_RATE_MAX_MPS2 = GAIN_NAMES.index("speed_rate_max_mps2")
+_G_ENERGY_RATE_GAIN = GAIN_NAMES.index("energy_rate_gain")
+_G_ENERGY_INTEGRAL_PER_S = GAIN_NAMES.index("energy_integral_per_s")
+_G_ENERGY_INTEGRAL_MAX_MPS = GAIN_NAMES.index("energy_integral_max_mps")
+_G_VDOT_FILTER_S = GAIN_NAMES.index("vdot_filter_s")
+_G_DIVE_FACTOR = GAIN_NAMES.index("dive_factor")
+_G_ZOOM_FACTOR = GAIN_NAMES.index("zoom_factor")
+_G_OVERSPEED_RATIO = GAIN_NAMES.index("overspeed_ratio")
+_G_UNDERSPEED_RATIO = GAIN_NAMES.index("underspeed_ratio")
+_S_K = STATE_NAMES.index("k")
+_S_I_ROLL = STATE_NAMES.index("i_roll")
+_S_I_PITCH = STATE_NAMES.index("i_pitch")
+_S_I_HEIGHT = STATE_NAMES.index("i_height")
+_S_I_ENERGY = STATE_NAMES.index("i_energy")
+_S_I_BALANCE = STATE_NAMES.index("i_balance")
+_S_SAT_ROLL = STATE_NAMES.index("sat_roll")
+_S_SAT_PITCH = STATE_NAMES.index("sat_pitch")
+_S_SAT_THROTTLE = STATE_NAMES.index("sat_throttle")
+_S_SAT_GAMMA = STATE_NAMES.index("sat_gamma")
+_S_V_PREV = STATE_NAMES.index("v_prev")
+_S_VDOT = STATE_NAMES.index("vdot")
+_S_XTRACK = STATE_NAMES.index("xtrack")
+_S_VERTICAL_ERR = STATE_NAMES.index("vertical_err")
+_S_ALONG = STATE_NAMES.index("along")
+_S_LINE_XTRACK = STATE_NAMES.index("line_xtrack")
+_T_X = TRACK_ROWS.index("x")
+_T_Y = TRACK_ROWS.index("y")
+_T_Z = TRACK_ROWS.index("z")
+_T_S = TRACK_ROWS.index("s")
+_T_NODE_HEADING = TRACK_ROWS.index("node_heading")
+_T_TURNED = TRACK_ROWS.index("turned")
+_T_KAPPA = TRACK_ROWS.index("kappa")
+_T_TX = TRACK_ROWS.index("tx")
+_T_TY = TRACK_ROWS.index("ty")
+_T_SEG = TRACK_ROWS.index("seg")
+_T_SLOPE = TRACK_ROWS.index("slope")
+
+
+def _jit(fn):
+    return nb.njit(cache=True)(fn)
+
+
+@_jit
+def _integrate(i, rate, dt, limit, pushing):
     """Anti-windup integration: hold `i` while the output is saturated (`pushing` = +1 at its
     upper limit, -1 at the lower, 0 free) in the direction `rate` would drive it further."""
     if pushing * rate > 0.0:
@@ -143,136 +263,269 @@ def _integrate(i: float, rate: float, dt: float, limit: float, pushing: float) -
     return -limit if v < -limit else (limit if v > limit else v)
 
 
-def _saturation(value: float, lo: float, hi: float, sign: float) -> float:
+@_jit
+def _saturation(value, lo, hi, sign):
     """+1 / -1 if a command is at its upper / lower limit, in the direction of its effect."""
     return sign if value >= hi else (-sign if value <= lo else 0.0)
 
 
-class Autopilot:
-    """Stateful controller: call `step` at a fixed rate with the measured state."""
+@_jit
+def _wrap_pi(a):
+    return (a + math.pi) % _TWO_PI - math.pi
 
-    def __init__(self, track: PathTrack, gains: AutopilotGains, cruise_speed_mps: float):
+
+# -- the path queries (flightcheck.track.PathTrack's, over the packed rows) ------------------------
+@_jit
+def _project(t, n, x, y, k):
+    """Nearest segment near hint `k`: (k, s along track, signed cross-track, +right)."""
+    best_k, best_d2, best_u = k, math.inf, 0.0
+    lo = k - 1 if k > 0 else 0
+    hi = k + 4 if k + 4 < n else n
+    i = lo
+    while i < hi:
+        tx, ty = t[_T_TX, i], t[_T_TY, i]
+        dx, dy = x - t[_T_X, i], y - t[_T_Y, i]
+        u = dx * tx + dy * ty
+        if i > 0 and u < 0.0:          # only the first segment extends backwards
+            u = 0.0
+        if i < n - 1 and t[_T_SEG, i] < u:  # only the last extends beyond the goal
+            u = t[_T_SEG, i]
+        px, py = dx - u * tx, dy - u * ty
+        d2 = px * px + py * py
+        if d2 < best_d2:
+            best_k, best_d2, best_u = i, d2, u
+        if i == hi - 1 and best_k == i and hi < n:   # still approaching: look further
+            hi = hi + 4 if hi + 4 < n else n
+        i += 1
+    i = best_k
+    e = (x - t[_T_X, i]) * t[_T_TY, i] - (y - t[_T_Y, i]) * t[_T_TX, i]
+    return i, t[_T_S, i] + best_u, e
+
+
+@_jit
+def _at(t, length, k, s):
+    """(heading, planned z, slope) at arc length s on segment k (PathTrack.at)."""
+    u = s - t[_T_S, k]
+    u = 0.0 if u < 0.0 else u
+    u = t[_T_SEG, k] if u > t[_T_SEG, k] else u
+    f = u / t[_T_SEG, k]
+    h0, h1 = t[_T_NODE_HEADING, k], t[_T_NODE_HEADING, k + 1]
+    slope = 0.0 if s > length else t[_T_SLOPE, k]
+    return h0 + f * _wrap_pi(h1 - h0), t[_T_Z, k] + t[_T_SLOPE, k] * u, slope
+
+
+@_jit
+def _clamp(length, s):
+    s = 0.0 if s < 0.0 else s
+    return length if s > length else s
+
+
+@_jit
+def _offset(length, s, e):
+    """Signed distance to the path itself (PathTrack.offset)."""
+    over = s - _clamp(length, s)
+    return e if over == 0.0 else math.copysign(math.hypot(e, over), e)
+
+
+@_jit
+def _curvature(t, n, length, s, k):
+    while k < n - 1 and t[_T_S, k + 1] < s:
+        k += 1
+    if s >= length:
+        return t[_T_KAPPA, n]
+    f = (s - t[_T_S, k]) / t[_T_SEG, k]
+    f = 0.0 if f < 0.0 else (1.0 if f > 1.0 else f)
+    return (1.0 - f) * t[_T_KAPPA, k] + f * t[_T_KAPPA, k + 1]
+
+
+@_jit
+def _turned(t, n, length, s, k):
+    while k < n - 1 and t[_T_S, k + 1] < s:
+        k += 1
+    if s <= 0.0:
+        return 0.0, k
+    if s >= length:
+        return t[_T_TURNED, n], k
+    f = (s - t[_T_S, k]) / t[_T_SEG, k]
+    return t[_T_TURNED, k] + f * (t[_T_TURNED, k + 1] - t[_T_TURNED, k]), k
+
+
+@_jit
+def _mean_curvature(t, n, length, s0, s1, k):
+    a, k = _turned(t, n, length, s0, k)
+    b, _ = _turned(t, n, length, s1, k)
+    return (b - a) / (s1 - s0)
+
+
+# -- the control laws (module doc) ----------------------------------------------------------------
+@_jit
+def _roll(st, g, t, n, length, dt, k, s, e, heading_p, vx, vy, phi, p, sched):
+    vg = math.hypot(vx, vy)
+    l1 = g[_G_L1_PER_VG] * vg / math.pi
+    l1 = 1.0 if l1 < 1.0 else l1
+    r = e / l1
+    eta = _wrap_pi(heading_p - math.atan2(vx, vy)) - math.asin(-0.9 if r < -0.9 else (0.9 if r > 0.9 else r))
+    eta = -_HALF_PI if eta < -_HALF_PI else (_HALF_PI if eta > _HALF_PI else eta)
+    ahead = s + vg * g[_G_ROLL_LEAD_S]
+    if g[_G_HALF_WINDOW_S] > 0.0:
+        half = (vg if vg > 1.0 else 1.0) * g[_G_HALF_WINDOW_S]
+        kappa = _mean_curvature(t, n, length, ahead - half, ahead + half, k)
+    else:
+        kappa = _curvature(t, n, length, ahead, k)
+    a_lat = g[_G_L1_GAIN] * vg * vg / l1 * math.sin(eta) + vg * vg * kappa
+    limit = g[_G_BANK_CMD_MAX_RAD]
+    phi_c = math.atan(a_lat / G)
+    phi_c = -limit if phi_c < -limit else (limit if phi_c > limit else phi_c)
+    err = phi_c - phi
+    st[_S_I_ROLL] = _integrate(st[_S_I_ROLL], err, dt, g[_G_ROLL_INTEGRAL_MAX_RAD_S], st[_S_SAT_ROLL])
+    pdot = g[_G_ROLL_W2] * err - g[_G_ROLL_DAMP] * p + g[_G_ROLL_KI] * st[_S_I_ROLL]
+    raw = g[_G_TRIM_AILERON] + sched * pdot / g[_G_B_AILERON]
+    st[_S_SAT_ROLL] = _saturation(raw, -1.0, 1.0, g[_G_AILERON_SIGN])
+    return -1.0 if raw < -1.0 else (1.0 if raw > 1.0 else raw)
+
+
+@_jit
+def _energy(st, g, dt, dz, hdot_path, vz, v):
+    """TECS: (air-relative path-angle command, throttle) from the height and speed errors."""
+    st[_S_I_HEIGHT] = _integrate(st[_S_I_HEIGHT], dz, dt, g[_G_HEIGHT_INTEGRAL_MAX_M_S], st[_S_SAT_GAMMA])
+    hdot_dem = hdot_path + (dz + st[_S_I_HEIGHT] / g[_G_HEIGHT_INTEGRAL_S]) / g[_G_HEIGHT_TIME_S]
+    vdot_dem, top = g[_G_SPEED_GAIN] * (g[_G_V_CMD_MPS] - v), g[_G_SPEED_RATE_MAX_MPS2]
+    vdot_dem = -top if vdot_dem < -top else (top if vdot_dem > top else vdot_dem)
+    kin_dem, kin = v * vdot_dem / G, v * st[_S_VDOT] / G          # kinetic energy rates, m/s
+    # Throttle: total energy rate, feed-forward of the demand plus PI on its error.
+    e_err = (hdot_dem + kin_dem) - (vz + kin)
+    st[_S_I_ENERGY] = _integrate(st[_S_I_ENERGY], g[_G_ENERGY_INTEGRAL_PER_S] * e_err, dt, g[_G_ENERGY_INTEGRAL_MAX_MPS], st[_S_SAT_THROTTLE])
+    e_dem = hdot_dem + kin_dem + g[_G_ENERGY_RATE_GAIN] * e_err + st[_S_I_ENERGY]
+    raw_thr = g[_G_TRIM_THROTTLE] + G * (e_dem / v - math.sin(g[_G_TRIM_GAMMA_RAD])) / g[_G_B_THROTTLE]
+    st[_S_SAT_THROTTLE] = _saturation(raw_thr, 0.0, 1.0, 1.0)
+    # Pitch: the path angle the climb-rate demand needs, plus PI on the balance-rate error.
+    w_h, w_v = 2.0 - g[_G_SPEED_WEIGHT], g[_G_SPEED_WEIGHT]
+    b_err = (w_h * (hdot_dem - vz) - w_v * (kin_dem - kin)) / (2.0 * v)
+    st[_S_I_BALANCE] = _integrate(st[_S_I_BALANCE], g[_G_BALANCE_INTEGRAL_PER_S] * b_err, dt, g[_G_BALANCE_INTEGRAL_MAX_RAD], st[_S_SAT_GAMMA])
+    r = hdot_dem / v
+    gamma_c = math.asin(-0.9 if r < -0.9 else (0.9 if r > 0.9 else r)) + g[_G_CLIMB_RATE_GAIN] * b_err + st[_S_I_BALANCE]
+    over = (v / g[_G_V_CMD_MPS] - 1.0) / (g[_G_OVERSPEED_RATIO] - 1.0)
+    over = 0.0 if over < 0.0 else (1.0 if over > 1.0 else over)
+    under = (1.0 - v / g[_G_V_CMD_MPS]) / (1.0 - g[_G_UNDERSPEED_RATIO])
+    under = 0.0 if under < 0.0 else (1.0 if under > 1.0 else under)
+    lo = g[_G_MAX_DESCENT_RAD] * (g[_G_DIVE_FACTOR] - (g[_G_DIVE_FACTOR] - 1.0) * over)
+    hi = g[_G_MAX_CLIMB_RAD] * g[_G_ZOOM_FACTOR] * (1.0 - under) + g[_G_MAX_DESCENT_RAD] * under
+    st[_S_SAT_GAMMA] = 1.0 if gamma_c >= hi else (-1.0 if gamma_c <= lo else 0.0)
+    return (lo if gamma_c < lo else (hi if gamma_c > hi else gamma_c),
+            0.0 if raw_thr < 0.0 else (1.0 if raw_thr > 1.0 else raw_thr))
+
+
+@_jit
+def _pitch(st, g, dt, gamma_c, phi, theta, q, v, sched):
+    c = math.cos(phi)
+    n_c = math.cos(gamma_c) / (0.5 if c < 0.5 else c)
+    alpha_c = g[_G_TRIM_ALPHA_RAD] * n_c * sched
+    theta_c = g[_G_TRIM_THETA_RAD] + (gamma_c - g[_G_TRIM_GAMMA_RAD]) + (alpha_c - g[_G_TRIM_ALPHA_RAD])
+    q_turn = G * math.tan(phi) / v * math.sin(phi) * math.cos(theta)
+    err = theta_c - theta
+    st[_S_I_PITCH] = _integrate(st[_S_I_PITCH], err, dt, g[_G_PITCH_INTEGRAL_MAX_RAD_S], st[_S_SAT_PITCH])
+    qdot = (g[_G_PITCH_W2] * err - g[_G_PITCH_DAMP] * (q - q_turn) - g[_G_M_ALPHA] * (alpha_c - g[_G_TRIM_ALPHA_RAD]) + g[_G_PITCH_KI] * st[_S_I_PITCH])
+    raw = g[_G_TRIM_ELEVATOR] + sched * qdot / g[_G_B_ELEVATOR]
+    st[_S_SAT_PITCH] = _saturation(raw, -1.0, 1.0, g[_G_ELEVATOR_SIGN])
+    return -1.0 if raw < -1.0 else (1.0 if raw > 1.0 else raw)
+
+
+@_jit
+def _yaw(g, phi, theta, r, beta, v, sched):
+    """Turn coordination (sideslip) and damper about the turn rate."""
+    r_turn = G * math.tan(phi) / v * math.cos(phi) * math.cos(theta)
+    rdot = g[_G_N_BETA] * beta - g[_G_YAW_DAMP] * (r - r_turn)
+    raw = g[_G_TRIM_RUDDER] + sched * rdot / g[_G_B_RUDDER]
+    return -1.0 if raw < -1.0 else (1.0 if raw > 1.0 else raw)
+
+
+@_jit
+def _step(st, g, t, n, length, dt, x, y, z, vx, vy, vz, airspeed, phi, theta, p, q, r, alpha, beta):
+    """One control update (Autopilot.step) on the state array `st`, in place."""
+    k, s, e = _project(t, n, x, y, int(st[_S_K]))
+    st[_S_K] = k
+    heading_p, z_p, slope = _at(t, length, k, s)
+    # Errors against the path itself (what is recorded and judged); the lateral guidance
+    # steers onto the end segments' extensions (e, `line_xtrack`): past the goal it flies on.
+    st[_S_XTRACK], st[_S_VERTICAL_ERR], st[_S_ALONG], st[_S_LINE_XTRACK] = _offset(length, s, e), z - z_p, _clamp(length, s), e
+    v = 1.0 if airspeed < 1.0 else airspeed
+    sched = (g[_G_TRIM_AIRSPEED_MPS] / v) ** 2
+    f = dt / g[_G_VDOT_FILTER_S]
+    v_prev = st[_S_V_PREV]
+    st[_S_VDOT] += (((v - v_prev) / dt if v_prev == v_prev else 0.0) - st[_S_VDOT]) * (1.0 if f > 1.0 else f)
+    st[_S_V_PREV] = v
+    aileron = _roll(st, g, t, n, length, dt, k, s, e, heading_p, vx, vy, phi, p, sched)
+    vg_along = vx * math.sin(heading_p) + vy * math.cos(heading_p)
+    gamma_c, throttle = _energy(st, g, dt, z_p - z, slope * vg_along, vz, v)
+    elevator = _pitch(st, g, dt, gamma_c, phi, theta, q, v, sched)
+    rudder = _yaw(g, phi, theta, r, beta, v, sched)
+    return aileron, elevator, rudder, throttle
+
+
+def _state_property(name: str):
+    i = STATE_NAMES.index(name)
+    return property(lambda self: float(self.state[i]), doc=f"state[{i}]: {name}")
+
+
+class Autopilot:
+    """Stateful controller: call `step` at a fixed rate with the measured state.  ``compiled``:
+    the numba kernels (default), or the same laws interpreted (the tests' reference)."""
+
+    xtrack, vertical_err = _state_property("xtrack"), _state_property("vertical_err")
+    along, line_xtrack = _state_property("along"), _state_property("line_xtrack")
+
+    def __init__(self, track: PathTrack, gains: AutopilotGains, cruise_speed_mps: float, compiled: bool = True):
         self.track, self.g, self.v_cmd = track, gains, cruise_speed_mps
-        self.k = 0
-        self.i_roll = self.i_pitch = self.i_height = self.i_energy = self.i_balance = 0.0
-        self.sat_roll = self.sat_pitch = self.sat_throttle = self.sat_gamma = 0.0
-        self.v_prev, self.vdot = None, 0.0
-        self.xtrack = self.vertical_err = self.along = self.line_xtrack = 0.0
-        # Products of gains only, formed once (in the order the laws multiply them, so every
-        # command is the same number as when they were formed at each step).
-        g, d = gains, gains.derivs
-        self._l1_per_vg = g.l1_damping * g.l1_period_s
-        self._l1_gain = 4.0 * g.l1_damping ** 2
-        self._half_window_s = 0.5 * g.curvature_window_s     # x 0.5 is exact: the same half-window
-        self._bank_cmd_max = g.bank_limit_rad - g.bank_guard_rad
-        w = g.roll_omega
-        self._roll_w2, self._roll_damp = w * w, max(2.0 * g.roll_zeta * w + d.l_p, 0.0)
-        self._roll_ki, self._aileron_sign = g.roll_integral_gain * w * w, math.copysign(1.0, d.b_aileron)
-        wp = g.pitch_omega
-        self._pitch_w2, self._pitch_damp = wp * wp, max(2.0 * g.pitch_zeta * wp + d.m_q, 0.0)
-        self._pitch_ki, self._elevator_sign = g.pitch_integral_gain * wp * wp, math.copysign(1.0, d.b_elevator)
+        self.state = np.zeros(len(STATE_NAMES))
+        self.state[STATE_NAMES.index("v_prev")] = math.nan
+        self.gains = self._packed(gains, cruise_speed_mps)
+        self.samples = track.packed()
+        self._n, self._length = track.n_seg, track.length_m
+        self._kernel = _step if compiled else _INTERPRETED["_step"]
+
+    @property
+    def k(self) -> int:
+        return int(self.state[0])
+
+    @staticmethod
+    def _packed(g: AutopilotGains, v_cmd: float) -> np.ndarray:
+        d = g.derivs
+        w, wp = g.roll_omega, g.pitch_omega
         n_beta = max(d.n_beta, 0.0)
         wd = math.sqrt(2.0 * n_beta) if n_beta > 0 else 1.0
-        self._n_beta, self._yaw_damp = n_beta, max(1.4 * wd + d.n_r, 0.0)
+        values = dict(
+            trim_airspeed_mps=g.trim_airspeed_mps, trim_alpha_rad=g.trim_alpha_rad, trim_theta_rad=g.trim_theta_rad,
+            trim_gamma_rad=g.trim_gamma_rad, trim_throttle=g.trim_throttle, trim_elevator=g.trim_elevator,
+            trim_aileron=g.trim_aileron, trim_rudder=g.trim_rudder, b_aileron=d.b_aileron, b_elevator=d.b_elevator,
+            m_alpha=d.m_alpha, b_rudder=d.b_rudder, b_throttle=d.b_throttle, max_climb_rad=g.max_climb_rad,
+            max_descent_rad=g.max_descent_rad, v_cmd_mps=v_cmd,
+            l1_per_vg=g.l1_damping * g.l1_period_s, l1_gain=4.0 * g.l1_damping ** 2,
+            half_window_s=0.5 * g.curvature_window_s, bank_cmd_max_rad=g.bank_limit_rad - g.bank_guard_rad,
+            roll_w2=w * w, roll_damp=max(2.0 * g.roll_zeta * w + d.l_p, 0.0), roll_ki=g.roll_integral_gain * w * w,
+            aileron_sign=math.copysign(1.0, d.b_aileron), pitch_w2=wp * wp,
+            pitch_damp=max(2.0 * g.pitch_zeta * wp + d.m_q, 0.0), pitch_ki=g.pitch_integral_gain * wp * wp,
+            elevator_sign=math.copysign(1.0, d.b_elevator), n_beta=n_beta, yaw_damp=max(1.4 * wd + d.n_r, 0.0),
+        )
+        # the rest are AutopilotGains fields of the same name (a misspelt name raises here)
+        return np.array([values[name] if name in values else getattr(g, name) for name in GAIN_NAMES], dtype=float)
 
     def step(self, dt, x, y, z, vx, vy, vz, airspeed, phi, theta, p, q, r, alpha, beta):
         """One control update; returns (aileron, elevator, rudder, throttle) commands.
         vx, vy, vz: ground velocity east, north, up (m/s); airspeed true (m/s)."""
-        tr = self.track
-        self.k, s, e = tr.project(x, y, self.k)
-        heading_p, z_p, slope = tr.at(self.k, s)
-        # Errors against the path itself (what is recorded and judged); the lateral guidance
-        # steers onto the end segments' extensions (e, `line_xtrack`): past the goal it flies on.
-        self.xtrack, self.vertical_err, self.along = tr.offset(s, e), z - z_p, tr.clamp(s)
-        self.line_xtrack = e
-        v = 1.0 if airspeed < 1.0 else airspeed
-        sched = (self.g.trim_airspeed_mps / v) ** 2
-        f = dt / self.g.vdot_filter_s
-        self.vdot += (((v - self.v_prev) / dt if self.v_prev is not None else 0.0) - self.vdot) \
-            * (1.0 if f > 1.0 else f)
-        self.v_prev = v
-        aileron = self._roll(dt, s, e, heading_p, vx, vy, phi, p, sched)
-        vg_along = vx * math.sin(heading_p) + vy * math.cos(heading_p)
-        gamma_c, throttle = self._energy(dt, z_p - z, slope * vg_along, vz, v)
-        elevator = self._pitch(dt, gamma_c, phi, theta, q, v, sched)
-        rudder = self._yaw(phi, theta, r, beta, v, sched)
-        return aileron, elevator, rudder, throttle
+        return self._kernel(self.state, self.gains, self.samples, self._n, self._length, dt, x, y, z, vx, vy, vz,
+                            airspeed, phi, theta, p, q, r, alpha, beta)
 
-    def _roll(self, dt, s, e, heading_p, vx, vy, phi, p, sched):
-        g = self.g
-        vg = math.hypot(vx, vy)
-        l1 = self._l1_per_vg * vg / math.pi
-        l1 = 1.0 if l1 < 1.0 else l1
-        r = e / l1
-        eta = wrap_pi(heading_p - math.atan2(vx, vy)) - math.asin(-0.9 if r < -0.9 else (0.9 if r > 0.9 else r))
-        eta = -_HALF_PI if eta < -_HALF_PI else (_HALF_PI if eta > _HALF_PI else eta)
-        ahead = s + vg * g.roll_lead_s
-        if self._half_window_s > 0.0:
-            half = (vg if vg > 1.0 else 1.0) * self._half_window_s
-            kappa = self.track.mean_curvature(ahead - half, ahead + half, self.k)
-        else:
-            kappa = self.track.curvature(ahead, self.k)
-        a_lat = self._l1_gain * vg * vg / l1 * math.sin(eta) + vg * vg * kappa
-        limit = self._bank_cmd_max
-        phi_c = math.atan(a_lat / G)
-        phi_c = -limit if phi_c < -limit else (limit if phi_c > limit else phi_c)
-        err = phi_c - phi
-        self.i_roll = _integrate(self.i_roll, err, dt, g.roll_integral_max_rad_s, self.sat_roll)
-        pdot = self._roll_w2 * err - self._roll_damp * p + self._roll_ki * self.i_roll
-        raw = g.trim_aileron + sched * pdot / g.derivs.b_aileron
-        self.sat_roll = _saturation(raw, -1.0, 1.0, self._aileron_sign)
-        return -1.0 if raw < -1.0 else (1.0 if raw > 1.0 else raw)
 
-    def _energy(self, dt, dz, hdot_path, vz, v):
-        """TECS: (air-relative path-angle command, throttle) from the height and speed errors."""
-        g = self.g
-        self.i_height = _integrate(self.i_height, dz, dt, g.height_integral_max_m_s, self.sat_gamma)
-        hdot_dem = hdot_path + (dz + self.i_height / g.height_integral_s) / g.height_time_s
-        vdot_dem, top = g.speed_gain * (self.v_cmd - v), g.speed_rate_max_mps2
-        vdot_dem = -top if vdot_dem < -top else (top if vdot_dem > top else vdot_dem)
-        kin_dem, kin = v * vdot_dem / G, v * self.vdot / G          # kinetic energy rates, m/s
-        # Throttle: total energy rate, feed-forward of the demand plus PI on its error.
-        e_err = (hdot_dem + kin_dem) - (vz + kin)
-        self.i_energy = _integrate(self.i_energy, g.energy_integral_per_s * e_err, dt,
-                                   g.energy_integral_max_mps, self.sat_throttle)
-        e_dem = hdot_dem + kin_dem + g.energy_rate_gain * e_err + self.i_energy
-        raw_thr = g.trim_throttle + G * (e_dem / v - math.sin(g.trim_gamma_rad)) / g.derivs.b_throttle
-        self.sat_throttle = _saturation(raw_thr, 0.0, 1.0, 1.0)
-        # Pitch: the path angle the climb-rate demand needs, plus PI on the balance-rate error.
-        w_h, w_v = 2.0 - g.speed_weight, g.speed_weight
-        b_err = (w_h * (hdot_dem - vz) - w_v * (kin_dem - kin)) / (2.0 * v)
-        self.i_balance = _integrate(self.i_balance, g.balance_integral_per_s * b_err, dt,
-                                    g.balance_integral_max_rad, self.sat_gamma)
-        r = hdot_dem / v
-        gamma_c = math.asin(-0.9 if r < -0.9 else (0.9 if r > 0.9 else r)) + g.climb_rate_gain * b_err + self.i_balance
-        over = (v / self.v_cmd - 1.0) / (g.overspeed_ratio - 1.0)
-        over = 0.0 if over < 0.0 else (1.0 if over > 1.0 else over)
-        under = (1.0 - v / self.v_cmd) / (1.0 - g.underspeed_ratio)
-        under = 0.0 if under < 0.0 else (1.0 if under > 1.0 else under)
-        lo = g.max_descent_rad * (g.dive_factor - (g.dive_factor - 1.0) * over)
-        hi = g.max_climb_rad * g.zoom_factor * (1.0 - under) + g.max_descent_rad * under
-        self.sat_gamma = 1.0 if gamma_c >= hi else (-1.0 if gamma_c <= lo else 0.0)
-        return (lo if gamma_c < lo else (hi if gamma_c > hi else gamma_c),
-                0.0 if raw_thr < 0.0 else (1.0 if raw_thr > 1.0 else raw_thr))
+def _interpreted_kernels() -> dict:
+    """Every kernel of this module as plain Python, calling each other interpreted too."""
+    import types
 
-    def _pitch(self, dt, gamma_c, phi, theta, q, v, sched):
-        g = self.g
-        c = math.cos(phi)
-        n_c = math.cos(gamma_c) / (0.5 if c < 0.5 else c)
-        alpha_c = g.trim_alpha_rad * n_c * sched
-        theta_c = g.trim_theta_rad + (gamma_c - g.trim_gamma_rad) + (alpha_c - g.trim_alpha_rad)
-        q_turn = G * math.tan(phi) / v * math.sin(phi) * math.cos(theta)
-        err = theta_c - theta
-        self.i_pitch = _integrate(self.i_pitch, err, dt, g.pitch_integral_max_rad_s, self.sat_pitch)
-        qdot = (self._pitch_w2 * err - self._pitch_damp * (q - q_turn)
-                - g.derivs.m_alpha * (alpha_c - g.trim_alpha_rad) + self._pitch_ki * self.i_pitch)
-        raw = g.trim_elevator + sched * qdot / g.derivs.b_elevator
-        self.sat_pitch = _saturation(raw, -1.0, 1.0, self._elevator_sign)
-        return -1.0 if raw < -1.0 else (1.0 if raw > 1.0 else raw)
+    namespace = dict(globals())
+    for name, value in list(namespace.items()):
+        if isinstance(value, nb.core.registry.CPUDispatcher):
+            fn = value.py_func
+            namespace[name] = types.FunctionType(fn.__code__, namespace, fn.__name__, fn.__defaults__, fn.__closure__)
+    return namespace
 
-    def _yaw(self, phi, theta, r, beta, v, sched):
-        """Turn coordination (sideslip) and damper about the turn rate."""
-        r_turn = G * math.tan(phi) / v * math.cos(phi) * math.cos(theta)
-        rdot = self._n_beta * beta - self._yaw_damp * (r - r_turn)
-        raw = self.g.trim_rudder + sched * rdot / self.g.derivs.b_rudder
-        return -1.0 if raw < -1.0 else (1.0 if raw > 1.0 else raw)
+
+_INTERPRETED = _interpreted_kernels()

@@ -16,6 +16,7 @@ density for the stall speed is read at the autopilot rate (it changes by < 1e-4 
 """
 from __future__ import annotations
 
+import gc
 import math
 from dataclasses import dataclass
 
@@ -102,6 +103,19 @@ def run_loop(fdm, frame, ground, guide, reference, autopilot, st: LoopSettings, 
     """Fly until the goal is captured or passed, a crash, divergence or the timeout.  ``gusts``:
     a :class:`flightcheck.turbulence.DrydenGusts` stepped at the autopilot rate (at the height
     above the terrain under the aircraft and the airspeed), or None."""
+    # The loop makes a few small tuples per step, which die at once or live on in the rows: no
+    # reference cycles, yet the cyclic collector, triggered by their count, scanned the growing
+    # rows again and again (3-7 % of a flight).  Off for the loop; reference counting frees all.
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        return _run_loop(fdm, frame, ground, guide, reference, autopilot, st, gusts)
+    finally:
+        if enabled:
+            gc.enable()
+
+
+def _run_loop(fdm, frame, ground, guide, reference, autopilot, st: LoopSettings, gusts) -> LoopResult:
     # Property nodes read and written directly: a by-name access costs twice a node call, and
     # this loop is the flight check's cost (120 Hz x every flight).
     pm = fdm.get_property_manager()

@@ -137,6 +137,14 @@ class PathTrack:
         b, _ = self.turned(s1, k)
         return (b - a) / (s1 - s0)
 
+    def packed(self) -> np.ndarray:
+        """The samples as one (11, n_seg + 1) array for the compiled autopilot, rows in
+        ``flightcheck.autopilot.TRACK_ROWS`` order: x, y, z, s, node heading, heading turned,
+        curvature at the nodes, then tangent x, y, length and slope of each segment (0 at the end)."""
+        seg_rows = [r + [0.0] for r in (self._tx, self._ty, self._seg, self._slope)]
+        return np.array([self._x, self._y, self._z, self._s, self._node_heading, self._turned, self._kappa,
+                         *seg_rows], dtype=float)
+
     def start_heading_rad(self) -> float:
         return self._node_heading[0]
 

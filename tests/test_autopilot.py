@@ -94,3 +94,23 @@ def test_right_of_track_turns_left_and_low_pitches_up():
     assert ail < 0.015 - 0.05        # roll left (positive aileron rolls right)
     assert ele < -0.33 - 0.05        # nose up (positive elevator is nose down)
     assert thr > 0.33                # climbing needs energy
+
+
+def test_compiled_laws_equal_the_interpreted_source():
+    # The numba kernels against the same functions interpreted, open loop (no feedback to
+    # amplify a last-bit difference): a climbing S-turn flown with states scattered around it,
+    # through the clamps (bank, throttle, path angle), the anti-windup and past the goal.
+    th = np.linspace(0.0, 2.0 * math.pi, 200)
+    path = np.c_[300.0 * np.sin(th), 100.0 * th, 100.0 + 10.0 * th]
+    rng = np.random.default_rng(5)
+    fast, slow = _autopilot(path), Autopilot(PathTrack(path), _autopilot(path).g, 25.0, compiled=False)
+    for i in range(600):
+        u = min(i / 500.0, 1.1)             # the last 100 beyond the goal
+        j = min(int(u * 199), 199)
+        x, y, z = path[j] + rng.normal(0.0, [30.0, 30.0, 15.0])
+        args = (0.05, x, y, z, *rng.normal([0.0, 25.0, 0.0], [8.0, 8.0, 3.0]), rng.uniform(15.0, 35.0),
+                *rng.normal(0.0, [0.5, 0.1, 0.3, 0.2, 0.1]), rng.normal(0.06, 0.05), rng.normal(0.0, 0.05))
+        assert fast.step(*args) == pytest.approx(slow.step(*args), rel=1e-12, abs=1e-12)
+        assert fast.state == pytest.approx(slow.state, rel=1e-12, abs=1e-12, nan_ok=True)
+    assert fast.k == slow.k == 198 and fast.along == pytest.approx(slow.along)
+    assert np.all(fast.state[6:10] == slow.state[6:10]) and np.any(fast.state[6:10] != 0.0)   # saturated
