@@ -32,8 +32,8 @@ lengths of 15-530 m); their share of the bank excursions is not in the measured 
 from __future__ import annotations
 
 import math
-from bisect import bisect_right
 
+import numba as nb
 import numpy as np
 
 from flightcheck.properties import FT_M
@@ -59,83 +59,100 @@ def w20_mps(level: str) -> float:
     return W20_KT[level] * KT_MPS
 
 
-def _table_sigma_fps(level: str, h_ft: float) -> float:
+_TABLE_ALT = np.array(TABLE_ALT_FT)
+_TABLE_SIGMA = {level: np.array(row) for level, row in SIGMA_TABLE_FPS.items()}
+
+
+@nb.njit(cache=True)
+def _table_sigma_fps(alt, sig, h_ft):
     """The exceedance table's sigma at h (linear, end values outside)."""
-    alt, sig = TABLE_ALT_FT, SIGMA_TABLE_FPS[level]
     if h_ft <= alt[0]:
         return sig[0]
-    i = bisect_right(alt, h_ft)
+    i = np.searchsorted(alt, h_ft, side="right")
     if i >= len(alt):
         return sig[-1]
     f = (h_ft - alt[i - 1]) / (alt[i] - alt[i - 1])
     return sig[i - 1] + f * (sig[i] - sig[i - 1])
 
 
-def _low_fps_ft(w20_fps: float, h_ft: float) -> tuple[float, float, float, float]:
+@nb.njit(cache=True)
+def _low_fps_ft(w20_fps, h_ft):
     """(sigma_u = sigma_v, sigma_w, L_u = L_v, L_w) of the low-altitude form, ft/s and ft."""
     k = 0.177 + 0.000823 * h_ft
     sigma_w = 0.1 * w20_fps
     return sigma_w / k ** 0.4, sigma_w, h_ft / k ** 1.2, h_ft
 
 
-def scales(level: str, h_agl_m: float) -> tuple[float, float, float, float, float, float]:
-    """(sigma_u, sigma_v, sigma_w) in m/s and (L_u, L_v, L_w) in m at ``h_agl_m`` above the
-    ground (clamped to >= 10 ft); "none": zero sigmas (scale lengths 1 m)."""
-    return _scales_m(level, 0.0 if level == "none" else w20_mps(level) / FT_M, h_agl_m)
-
-
-def _scales_m(level: str, w20: float, h_agl_m: float) -> tuple[float, float, float, float, float, float]:
-    """`scales` given the level's W20 in ft/s (the gusts compute it once)."""
-    if level == "none":
-        return 0.0, 0.0, 0.0, 1.0, 1.0, 1.0
+@nb.njit(cache=True)
+def _scales_ft(w20, sig, h_agl_m):
+    """(sigma_u = sigma_v, sigma_w, L_u = L_v, L_w) in ft/s and ft at ``h_agl_m`` of a level with
+    W20 ``w20`` (ft/s) and exceedance-table row ``sig``."""
     h = h_agl_m / FT_M
     h = MIN_FT if h < MIN_FT else h
     if h <= LOW_FT:
-        su, sw, lu, lw = _low_fps_ft(w20, h)
-    else:
-        high_sigma = _table_sigma_fps(level, max(h, HIGH_FT))
-        if h >= HIGH_FT:
-            su = sw = high_sigma
-            lu = lw = HIGH_SCALE_FT
-        else:
-            f = (h - LOW_FT) / (HIGH_FT - LOW_FT)
-            su0, sw0, lu0, lw0 = _low_fps_ft(w20, LOW_FT)
-            su, sw = su0 + f * (high_sigma - su0), sw0 + f * (high_sigma - sw0)
-            lu, lw = lu0 + f * (HIGH_SCALE_FT - lu0), lw0 + f * (HIGH_SCALE_FT - lw0)
+        return _low_fps_ft(w20, h)
+    high_sigma = _table_sigma_fps(_TABLE_ALT, sig, h if h > HIGH_FT else HIGH_FT)
+    if h >= HIGH_FT:
+        return high_sigma, high_sigma, HIGH_SCALE_FT, HIGH_SCALE_FT
+    f = (h - LOW_FT) / (HIGH_FT - LOW_FT)
+    su0, sw0, lu0, lw0 = _low_fps_ft(w20, LOW_FT)
+    return (su0 + f * (high_sigma - su0), sw0 + f * (high_sigma - sw0),
+            lu0 + f * (HIGH_SCALE_FT - lu0), lw0 + f * (HIGH_SCALE_FT - lw0))
+
+
+def scales(level: str, h_agl_m: float) -> tuple[float, float, float, float, float, float]:
+    """(sigma_u, sigma_v, sigma_w) in m/s and (L_u, L_v, L_w) in m at ``h_agl_m`` above the
+    ground (clamped to >= 10 ft); "none": zero sigmas (scale lengths 1 m)."""
+    if level == "none":
+        return 0.0, 0.0, 0.0, 1.0, 1.0, 1.0
+    su, sw, lu, lw = _scales_ft(w20_mps(level) / FT_M, _TABLE_SIGMA[level], float(h_agl_m))
     return su * FT_M, su * FT_M, sw * FT_M, lu * FT_M, lu * FT_M, lw * FT_M
+
+
+@nb.njit(cache=True)
+def _gust_step(z, n, w20, sig, c, s, dt_s, h_agl_m, airspeed_mps):
+    """Advance the unit state ``z`` (3,) in place by the draws ``n`` (3,); the gust (north, east,
+    down) m/s for the level of W20 ``w20`` (ft/s; 0: none) and table row ``sig``."""
+    if w20 > 0.0:
+        su, sw, lu, lw = _scales_ft(w20, sig, h_agl_m)
+        su, sv, sw, lu, lv, lw = su * FT_M, su * FT_M, sw * FT_M, lu * FT_M, lu * FT_M, lw * FT_M
+    else:
+        su = sv = sw = 0.0
+        lu = lv = lw = 1.0
+    vdt = (1.0 if airspeed_mps < 1.0 else airspeed_mps) * dt_s
+    au, av, aw = math.exp(-vdt / lu), math.exp(-2.0 * vdt / lv), math.exp(-2.0 * vdt / lw)   # T = L_u, L_v / 2, L_w / 2
+    z[0] = au * z[0] + math.sqrt(1.0 - au * au) * n[0]
+    z[1] = av * z[1] + math.sqrt(1.0 - av * av) * n[1]
+    z[2] = aw * z[2] + math.sqrt(1.0 - aw * aw) * n[2]
+    u, v = su * z[0], sv * z[1]
+    return u * c - v * s, u * s + v * c, sw * z[2]
 
 
 class DrydenGusts:
     """The gust velocity of one flight, stepped every ``dt_s``: ``step(h_agl_m, airspeed_mps)``
     -> (north, east, down) m/s.  u blows along the mean wind (towards ``from_deg`` + 180), v
     to its right, w down.  Normal draws come from ``rng`` in blocks of :data:`NOISE_BLOCK`; the
-    state starts from its stationary distribution (turbulent from t = 0)."""
+    state starts from its stationary distribution (turbulent from t = 0).  The update is a
+    numba kernel (interpreted it was ~6 % of a turbulent flight's loop)."""
 
     def __init__(self, level: str, from_deg: float, dt_s: float, rng: np.random.Generator):
         towards = math.radians(from_deg) + math.pi
         self.level, self.dt_s, self.rng = level, dt_s, rng
         self._w20_fps = 0.0 if level == "none" else w20_mps(level) / FT_M
+        self._sig = _TABLE_SIGMA["light" if level == "none" else level]
         self.c, self.s = math.cos(towards), math.sin(towards)
-        self._noise, self._i = [], 0
-        self.z = self._draw()
+        self._noise, self._i = np.zeros((0, 3)), 0
+        self.z = self._draw().copy()
 
-    def _draw(self) -> list:
+    def _draw(self) -> np.ndarray:
         if self._i == len(self._noise):
-            self._noise, self._i = self.rng.standard_normal((NOISE_BLOCK, 3)).tolist(), 0
+            self._noise, self._i = self.rng.standard_normal((NOISE_BLOCK, 3)), 0
         self._i += 1
         return self._noise[self._i - 1]
 
     def step(self, h_agl_m: float, airspeed_mps: float) -> tuple[float, float, float]:
-        # W20 found once, max() as a comparison: this runs at the autopilot rate (same values)
-        su, sv, sw, lu, lv, lw = _scales_m(self.level, self._w20_fps, h_agl_m)
-        vdt = (1.0 if airspeed_mps < 1.0 else airspeed_mps) * self.dt_s
-        n, z, exp, sqrt = self._draw(), self.z, math.exp, math.sqrt
-        au, av, aw = exp(-vdt / lu), exp(-2.0 * vdt / lv), exp(-2.0 * vdt / lw)   # T = L_u, L_v / 2, L_w / 2
-        z = [au * z[0] + sqrt(1.0 - au * au) * n[0], av * z[1] + sqrt(1.0 - av * av) * n[1],
-             aw * z[2] + sqrt(1.0 - aw * aw) * n[2]]
-        self.z = z
-        u, v = su * z[0], sv * z[1]
-        return u * self.c - v * self.s, u * self.s + v * self.c, sw * z[2]
+        return _gust_step(self.z, self._draw(), self._w20_fps, self._sig, self.c, self.s, self.dt_s,
+                          h_agl_m, airspeed_mps)
 
 
 def gusts_for(wind, dt_s: float) -> DrydenGusts | None:
