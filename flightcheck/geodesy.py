@@ -57,6 +57,26 @@ class MapFrame:
         return (((xn1 - xn0) * k, (xe1 - xe0) * k, 0.0),
                 ((yn1 - yn0) * k, (ye1 - ye0) * k, 0.0))
 
+    def linearised(self, lat_deg: float, lon_deg: float) -> tuple[float, float, float, float, float, float]:
+        """(x, y) of the point and the map's derivatives there, (dx/dlat, dx/dlon, dy/dlat,
+        dy/dlon) in m per degree (central differences over STEP_M of true north and east).
+
+        The flight loop maps JSBSim's position with it between 1 Hz refreshes: the aircraft moves
+        < 40 m in that time, and 40 m away the expansion is within 1.1e-4 m of the exact map (in
+        the tangent plane and in UTM; tested to 1e-3 m)."""
+        s2 = math.sin(math.radians(lat_deg)) ** 2
+        n_radius = A_M / math.sqrt(1.0 - E2 * s2)
+        m_radius = n_radius * (1.0 - E2) / (1.0 - E2 * s2)
+        dlat = math.degrees(STEP_M / m_radius)
+        dlon = math.degrees(STEP_M / (n_radius * math.cos(math.radians(lat_deg))))
+        xn1, yn1 = self.to_map(lat_deg + dlat, lon_deg)
+        xn0, yn0 = self.to_map(lat_deg - dlat, lon_deg)
+        xe1, ye1 = self.to_map(lat_deg, lon_deg + dlon)
+        xe0, ye0 = self.to_map(lat_deg, lon_deg - dlon)
+        x, y = self.to_map(lat_deg, lon_deg)
+        return (x, y, (xn1 - xn0) / (2.0 * dlat), (xe1 - xe0) / (2.0 * dlon),
+                (yn1 - yn0) / (2.0 * dlat), (ye1 - ye0) / (2.0 * dlon))
+
     def map_velocity(self, lat_deg, lon_deg, v_north, v_east, v_down=0.0) -> tuple[float, float]:
         """Local NED ground velocity (m/s) -> map rates (vx, vy), m/s."""
         (a, b, c), (d, e, f) = self.velocity_matrix(lat_deg, lon_deg)

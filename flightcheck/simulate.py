@@ -9,10 +9,13 @@ of the step where each occurred.  Rows are recorded every ``rate_hz / output_hz`
 the extrema; ``sampled`` = 0 unless it is also a regular sample), so every metric of the flight is
 recomputable from its rows.
 
-Between autopilot updates the horizontal position is dead-reckoned from the last measured ground
-velocity (at most 50 ms, about 1 cm at 8 m/s^2 of lateral acceleration); the terrain under that
-position is written to JSBSim before every step, so JSBSim's AGL is our clearance.  The air
-density for the stall speed is read at the autopilot rate (it changes by < 1e-4 in 50 ms).
+JSBSim's latitude and longitude are put on the map at the autopilot rate by the map's first-order
+expansion about a point refreshed at 1 Hz (`MapFrame.linearised`: within 1.1e-4 m of the exact
+map 40 m away; a few multiplications instead of a pyproj call).  Between autopilot updates the
+horizontal position is dead-reckoned from the last measured ground velocity (at most 50 ms, about
+1 cm at 8 m/s^2 of lateral acceleration); the terrain under that position is written to JSBSim
+before every step, so JSBSim's AGL is our clearance.  The air density for the stall speed is read
+at the autopilot rate (it changes by < 1e-4 in 50 ms).
 """
 from __future__ import annotations
 
@@ -137,7 +140,7 @@ def _run_loop(fdm, frame, ground, guide, reference, autopilot, st: LoopSettings,
                                            P.TERRAIN_ASL_FT))
     set_gn, set_ge, set_gd = (node(n).set_double_value for n in (P.GUST_NORTH_FPS, P.GUST_EAST_FPS, P.GUST_DOWN_FPS))
     gust_step = gusts.step if gusts is not None else None
-    run, to_map, ap_step, sqrt, inf = fdm.run, frame.to_map, autopilot.step, math.sqrt, math.inf
+    run, linearised, ap_step, sqrt, inf = fdm.run, frame.linearised, autopilot.step, math.sqrt, math.inf
     ft, dt = P.FT_M, 1.0 / st.rate_hz
     n_ctl = round(st.rate_hz / st.control_hz)
     dt_ctl = n_ctl * dt
@@ -176,9 +179,12 @@ def _run_loop(fdm, frame, ground, guide, reference, autopilot, st: LoopSettings,
         if control:
             lat, lon, h = get_lat(), get_lon(), get_h() * ft
             vn, ve, vd = get_vn() * ft, get_ve() * ft, get_vd() * ft
-            x, y = to_map(lat, lon)
             if step % n_axes == 0:      # local axes turn by V / R ~ 4e-6 rad/s: refresh at 1 Hz
                 (m00, m01, m02), (m10, m11, m12) = frame.velocity_matrix(lat, lon)
+                x_ref, y_ref, xa, xo, ya, yo = linearised(lat, lon)   # the map about this point
+                lat_ref, lon_ref = lat, lon
+            x = x_ref + xa * (lat - lat_ref) + xo * (lon - lon_ref)
+            y = y_ref + ya * (lat - lat_ref) + yo * (lon - lon_ref)
             vx, vy = m00 * vn + m01 * ve + m02 * vd, m10 * vn + m11 * ve + m12 * vd
             vs_local = vs_sl * sqrt(rho_sl / (get_rho() * slug_kg / ft3))
             aileron, elevator, rudder, throttle = ap_step(dt_ctl, x, y, h, vx, vy, -vd, get_vt() * ft, get_phi(),

@@ -105,3 +105,24 @@ def test_transformations_need_no_grid_files(crs):
         for op in transformer.operations:
             assert not op.grids, f"{op.name} uses grids {[g.short_name for g in op.grids]}"
         assert "Ballpark" not in transformer.description
+
+
+@pytest.mark.parametrize("crs", ["tangent", "EPSG:32616"])
+def test_the_linearised_map_holds_over_a_second_of_flight(crs):
+    # The flight loop maps positions by the first-order expansion refreshed at 1 Hz: 40 m away
+    # (more than a second at 35 m/s) in any direction it is within 1e-3 m of the exact map, and at
+    # the point itself exact.
+    from flightcheck.geodesy import MapFrame
+    from planner.geodesy import MapCRS
+
+    frame = LocalFrame(36.0, -84.0) if crs == "tangent" else MapFrame(MapCRS(crs, 740_000.0, 4_050_000.0))
+    lat0, lon0 = 36.6, -84.25
+    x0, y0, xa, xo, ya, yo = frame.linearised(lat0, lon0)
+    assert (x0, y0) == frame.to_map(lat0, lon0)
+    for bearing in np.radians(np.arange(0.0, 360.0, 30.0)):
+        lat = lat0 + 40.0 * math.cos(bearing) / 111_000.0
+        lon = lon0 + 40.0 * math.sin(bearing) / (111_000.0 * math.cos(math.radians(lat0)))
+        x, y = frame.to_map(lat, lon)
+        assert math.hypot(x - x0, y - y0) == pytest.approx(40.0, rel=0.01)
+        assert x0 + xa * (lat - lat0) + xo * (lon - lon0) == pytest.approx(x, abs=1e-3)
+        assert y0 + ya * (lat - lat0) + yo * (lon - lon0) == pytest.approx(y, abs=1e-3)
