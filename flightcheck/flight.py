@@ -21,7 +21,7 @@ from flightcheck.envelope import FlightEnvelope, flight_envelope
 from flightcheck.errors import FlightCheckError
 from flightcheck.geodesy import map_frame
 from flightcheck.legs import turn_path
-from flightcheck.model import TrimPoint, control_derivatives, prepare, trim
+from flightcheck.model import TrimPoint, control_derivatives, prepare, structure_points_m, trim
 from flightcheck.simulate import SERIES, LoopSettings, run_loop
 from flightcheck.start import TrimmedStart, restore
 from flightcheck.terrain_lookup import TerrainLookup
@@ -67,7 +67,9 @@ class FlightConfig:
     # peak bank at 480 / 120 / 60 Hz was 16.5 / 18.0 / 19.5 deg calm and 21.0 / 23.1 / 24.9 in light;
     # 60 Hz saves ~1/3 of a flight's CPU but adds 2-5 deg to the bank the verdict judges (RMS: < 1 %).
     rate_hz: float = 120.0
-    control_hz: float = 20.0            # autopilot rate; contact forces are checked at this rate
+    # autopilot rate; JSBSim's contact forces (models with ground reactions) are read at this rate,
+    # the airframe points flightcheck checks itself (model.structure_points_m) at every step
+    control_hz: float = 20.0
     output_hz: float = 10.0
     capture_radius_m: float = 30.0
     capture_height_m: float = 15.0
@@ -246,7 +248,8 @@ def fly(path_xyz_m, terrain, config: FlightConfig, envelope: FlightEnvelope | No
     settings = LoopSettings(config.rate_hz, config.control_hz, config.output_hz,
                             config.timeout_factor * guide.length_m / slowest + 30.0, config.cruise_speed_mps,
                             config.divergence_xtrack_m, config.capture_radius_m, config.capture_height_m,
-                            limits.flyable_extent_m, envelope.stall_speed_mps, limits.flyable_polygon_m)
+                            limits.flyable_extent_m, envelope.stall_speed_mps, limits.flyable_polygon_m,
+                            structure_points_m(config.aircraft))
     loop = run_loop(fdm, frame, ground, guide, reference, autopilot, settings,
                     gusts_for(wind, round(config.rate_hz / config.control_hz) / config.rate_hz))
     planned_clear = float(np.min(reference.xyz[:, 2] - terrain.height_m(reference.xyz[:, 0], reference.xyz[:, 1])))

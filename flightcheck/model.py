@@ -43,6 +43,36 @@ def _aircraft_dir(name: str) -> Path:
     raise FlightCheckError(f"unknown aircraft {name!r}; available: {', '.join(available_aircraft())}")
 
 
+#: JSBSim's length units in an aircraft file, in m (its default is inches).
+_LENGTH_M = {"M": 1.0, "CM": 0.01, "MM": 0.001, "IN": 0.0254, "FT": P.FT_M}
+
+
+def structure_points_m(name: str) -> tuple[tuple[float, float, float], ...]:
+    """The airframe points flightcheck itself checks for ground contact: the ``<contact>``
+    locations of the aircraft file's ``<flightcheck_structure>`` element (JSBSim ignores it; our
+    Aerosonde lists its belly, nose, tail and wing tips there), as offsets from the CG in body
+    axes (x forward, y right, z down), m.  Contact points in ``<ground_reactions>`` stay
+    JSBSim's, judged by their forces.  None listed: ()."""
+    import xml.etree.ElementTree as ET
+
+    path = _aircraft_dir(name) / name / f"{name}.xml"
+    root = ET.parse(path).getroot()
+
+    def metres(location) -> np.ndarray:
+        unit = _LENGTH_M.get(location.get("unit", "IN").upper())
+        if unit is None:
+            raise FlightCheckError(f"{path}: unknown length unit {location.get('unit')!r}")
+        return unit * np.array([float(location.findtext(axis, "0")) for axis in ("x", "y", "z")])
+
+    cg = root.find("mass_balance/location[@name='CG']")
+    cg_m = metres(cg) if cg is not None else np.zeros(3)
+    points = []
+    for location in root.findall("flightcheck_structure/contact/location"):
+        sx, sy, sz = metres(location) - cg_m     # JSBSim's structural frame: x aft, y right, z up
+        points.append((float(-sx), float(sy), float(-sz)))
+    return tuple(points)
+
+
 def load_fdm(name: str, rate_hz: float) -> jsbsim.FGFDMExec:
     """A fresh FGFDMExec with aircraft `name` loaded, output off, all used properties checked."""
     if not isinstance(name, str) or not name or "/" in name or name.startswith("."):

@@ -14,7 +14,10 @@ expansion about a point refreshed at 1 Hz (`MapFrame.linearised`: within 1.1e-4 
 map 40 m away; a few multiplications instead of a pyproj call).  Between autopilot updates the
 horizontal position is dead-reckoned from the last measured ground velocity (at most 50 ms, about
 1 cm at 8 m/s^2 of lateral acceleration); the terrain under that position is written to JSBSim
-before every step, so JSBSim's AGL is our clearance.  The air density for the stall speed is read
+before every step, so JSBSim's AGL is our clearance.  Ground contact of the airframe is judged
+at every step too: the points `model.structure_points_m` lists (:func:`lowest_point_m`, JSBSim
+computes no contact forces for them), and for models with JSBSim ground reactions any contact
+force, read at the autopilot rate.  The air density for the stall speed is read
 at the autopilot rate (it changes by < 1e-4 in 50 ms).
 """
 from __future__ import annotations
@@ -57,6 +60,7 @@ class LoopSettings:
     flyable_extent_m: tuple[float, float, float, float]
     stall_speed_sl_mps: float
     flyable_polygon_m: tuple = ()   # vertices ((x, y), ...): judged instead of the extent when given
+    structure_points_m: tuple = ()  # airframe points checked for contact ((x, y, z) body axes from the CG)
 
 
 @dataclass(frozen=True)
@@ -174,6 +178,10 @@ def _run_loop(fdm, frame, ground, guide, reference, autopilot, st: LoopSettings,
     x = y = vx = vy = 0.0
     tx0 = tx1 = ty0 = ty1 = ta = tb = tc = td = math.nan        # the terrain patch under (x, y)
     vs_local = st.stall_speed_sl_mps
+    # Above `reach` (the farthest airframe point from the CG) no point can touch: the contact
+    # geometry is worked out only below it, i.e. practically never in a flight that passes.
+    points = tuple(st.structure_points_m)
+    reach = max((math.sqrt(px * px + py * py + pz * pz) for px, py, pz in points), default=-inf)
     while True:
         control = step % n_ctl == 0
         if control:
@@ -254,7 +262,7 @@ def _run_loop(fdm, frame, ground, guide, reference, autopilot, st: LoopSettings,
                 at_row[i] = row
         dip = row if dip_here else None
         ended = None
-        if agl <= 0.0 or contact:
+        if agl <= 0.0 or contact or (agl <= reach and lowest_point_m(points, phi, get_theta()) >= agl):
             ended, crash = "crash", (x, y, h)
         elif control:
             ended, best_miss = _control_end(st, autopilot, step * dt, x, y, h, vt, phi, gx, gy, gz, tfx, tfy,
@@ -280,6 +288,16 @@ def _run_loop(fdm, frame, ground, guide, reference, autopilot, st: LoopSettings,
     extrema = (lo_agl, lo_enroute, hi_h, hi_bank, hi_nz, lo_vt, lo_stall, hi_xtrack, hi_vertical, hi_outside)
     found = {name: r for name, r in zip(EXTREMA, at_row) if r is not None}
     return LoopResult(_merge(rows, found), dict(zip(EXTREMA, extrema)), termination, best_miss, crash, energy_j)
+
+
+def lowest_point_m(points, phi: float, theta: float) -> float:
+    """How far the lowest of the airframe ``points`` (body axes from the CG: x forward, y right,
+    z down, m) is below the CG at roll ``phi`` and pitch ``theta`` (rad): the largest down
+    component -sin(theta) x + sin(phi) cos(theta) y + cos(phi) cos(theta) z.  A point touches
+    the terrain under the aircraft when this reaches the AGL (JSBSim's own contact test put each
+    point at the terrain elevation under the CG, as here)."""
+    st, ct, sp, cp = math.sin(theta), math.cos(theta), math.sin(phi), math.cos(phi)
+    return max(-st * x + sp * ct * y + cp * ct * z for x, y, z in points)
 
 
 def _control_end(st, ap, t, x, y, h, vt, phi, gx, gy, gz, tfx, tfy, final_from, best_miss):

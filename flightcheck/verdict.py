@@ -8,7 +8,7 @@ side.  There is no tolerance anywhere: a limit is met or it is not.
 
 Reasons, in the order they are listed:
 
-- ``crash``: ground contact (AGL <= 0 or a contact force).
+- ``crash``: ground contact (AGL <= 0, an airframe point at the terrain, or a contact force).
 - ``diverged``: the flight was abandoned as physically out of control (airspeed outside
   ``[0.3, 3] x cruise``, cross-track beyond the abort distance, a non-finite JSBSim state).
 - ``left_map``: any part of the flight outside the flyable area (the extent box, or the polygon

@@ -126,7 +126,33 @@ def test_path_into_a_hill_is_a_crash_at_the_hill(envelope):
     # The bilinear face rises from x = 900 to 1000 m: 250 m is reached at x = 962.5 m.
     assert r.crash_xyz_m[0] == pytest.approx(962.5, abs=3.0)
     assert abs(r.crash_xyz_m[1]) < 2.0
-    assert r.flown_min_clearance_m <= 0.0 < r.planned_min_clearance_m + 400.0
+    # It ends at the first touch of an airframe point (the belly, 0.15 m below the CG in level
+    # flight; a nose-down flight puts the nose lower still), before the CG reaches the ground.
+    assert 0.0 < r.flown_min_clearance_m <= 0.3 < r.planned_min_clearance_m + 400.0
+
+
+def test_airframe_points_are_the_aerosondes_and_their_lowest_is_hand_worked():
+    from flightcheck.model import structure_points_m
+    from flightcheck.simulate import lowest_point_m
+
+    # aerosonde.xml: CG at x = 0.30 m (structural x aft, z up); belly (0.3, 0, -0.15), nose
+    # (0, 0, -0.05), tail (1.4, 0, 0), tips (0.35, -+1.4478, 0) -> body axes from the CG
+    points = structure_points_m("aerosonde")
+    assert np.array(points) == pytest.approx(np.array([(0.0, 0.0, 0.15), (0.3, 0.0, 0.05), (-1.1, 0.0, 0.0),
+                                                       (-0.05, -1.4478, 0.0), (-0.05, 1.4478, 0.0)]))
+    assert lowest_point_m(points, 0.0, 0.0) == pytest.approx(0.15)                      # the belly
+    assert lowest_point_m(points, math.radians(40.0), 0.0) == pytest.approx(1.4478 * math.sin(math.radians(40.0)))
+    # nose down 30 deg: the nose, 0.3 sin 30 + 0.05 cos 30; nose up 20 deg: the tail, 1.1 sin 20
+    assert lowest_point_m(points, 0.0, math.radians(-30.0)) == pytest.approx(0.15 + 0.05 * math.cos(math.radians(30.0)))
+    assert lowest_point_m(points, 0.0, math.radians(20.0)) == pytest.approx(1.1 * math.sin(math.radians(20.0)))
+    assert structure_points_m("c172p") == ()        # JSBSim's own model: its gear forces judge contact
+
+
+def test_an_airframe_point_on_the_ground_is_a_crash_above_it(flat, envelope):
+    # 0.1 m above the ground the CG never touches it, but the belly hangs 0.15 m below the CG.
+    r = fly(straight(500.0, 0.0, 0.1), flat, CONFIG, envelope)
+    assert r.termination == "crash" and "crash" in r.flown_reasons
+    assert r.flight_time_s < 0.05 and r.flown_min_clearance_m == pytest.approx(0.1, abs=0.01)
 
 
 def test_result_contract_and_pickle(flat, envelope):

@@ -41,44 +41,28 @@
     <location name="CG" unit="M"><x>0.30</x><y>0.0</y><z>0.0</z></location>
   </mass_balance>
 
-  <ground_reactions>
-    <!-- Structure points only: any contact ends the flight as a crash in flightcheck. -->
+  <!-- No contact points for JSBSim: it computed the five below at every step (a fifth of its
+       step time) only for a flight that ends at the first touch.  flightcheck reads them here
+       (JSBSim ignores this element) and ends the flight as a crash when one touches the terrain,
+       judged at every step (flightcheck.model.structure_points_m, flightcheck.simulate). -->
+  <ground_reactions/>
+  <flightcheck_structure>
     <contact type="STRUCTURE" name="BELLY">
       <location unit="M"><x>0.3</x><y>0.0</y><z>-0.15</z></location>
-      <static_friction>0.8</static_friction>
-      <dynamic_friction>0.5</dynamic_friction>
-      <spring_coeff unit="LBS/FT">500</spring_coeff>
-      <damping_coeff unit="LBS/FT/SEC">20</damping_coeff>
     </contact>
     <contact type="STRUCTURE" name="NOSE">
       <location unit="M"><x>0.0</x><y>0.0</y><z>-0.05</z></location>
-      <static_friction>0.8</static_friction>
-      <dynamic_friction>0.5</dynamic_friction>
-      <spring_coeff unit="LBS/FT">500</spring_coeff>
-      <damping_coeff unit="LBS/FT/SEC">20</damping_coeff>
     </contact>
     <contact type="STRUCTURE" name="TAIL">
       <location unit="M"><x>1.4</x><y>0.0</y><z>0.0</z></location>
-      <static_friction>0.8</static_friction>
-      <dynamic_friction>0.5</dynamic_friction>
-      <spring_coeff unit="LBS/FT">500</spring_coeff>
-      <damping_coeff unit="LBS/FT/SEC">20</damping_coeff>
     </contact>
     <contact type="STRUCTURE" name="LEFT_TIP">
       <location unit="M"><x>0.35</x><y>-1.4478</y><z>0.0</z></location>
-      <static_friction>0.8</static_friction>
-      <dynamic_friction>0.5</dynamic_friction>
-      <spring_coeff unit="LBS/FT">500</spring_coeff>
-      <damping_coeff unit="LBS/FT/SEC">20</damping_coeff>
     </contact>
     <contact type="STRUCTURE" name="RIGHT_TIP">
       <location unit="M"><x>0.35</x><y>1.4478</y><z>0.0</z></location>
-      <static_friction>0.8</static_friction>
-      <dynamic_friction>0.5</dynamic_friction>
-      <spring_coeff unit="LBS/FT">500</spring_coeff>
-      <damping_coeff unit="LBS/FT/SEC">20</damping_coeff>
     </contact>
-  </ground_reactions>
+  </flightcheck_structure>
 
   <propulsion>
     <!-- No <location>/<orient> on the engine: JSBSim ignores them (FGEngine::Load warns on
