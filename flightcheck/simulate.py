@@ -17,8 +17,8 @@ horizontal position is dead-reckoned from the last measured ground velocity (at 
 before every step, so JSBSim's AGL is our clearance.  Ground contact of the airframe is judged
 at every step too: the points `model.structure_points_m` lists (:func:`lowest_point_m`, JSBSim
 computes no contact forces for them), and for models with JSBSim ground reactions any contact
-force, read at the autopilot rate.  The air density for the stall speed is read
-at the autopilot rate (it changes by < 1e-4 in 50 ms).
+force, read at the autopilot rate.  The air density for the stall speed is read at the autopilot
+rate (it changes by < 1e-4 in 50 ms).
 """
 from __future__ import annotations
 
