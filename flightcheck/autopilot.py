@@ -394,16 +394,19 @@ def _energy(st, g, dt, dz, hdot_path, vz, v):
     kin_dem, kin = v * vdot_dem / G, v * st[_S_VDOT] / G          # kinetic energy rates, m/s
     # Throttle: total energy rate, feed-forward of the demand plus PI on its error.
     e_err = (hdot_dem + kin_dem) - (vz + kin)
-    st[_S_I_ENERGY] = _integrate(st[_S_I_ENERGY], g[_G_ENERGY_INTEGRAL_PER_S] * e_err, dt, g[_G_ENERGY_INTEGRAL_MAX_MPS], st[_S_SAT_THROTTLE])
+    st[_S_I_ENERGY] = _integrate(st[_S_I_ENERGY], g[_G_ENERGY_INTEGRAL_PER_S] * e_err, dt,
+                                 g[_G_ENERGY_INTEGRAL_MAX_MPS], st[_S_SAT_THROTTLE])
     e_dem = hdot_dem + kin_dem + g[_G_ENERGY_RATE_GAIN] * e_err + st[_S_I_ENERGY]
     raw_thr = g[_G_TRIM_THROTTLE] + G * (e_dem / v - math.sin(g[_G_TRIM_GAMMA_RAD])) / g[_G_B_THROTTLE]
     st[_S_SAT_THROTTLE] = _saturation(raw_thr, 0.0, 1.0, 1.0)
     # Pitch: the path angle the climb-rate demand needs, plus PI on the balance-rate error.
     w_h, w_v = 2.0 - g[_G_SPEED_WEIGHT], g[_G_SPEED_WEIGHT]
     b_err = (w_h * (hdot_dem - vz) - w_v * (kin_dem - kin)) / (2.0 * v)
-    st[_S_I_BALANCE] = _integrate(st[_S_I_BALANCE], g[_G_BALANCE_INTEGRAL_PER_S] * b_err, dt, g[_G_BALANCE_INTEGRAL_MAX_RAD], st[_S_SAT_GAMMA])
+    st[_S_I_BALANCE] = _integrate(st[_S_I_BALANCE], g[_G_BALANCE_INTEGRAL_PER_S] * b_err, dt,
+                                  g[_G_BALANCE_INTEGRAL_MAX_RAD], st[_S_SAT_GAMMA])
     r = hdot_dem / v
-    gamma_c = math.asin(-0.9 if r < -0.9 else (0.9 if r > 0.9 else r)) + g[_G_CLIMB_RATE_GAIN] * b_err + st[_S_I_BALANCE]
+    gamma_c = (math.asin(-0.9 if r < -0.9 else (0.9 if r > 0.9 else r)) + g[_G_CLIMB_RATE_GAIN] * b_err
+               + st[_S_I_BALANCE])
     over = (v / g[_G_V_CMD_MPS] - 1.0) / (g[_G_OVERSPEED_RATIO] - 1.0)
     over = 0.0 if over < 0.0 else (1.0 if over > 1.0 else over)
     under = (1.0 - v / g[_G_V_CMD_MPS]) / (1.0 - g[_G_UNDERSPEED_RATIO])
@@ -424,7 +427,8 @@ def _pitch(st, g, dt, gamma_c, phi, theta, q, v, sched):
     q_turn = G * math.tan(phi) / v * math.sin(phi) * math.cos(theta)
     err = theta_c - theta
     st[_S_I_PITCH] = _integrate(st[_S_I_PITCH], err, dt, g[_G_PITCH_INTEGRAL_MAX_RAD_S], st[_S_SAT_PITCH])
-    qdot = (g[_G_PITCH_W2] * err - g[_G_PITCH_DAMP] * (q - q_turn) - g[_G_M_ALPHA] * (alpha_c - g[_G_TRIM_ALPHA_RAD]) + g[_G_PITCH_KI] * st[_S_I_PITCH])
+    qdot = (g[_G_PITCH_W2] * err - g[_G_PITCH_DAMP] * (q - q_turn)
+            - g[_G_M_ALPHA] * (alpha_c - g[_G_TRIM_ALPHA_RAD]) + g[_G_PITCH_KI] * st[_S_I_PITCH])
     raw = g[_G_TRIM_ELEVATOR] + sched * qdot / g[_G_B_ELEVATOR]
     st[_S_SAT_PITCH] = _saturation(raw, -1.0, 1.0, g[_G_ELEVATOR_SIGN])
     return -1.0 if raw < -1.0 else (1.0 if raw > 1.0 else raw)
@@ -447,7 +451,8 @@ def _step(st, g, t, n, length, dt, x, y, z, vx, vy, vz, airspeed, phi, theta, p,
     heading_p, z_p, slope = _at(t, length, k, s)
     # Errors against the path itself (what is recorded and judged); the lateral guidance
     # steers onto the end segments' extensions (e, `line_xtrack`): past the goal it flies on.
-    st[_S_XTRACK], st[_S_VERTICAL_ERR], st[_S_ALONG], st[_S_LINE_XTRACK] = _offset(length, s, e), z - z_p, _clamp(length, s), e
+    st[_S_XTRACK], st[_S_VERTICAL_ERR] = _offset(length, s, e), z - z_p
+    st[_S_ALONG], st[_S_LINE_XTRACK] = _clamp(length, s), e
     v = 1.0 if airspeed < 1.0 else airspeed
     sched = (g[_G_TRIM_AIRSPEED_MPS] / v) ** 2
     f = dt / g[_G_VDOT_FILTER_S]
