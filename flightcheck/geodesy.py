@@ -37,13 +37,10 @@ class MapFrame:
         lon, lat = self._inv.transform(x_m + self._dx, y_m + self._dy)
         return lat, lon
 
-    def velocity_matrix(self, lat_deg: float, lon_deg: float):
-        """2x3 matrix taking local (north, east, down) velocity to map (vx, vy), m/s.
-
-        Central differences of the map over STEP_M of true north and east at the point
-        (meridian and prime-vertical radii of curvature of WGS 84); the map depends on
-        latitude and longitude only, so the "down" column is zero.
-        """
+    def _differences(self, lat_deg: float, lon_deg: float) -> tuple[float, ...]:
+        """(dlat, dlon) in degrees for STEP_M of true north and east at the point (meridian and
+        prime-vertical radii of curvature of WGS 84), and the map's central differences over
+        them: x and y across the north step, then across the east step, m."""
         s2 = math.sin(math.radians(lat_deg)) ** 2
         n_radius = A_M / math.sqrt(1.0 - E2 * s2)
         m_radius = n_radius * (1.0 - E2) / (1.0 - E2 * s2)
@@ -53,9 +50,21 @@ class MapFrame:
         xn0, yn0 = self.to_map(lat_deg - dlat, lon_deg)
         xe1, ye1 = self.to_map(lat_deg, lon_deg + dlon)
         xe0, ye0 = self.to_map(lat_deg, lon_deg - dlon)
+        return dlat, dlon, xn1 - xn0, yn1 - yn0, xe1 - xe0, ye1 - ye0
+
+    @staticmethod
+    def _matrix(differences) -> tuple:
+        _dlat, _dlon, dxn, dyn, dxe, dye = differences
         k = 0.5 / STEP_M
-        return (((xn1 - xn0) * k, (xe1 - xe0) * k, 0.0),
-                ((yn1 - yn0) * k, (ye1 - ye0) * k, 0.0))
+        return (dxn * k, dxe * k, 0.0), (dyn * k, dye * k, 0.0)
+
+    def velocity_matrix(self, lat_deg: float, lon_deg: float):
+        """2x3 matrix taking local (north, east, down) velocity to map (vx, vy), m/s.
+
+        Central differences of the map over STEP_M of true north and east at the point; the
+        map depends on latitude and longitude only, so the "down" column is zero.
+        """
+        return self._matrix(self._differences(lat_deg, lon_deg))
 
     def linearised(self, lat_deg: float, lon_deg: float) -> tuple[float, float, float, float, float, float]:
         """(x, y) of the point and the map's derivatives there, (dx/dlat, dx/dlon, dy/dlat,
@@ -64,18 +73,18 @@ class MapFrame:
         The flight loop maps JSBSim's position with it between 1 Hz refreshes: the aircraft moves
         < 40 m in that time, and 40 m away the expansion is within 1.1e-4 m of the exact map (in
         the tangent plane and in UTM; tested to 1e-3 m)."""
-        s2 = math.sin(math.radians(lat_deg)) ** 2
-        n_radius = A_M / math.sqrt(1.0 - E2 * s2)
-        m_radius = n_radius * (1.0 - E2) / (1.0 - E2 * s2)
-        dlat = math.degrees(STEP_M / m_radius)
-        dlon = math.degrees(STEP_M / (n_radius * math.cos(math.radians(lat_deg))))
-        xn1, yn1 = self.to_map(lat_deg + dlat, lon_deg)
-        xn0, yn0 = self.to_map(lat_deg - dlat, lon_deg)
-        xe1, ye1 = self.to_map(lat_deg, lon_deg + dlon)
-        xe0, ye0 = self.to_map(lat_deg, lon_deg - dlon)
+        return self._linear(lat_deg, lon_deg, self._differences(lat_deg, lon_deg))
+
+    def _linear(self, lat_deg, lon_deg, differences) -> tuple:
+        dlat, dlon, dxn, dyn, dxe, dye = differences
         x, y = self.to_map(lat_deg, lon_deg)
-        return (x, y, (xn1 - xn0) / (2.0 * dlat), (xe1 - xe0) / (2.0 * dlon),
-                (yn1 - yn0) / (2.0 * dlat), (ye1 - ye0) / (2.0 * dlon))
+        return x, y, dxn / (2.0 * dlat), dxe / (2.0 * dlon), dyn / (2.0 * dlat), dye / (2.0 * dlon)
+
+    def local_map(self, lat_deg: float, lon_deg: float) -> tuple:
+        """(`velocity_matrix`, `linearised`) at the point from one set of differences (the
+        flight loop's 1 Hz refresh)."""
+        differences = self._differences(lat_deg, lon_deg)
+        return self._matrix(differences), self._linear(lat_deg, lon_deg, differences)
 
     def map_velocity(self, lat_deg, lon_deg, v_north, v_east, v_down=0.0) -> tuple[float, float]:
         """Local NED ground velocity (m/s) -> map rates (vx, vy), m/s."""

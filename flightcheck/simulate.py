@@ -144,7 +144,7 @@ def _run_loop(fdm, frame, ground, guide, reference, autopilot, st: LoopSettings,
                                            P.TERRAIN_ASL_FT))
     set_gn, set_ge, set_gd = (node(n).set_double_value for n in (P.GUST_NORTH_FPS, P.GUST_EAST_FPS, P.GUST_DOWN_FPS))
     gust_step = gusts.step if gusts is not None else None
-    run, linearised, ap_step, sqrt, inf = fdm.run, frame.linearised, autopilot.step, math.sqrt, math.inf
+    run, local_map, ap_step, sqrt, inf = fdm.run, frame.local_map, autopilot.step, math.sqrt, math.inf
     ft, dt = P.FT_M, 1.0 / st.rate_hz
     n_ctl = round(st.rate_hz / st.control_hz)
     dt_ctl = n_ctl * dt
@@ -188,8 +188,8 @@ def _run_loop(fdm, frame, ground, guide, reference, autopilot, st: LoopSettings,
             lat, lon, h = get_lat(), get_lon(), get_h() * ft
             vn, ve, vd = get_vn() * ft, get_ve() * ft, get_vd() * ft
             if step % n_axes == 0:      # local axes turn by V / R ~ 4e-6 rad/s: refresh at 1 Hz
-                (m00, m01, m02), (m10, m11, m12) = frame.velocity_matrix(lat, lon)
-                x_ref, y_ref, xa, xo, ya, yo = linearised(lat, lon)   # the map about this point
+                # the velocity matrix and the map's expansion about this point, one set of differences
+                ((m00, m01, m02), (m10, m11, m12)), (x_ref, y_ref, xa, xo, ya, yo) = local_map(lat, lon)
                 lat_ref, lon_ref = lat, lon
             x = x_ref + xa * (lat - lat_ref) + xo * (lon - lon_ref)
             y = y_ref + ya * (lat - lat_ref) + yo * (lon - lon_ref)

@@ -15,6 +15,7 @@ import numpy as np
 
 # --help reads QUICK_OPTIMIZER from plan_then_fly.options (standard library only, no numpy)
 from plan_then_fly.options import QUICK_OPTIMIZER, RunOptions  # noqa: F401 - re-exported
+from planner.allowance import ceiling_height_m
 from planner.objectives import Evaluation, Evaluator
 from planner.plan import PlanResult, plan
 from planner.scenario import Scenario
@@ -177,7 +178,7 @@ def with_derived_limits(scenario: Scenario, env) -> Scenario:
     bank = min(env.max_bank_trimmed_deg, a.bank_limit_deg - bank_guard_deg(w.turbulence, a.bank_limit_deg))
     limits["min_turn_radius_m"] = commanded_turn_radius_m(a.cruise_speed_mps, bank, keep)
     c = scenario.constraints
-    height_m = c.ceiling_m - (float(np.min(scenario.terrain.z_m)) if w.turbulence_model == "agl" else 0.0)
+    height_m = ceiling_height_m(c.ceiling_m, float(np.min(scenario.terrain.z_m)), w.turbulence_model)
     limits = limits_in_turbulence(limits, a.cruise_speed_mps, env.max_climb_rad, env.max_descent_rad,
                                   scales(w.turbulence, height_m)[2])
     limits = limits_in_wind(limits, a.cruise_speed_mps, w.speed_range_mps[1])

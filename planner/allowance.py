@@ -101,11 +101,16 @@ def tracking_allowance_m(turbulence: str, height_m: float, model: str = "agl") -
     return max(CALM_ALLOWANCE_M, round(vertical_dispersion_m(turbulence, height_m, model) + WAYPOINT_SHARE_M, 1))
 
 
+def ceiling_height_m(ceiling_m: float, terrain_min_m: float, model: str = "agl") -> float:
+    """The height the turbulence is keyed to at the ceiling: its largest height above the
+    terrain, ceiling - the lowest terrain (conservative: the path may never cross it), or the
+    ceiling above sea level for JSBSim's model."""
+    return ceiling_m - terrain_min_m if model == "agl" else ceiling_m
+
+
 def ceiling_allowance_m(turbulence: str, ceiling_m: float, terrain_min_m: float, model: str = "agl") -> float:
-    """The derived ``tracking_allowance_m`` below the ceiling: at the ceiling's largest height
-    above the terrain, ceiling - the lowest terrain (conservative: the path may never cross it),
-    or at the ceiling above sea level for JSBSim's model."""
-    return tracking_allowance_m(turbulence, ceiling_m - terrain_min_m if model == "agl" else ceiling_m, model)
+    """The derived ``tracking_allowance_m`` below the ceiling, at :func:`ceiling_height_m`."""
+    return tracking_allowance_m(turbulence, ceiling_height_m(ceiling_m, terrain_min_m, model), model)
 
 
 def clearance_allowance_m(turbulence: str, ceiling_m: float, margin_m: float, terrain_min_m: float,

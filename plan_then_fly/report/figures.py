@@ -27,8 +27,10 @@ def fix_layout(fig: Figure) -> None:
     whole for it, and ``savefig`` then traverses a figure with a layout engine twice (a layout
     pass, then the drawing): about half of a report's drawing time.  Fixed here, labels are placed
     in the final layout and :func:`save_png` draws once.  Calling it again does nothing."""
+    from matplotlib.layout_engine import PlaceHolderLayoutEngine
+
     engine = fig.get_layout_engine()
-    if engine is not None and engine.__class__.__name__ != "PlaceHolderLayoutEngine":
+    if engine is not None and not isinstance(engine, PlaceHolderLayoutEngine):
         engine.execute(fig)
         fig.set_layout_engine("none")
 
