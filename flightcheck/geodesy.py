@@ -4,7 +4,8 @@ The aircraft flies on JSBSim's WGS 84 ellipsoid; every position it reports is pu
 terrain's own map (:class:`planner.geodesy.MapCRS`: a UTM grid, a tangent plane, ...), so the
 terrain under the aircraft and the planned path are in the same metres.  A scalar pyproj call
 costs about 1 us, less than the hand-written tangent-plane formulas it replaced
-(``benchmarks/bench_geodesy.py``), so there is no separate fast path.  Heights are not
+(``benchmarks/bench_geodesy.py``); still, the flight loop calls it only at 1 Hz (five calls), mapping positions
+in between by the map's first-order expansion there (:meth:`MapFrame.linearised`).  Heights are not
 projected: z is JSBSim's `h-sl`.  JSBSim's `lat-geod` is geodetic; `lat-gc` (geocentric, up to
 11.5' off) is not used.
 """
