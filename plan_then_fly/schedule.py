@@ -11,6 +11,10 @@ workers: the next one is the first by :data:`RANK` (plans, which make the most w
 flights, which release Monte Carlo runs, then reports, then Monte Carlo runs) and, within a rank,
 the longest flight first.  Longest first lets the workers end together: queued in arrival order,
 the run ended with one worker writing the last report while the other had nothing to do.
+
+Every finished flight goes to its scenario's journal (:mod:`plan_then_fly.journal`) as it
+arrives; a flight the journal already holds (``--resume``) is read back instead of flown, and
+goes through the same steps as one just flown, so the output does not depend on which it was.
 """
 
 from __future__ import annotations
@@ -20,7 +24,7 @@ import itertools
 import math
 import sys
 import traceback
-from concurrent.futures import FIRST_COMPLETED, wait
+from concurrent.futures import FIRST_COMPLETED, Future, wait
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
@@ -28,6 +32,7 @@ from typing import Callable
 import numpy as np
 
 from plan_then_fly import montecarlo
+from plan_then_fly.journal import job_key
 from plan_then_fly.output import error_row, write_scenario
 from plan_then_fly.pipeline import (RunOptions, ScenarioOutcome, envelope_key, flight_config, flown_paths, fly_stage,
                                     plan_stage)
@@ -68,9 +73,12 @@ class _Run:
     """The jobs of one batch run and what they produced so far (one instance per run)."""
 
     def __init__(self, pool, progress, bars: Bars, envelopes: dict, options: RunOptions,
-                 out_dir: Path, stages: Stages, in_pool: float = math.inf):
+                 out_dir: Path, stages: Stages, in_pool: float = math.inf, journals: dict | None = None):
         self.pool, self.progress, self.bars = pool, progress, bars
         self.in_pool, self.ready, self.order = in_pool, [], itertools.count()
+        self.journals = journals or {}   # scenario -> its Journal (none: flights are not kept)
+        self.replay = []    # (kind, name, label, key, result) read back from a journal, to hand on
+        self.reused = {}    # scenario -> flights read back
         self.envelopes, self.options, self.out_dir, self.stages = envelopes, options, out_dir, stages
         self.info = versions()
         self.rows, self.plans, self.flights, self.pending = {}, {}, {}, {}
@@ -81,27 +89,41 @@ class _Run:
 
     def submit(self, kind: str, name: str, label, fn, *args, length_m: float = 0.0) -> None:
         """Queue a job; ``length_m``: its flight's length (the longest is handed out first)."""
-        key = (RANK[kind], -length_m, next(self.order))  # ties: in the order queued
-        heapq.heappush(self.ready, (key, kind, name, label, fn, args))
+        journal, key = self.journals.get(name), _flight_key(kind, args)
+        if journal is not None and key in journal.reused:   # flown before: read back, not flown
+            self.replay.append((kind, name, label, key, journal.reused.pop(key)))
+            self.reused[name] = self.reused.get(name, 0) + 1
+            return
+        order = (RANK[kind], -length_m, next(self.order))  # ties: in the order queued
+        heapq.heappush(self.ready, (order, kind, name, label, key, fn, args))
 
     def dispatch(self) -> None:
-        """Hand ready jobs to the pool, first by :data:`RANK` then longest, up to ``in_pool``."""
+        """Hand flights read back on at once (as finished jobs), then ready jobs to the pool,
+        first by :data:`RANK` then longest, up to ``in_pool``."""
+        for kind, name, label, key, result in self.replay:
+            done = Future()
+            done.set_result(result)
+            self.pending[done] = (kind, name, label, None)   # None: already in the journal
+        self.replay = []
         while self.ready and len(self.pending) < self.in_pool:
-            _, kind, name, label, fn, args = heapq.heappop(self.ready)
+            _, kind, name, label, key, fn, args = heapq.heappop(self.ready)
             if name in self.rows:
                 continue  # its scenario already failed
             try:  # a broken pool can refuse it
-                self.pending[self.pool.submit(fn, *args)] = (kind, name, label)
+                self.pending[self.pool.submit(fn, *args)] = (kind, name, label, key)
             except Exception as exc:  # noqa: BLE001 - one scenario's failure must not stop the rest
                 self._failed(name, exc)
 
     def finished(self, future) -> None:
-        """Handle one completed job: queue the next stage of its scenario."""
-        kind, name, label = self.pending.pop(future)
+        """Handle one completed job: journal a flight, queue the next stage of its scenario."""
+        kind, name, label, key = self.pending.pop(future)
         if name in self.rows:
             return  # the scenario already failed
         try:
-            getattr(self, f"_after_{kind}")(name, label, future.result())
+            result = future.result()
+            if key is not None and name in self.journals:
+                self.journals[name].add(key, result)
+            getattr(self, f"_after_{kind}")(name, label, result)
         except Exception as exc:  # noqa: BLE001 - one scenario's failure must not stop the rest
             self._failed(name, exc)
 
@@ -182,22 +204,35 @@ class _Run:
                         f"{row['planner_feasible']} planner-feasible{flown} -> {self.out_dir / name}")
 
 
+def _flight_key(kind: str, args: tuple) -> tuple | None:
+    """The journal key of a flight job (None for plans and reports): calm flights are
+    ``(label, legs, ...)``, Monte Carlo runs ``(label, run, condition, legs, ...)``."""
+    if kind == "fly":
+        return job_key(kind, args[0], -1, args[1])
+    if kind == "mc":
+        return job_key(kind, args[0], args[1], args[3])
+    return None
+
+
 def _length_m(xyz) -> float:
     """Horizontal length of a polyline ``(n, 3)``: what a flight job's time goes with."""
     return float(np.sum(np.hypot(*np.diff(np.asarray(xyz)[:, :2], axis=0).T)))
 
 
 def run_all(scenarios: list, envelopes: dict, options: RunOptions, out_dir: Path,
-            workers: int, executor=None, stages: Stages = Stages()) -> list[dict]:
+            workers: int, executor=None, stages: Stages = Stages(), journals: dict | None = None) -> list[dict]:
     """Run every scenario through plan -> fly -> report; one summary row each, in input order.
     ``executor``: a connected :class:`~plan_then_fly.dask_executor.DaskPool` (closed here), or
-    None for the local pool of ``workers`` processes."""
+    None for the local pool of ``workers`` processes.  ``journals``: scenario name ->
+    :class:`~plan_then_fly.journal.Journal` (flights kept as they finish, flights read back not
+    flown again); closed here, and removed for the scenarios whose report was written."""
+    journals = journals or {}
     bars = Bars([s.name for s in scenarios])
     try:
         with executor_for(workers, bars, executor) as (pool, progress, queue):
             # a Dask scheduler orders its own queue (and may have any number of workers)
             in_pool = math.inf if executor is not None else workers + EXTRA_IN_POOL
-            run = _Run(pool, progress, bars, envelopes, options, out_dir, stages, in_pool)
+            run = _Run(pool, progress, bars, envelopes, options, out_dir, stages, in_pool, journals)
             for s in scenarios:
                 run.submit("plan", s.name, None, stages.plan, s, progress)
             run.dispatch()
@@ -213,6 +248,15 @@ def run_all(scenarios: list, envelopes: dict, options: RunOptions, out_dir: Path
                 for future in done:
                     run.finished(future)
                 run.dispatch()
+        for name, journal in journals.items():
+            if name in run.reused or journal.reused:   # left in journal.reused: flown otherwise now
+                bars.write(f"plan-then-fly: {name}: {run.reused.get(name, 0)} finished flight(s) read back "
+                           f"from {journal.path}, {len(journal.reused)} not matching the re-plan", err=True)
     finally:
         bars.close()
+        for journal in journals.values():
+            journal.close()
+    for name, journal in journals.items():   # every flight of a written report is in the report
+        if run.rows[name]["status"] != "error":
+            journal.remove()
     return [run.rows[s.name] for s in scenarios]

@@ -32,10 +32,11 @@ __all__ = ["main"]
 def _user_errors() -> tuple:
     """The exceptions a user can cause: one line on stderr, exit 2."""
     from flightcheck.errors import FlightCheckError
-    from plan_then_fly import dask_executor, outdir
+    from plan_then_fly import dask_executor, journal, outdir
     from planner.scenario.load import ScenarioError
 
-    return UsageError, ScenarioError, FlightCheckError, outdir.OutDirError, dask_executor.DaskError
+    return (UsageError, ScenarioError, FlightCheckError, outdir.OutDirError, dask_executor.DaskError,
+            journal.JournalError)
 
 
 def main(argv: list[str] | None = None) -> int:

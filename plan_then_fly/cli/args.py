@@ -61,6 +61,10 @@ def parse_args(argv):
     p.add_argument("--dask", metavar="ADDRESS", default=None,
                    help="run the jobs on the Dask scheduler at ADDRESS (e.g. tcp://10.0.0.5:8786), or "
                    "'local' for a LocalCluster of --workers processes on 127.0.0.1 (needs the dask extra)")
+    p.add_argument("--resume", action="store_true",
+                   help="continue a run that was stopped or killed: the flights it finished (kept in "
+                   "<out>/.<scenario>.journal) are read back, not flown again; refused when the scenario, "
+                   "--seed, --quick or the package versions changed")
     args = p.parse_args(argv)
     if args.seed is not None and not 0 <= args.seed < 2**63:
         raise UsageError(f"--seed: must be a non-negative integer, got {args.seed}")
@@ -72,4 +76,6 @@ def parse_args(argv):
     if args.missions and (args.plan_only or len(args.paths) != 1 or args.paths[0].is_dir()):
         raise UsageError("--mission: give exactly one scenario file (the terrain, aircraft, constraints and wind "
                          "the missions are flown with), without --plan-only")
+    if args.resume and args.plan_only:
+        raise UsageError("--resume: a --plan-only run flies nothing, so there is nothing to resume")
     return args

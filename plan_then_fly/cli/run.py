@@ -6,11 +6,11 @@ from __future__ import annotations
 import warnings
 from pathlib import Path
 
-from plan_then_fly import outdir
+from plan_then_fly import journal, outdir
 from plan_then_fly.cli.args import UsageError
 from plan_then_fly.output import remove_leftovers, write_summary
 from plan_then_fly.pipeline import plan_stage
-from plan_then_fly.schedule import Stages, run_all
+from plan_then_fly.schedule import Stages, run_all, versions
 
 
 def run_locked(scenarios: list, envelopes: dict, options, args, executor=None, stages=None) -> int:
@@ -29,14 +29,25 @@ def run_locked(scenarios: list, envelopes: dict, options, args, executor=None, s
         # are not actionable by a user and would break the one-line-per-event output; our own
         # code raises errors instead, and results are judged by explicit checks
         warnings.simplefilter("ignore")
+        journals = {} if options.plan_only else open_journals(scenarios, options, args)
         try:
             rows = run_all(scenarios, envelopes, options, out, args.workers, executor,
-                           stages or Stages(plan=plan_stage))
+                           stages or Stages(plan=plan_stage), journals)
         except BaseException:
             for s in scenarios:
                 remove_leftovers(out, s.name)
             raise
         return _write_and_report(rows, out, options)
+
+
+def open_journals(scenarios: list, options, args) -> dict:
+    """Each scenario's flight journal in ``args.out`` (:mod:`plan_then_fly.journal`): read back
+    with ``args.resume`` (refused, exit 2, when it was written for other settings), else new.
+    What the flights depend on beyond the scenario and ``options``: the package versions and
+    the mission files flown (``--mission``)."""
+    extra = (sorted(versions().items()), tuple(Path(m).read_bytes() for m in args.missions))
+    prints = {s.name: journal.fingerprint(s, options, extra) for s in scenarios}
+    return journal.open_all(args.out, prints, args.resume)
 
 
 def _say(text: str) -> None:

@@ -1,0 +1,127 @@
+"""The flight journal and ``--resume``: a run stopped after k flights and resumed writes the same
+CSVs, byte for byte, as an uninterrupted run, flying only the flights it had not finished; a
+journal written for other settings is refused (one line, exit 2, untouched); a torn last record
+is dropped; the fingerprint is the same in another process (other hash seed) and changes with
+what the flights depend on."""
+
+import os
+import subprocess
+import sys
+from functools import partial
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from plan_then_fly import journal, montecarlo
+from plan_then_fly.cli import main, run
+from plan_then_fly.journal import FRAME, Journal, JournalError, job_key, journal_path, open_all, read
+
+TINY = Path(__file__).parent / "scenarios" / "tiny.toml"
+# 4 candidates: 4 calm flights and 8 Monte Carlo runs
+WIND = '\n[wind]\nspeed_mps = [2.0, 5.0]\nfrom_deg = "any"\nturbulence = "light"\nruns = 2\n'
+
+
+def csvs(folder: Path) -> dict:
+    return {p.relative_to(folder): p.read_bytes() for p in sorted(folder.rglob("*.csv"))}
+
+
+@pytest.fixture(scope="module")
+def windy(tmp_path_factory) -> Path:
+    path = tmp_path_factory.mktemp("resume") / "windy.toml"
+    path.write_text(TINY.read_text().replace('name = "tiny"', 'name = "windy"') + WIND)
+    return path
+
+
+class Flights:
+    """Monte Carlo stand-in around the real flight: counts what is flown, and raises
+    KeyboardInterrupt (as Ctrl-C would) instead of the flight after ``stop_after`` flights."""
+
+    def __init__(self, stop_after=None):
+        self.flown, self.stop_after = [], stop_after
+
+    def __call__(self, label, run, *args):
+        if self.stop_after is not None and len(self.flown) == self.stop_after:
+            raise KeyboardInterrupt
+        self.flown.append((label, run))
+        return montecarlo.mc_stage(label, run, *args)
+
+
+def test_a_stopped_run_resumed_writes_the_uninterrupted_csvs(windy, tmp_path, monkeypatch, capsys):
+    reference, out = tmp_path / "reference", tmp_path / "out"
+    assert main([str(windy), "--out", str(reference), "--quick", "--workers", "1"]) == 0
+    assert not [p for p in reference.iterdir() if p.name.startswith(".")]   # journal removed
+    first = Flights(stop_after=3)
+    monkeypatch.setattr(run, "Stages", partial(run.Stages, mc=first))
+    assert main([str(windy), "--out", str(out), "--quick", "--workers", "1"]) == 130
+    path = journal_path(out, "windy")
+    _, records, _ = read(path)
+    kept = {(k[1], k[2]) for k in records if k[0] == "mc"}   # the third may still have been unread
+    assert sum(k[0] == "fly" for k in records) == 4 and 1 <= len(kept) <= 3 and kept <= set(first.flown)
+    assert not (out / "windy").exists()
+    capsys.readouterr()
+
+    # another seed: refused before anything runs, the journal as it was
+    before = path.read_bytes()
+    assert main([str(windy), "--out", str(out), "--quick", "--workers", "1", "--resume", "--seed", "8"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"--resume: {path} was written for other settings" in err
+    assert path.read_bytes() == before
+
+    second = Flights()
+    monkeypatch.setattr(run, "Stages", partial(run.Stages, mc=second))
+    assert main([str(windy), "--out", str(out), "--quick", "--workers", "1", "--resume"]) == 0
+    assert f"windy: {4 + len(kept)} finished flight(s) read back" in capsys.readouterr().err
+    assert len(second.flown) == 8 - len(kept) and not set(second.flown) & kept   # only the rest flown
+    assert csvs(out / "windy") == csvs(reference / "windy") and len(csvs(reference / "windy")) >= 10
+    assert not path.exists()
+
+
+def test_a_torn_last_record_is_dropped_and_appending_goes_on_after_the_good_ones(tmp_path):
+    path = tmp_path / ".s.journal"
+    j = Journal.start(path, "s", "print", resume=False)
+    keys = [job_key("mc", "A", r, np.zeros((3, 3))) for r in range(3)]
+    for r, key in enumerate(keys[:2]):
+        j.add(key, {"run": r, "track": np.arange(5.0) * r})
+    j.close()
+    whole = path.read_bytes()
+    path.write_bytes(whole + FRAME.pack(1000, 0) + b"half a record")   # killed mid-write
+    fp, records, end = read(path)
+    assert fp == "print" and list(records) == keys[:2] and end == len(whole)
+    np.testing.assert_array_equal(records[keys[1]]["track"], np.arange(5.0))
+    j = Journal.start(path, "s", "print", resume=True)
+    assert list(j.reused) == keys[:2]
+    j.add(keys[2], {"run": 2})
+    j.close()
+    assert list(read(path)[1]) == keys and path.stat().st_size > len(whole)
+    assert job_key("mc", "A", 0, np.ones((3, 3))) != keys[0]   # other waypoints, another flight
+
+
+def test_without_resume_a_journal_is_started_afresh_and_a_foreign_file_is_refused(tmp_path):
+    path = journal_path(tmp_path, "s")
+    path.write_bytes(b"not a journal")
+    with pytest.raises(JournalError, match="is not a journal"):
+        open_all(tmp_path, {"s": "print"}, resume=True)
+    assert path.read_bytes() == b"not a journal"
+    open_all(tmp_path, {"s": "print"}, resume=False)["s"].close()
+    assert read(path) == ("print", {}, path.stat().st_size)
+    # a missing journal with --resume: a fresh one (nothing was flown yet)
+    assert open_all(tmp_path, {"t": "x"}, resume=True)["t"].reused == {}
+
+
+FINGERPRINT = ("import sys; from planner.scenario.load import load_scenario; from plan_then_fly.journal import "
+               "fingerprint; from plan_then_fly.options import RunOptions; "
+               "print(fingerprint(load_scenario(sys.argv[1]), RunOptions(quick=True), ({'b', 'a', 'c'},)))")
+
+
+def test_the_fingerprint_is_the_same_in_another_process_and_follows_what_is_flown(windy):
+    from planner.scenario.load import load_scenario
+    from plan_then_fly.options import RunOptions
+
+    env = dict(os.environ, PYTHONHASHSEED="123")   # set order differs between hash seeds
+    other = subprocess.run([sys.executable, "-c", FINGERPRINT, str(windy)], capture_output=True, text=True,
+                           env=env, check=True).stdout.strip()
+    s, quick = load_scenario(windy), RunOptions(quick=True)
+    assert journal.fingerprint(s, quick, ({"c", "b", "a"},)) == other
+    assert journal.fingerprint(s.with_optimizer(seed=8), quick, ({"a", "b", "c"},)) != other
+    assert journal.fingerprint(s, RunOptions(), ({"a", "b", "c"},)) != other
