@@ -89,8 +89,9 @@ class _Run:
 
     def submit(self, kind: str, name: str, label, fn, *args, length_m: float = 0.0) -> None:
         """Queue a job; ``length_m``: its flight's length (the longest is handed out first)."""
-        journal, key = self.journals.get(name), _flight_key(kind, args)
-        if journal is not None and key in journal.reused:   # flown before: read back, not flown
+        journal = self.journals.get(name)
+        key = None if journal is None else _flight_key(kind, args)
+        if key in (journal.reused if journal is not None else ()):   # flown before: read back, not flown
             self.replay.append((kind, name, label, key, journal.reused.pop(key)))
             self.reused[name] = self.reused.get(name, 0) + 1
             return
