@@ -78,7 +78,9 @@ class _Run:
         self.in_pool, self.ready, self.order = in_pool, [], itertools.count()
         self.journals = journals or {}   # scenario -> its Journal (none: flights are not kept)
         self.replay = []    # (kind, name, label, key, result) read back from a journal, to hand on
+        self.names = []     # every scenario of the run, in the order queued
         self.reused = {}    # scenario -> flights read back
+        self.counts = {}    # scenario -> (flights done, flights queued or waiting): the ETA line
         self.envelopes, self.options, self.out_dir, self.stages = envelopes, options, out_dir, stages
         self.info = versions()
         self.rows, self.plans, self.flights, self.pending = {}, {}, {}, {}
@@ -95,6 +97,8 @@ class _Run:
             self.replay.append((kind, name, label, key, journal.reused.pop(key)))
             self.reused[name] = self.reused.get(name, 0) + 1
             return
+        if kind == "plan":
+            self.names.append(name)
         order = (RANK[kind], -length_m, next(self.order))  # ties: in the order queued
         heapq.heappush(self.ready, (order, kind, name, label, key, fn, args))
 
@@ -104,24 +108,26 @@ class _Run:
         for kind, name, label, key, result in self.replay:
             done = Future()
             done.set_result(result)
-            self.pending[done] = (kind, name, label, None)   # None: already in the journal
+            self.pending[done] = (kind, name, label, None, False)   # already in the journal, not flown
         self.replay = []
         while self.ready and len(self.pending) < self.in_pool:
             _, kind, name, label, key, fn, args = heapq.heappop(self.ready)
             if name in self.rows:
                 continue  # its scenario already failed
             try:  # a broken pool can refuse it
-                self.pending[self.pool.submit(fn, *args)] = (kind, name, label, key)
+                self.pending[self.pool.submit(fn, *args)] = (kind, name, label, key, True)
             except Exception as exc:  # noqa: BLE001 - one scenario's failure must not stop the rest
                 self._failed(name, exc)
 
     def finished(self, future) -> None:
         """Handle one completed job: journal a flight, queue the next stage of its scenario."""
-        kind, name, label, key = self.pending.pop(future)
+        kind, name, label, key, flown = self.pending.pop(future)
         if name in self.rows:
             return  # the scenario already failed
         try:
             result = future.result()
+            if flown and kind in ("fly", "mc"):
+                self.bars.meter.flown()
             if key is not None and name in self.journals:
                 self.journals[name].add(key, result)
             getattr(self, f"_after_{kind}")(name, label, result)
@@ -139,6 +145,7 @@ class _Run:
             return self._report(name)
         config = flight_config(stage.scenario)
         self.bars.update(name, "flights", 0, len(labels))
+        self.bars.meter.start()
         flown = flown_paths(stage)    # label -> (the mission's legs, the curve they stand for)
         for label in labels:
             legs, xyz = flown[label]
@@ -188,6 +195,9 @@ class _Run:
         done = len(self.flights[name]) + len(self.mc[name])
         total = len(labels) + len(self.mc[name]) + sum(self.mc_out[name].values())  # queued or waiting
         self.bars.update(name, "flights", done, total)
+        self.counts[name] = (done, total)
+        planning = sum(n not in self.plans and n not in self.rows for n in self.names)
+        self.bars.flights(sum(d for d, _ in self.counts.values()), sum(t for _, t in self.counts.values()), planning)
         if done == total:
             self._report(name)
 
