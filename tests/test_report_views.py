@@ -94,3 +94,35 @@ def test_plotly_js_is_written_once_per_folder(tmp_path):
     assert interactive.write_shared(tmp_path) == path
     assert path.stat().st_mtime_ns == before.st_mtime_ns and path.stat().st_ino == before.st_ino
     assert [p.name for p in tmp_path.iterdir()] == [path.name]   # no temporary file left
+
+
+def test_airspace_on_the_profile_where_the_track_is_over_each_footprint():
+    from planner.path.airspace import Volume
+
+    t = _terrain(1001, 101)                                # 10 km x 1 km, ground 100 + 0.1 x + 0.2 y
+    line = np.c_[np.linspace(0.0, 10000.0, 51), np.full(51, 400.0), np.full(51, 900.0)]
+    # a circle of 500 m, 300 m off the track: entered at x = 5000 - 400 and left at 5000 + 400
+    circle = Volume("zone", centre_m=(5000.0, 700.0), radius_m=500.0, floor_agl_m=50.0, top_m=1500.0)
+    square = Volume("reserve", vertices_m=((8000.0, 0.0), (9000.0, 0.0), (9000.0, 900.0), (8000.0, 900.0)))
+    missed = Volume("far", centre_m=(2000.0, 5000.0), radius_m=300.0, top_m=800.0)
+    (zone, reserve) = scene.airspace_profile([circle, square, missed], line, t)
+    assert zone["name"] == "zone" and reserve["name"] == "reserve"
+    (iv,) = zone["intervals"]
+    assert iv["s_km"][0] == 4.6 and iv["s_km"][-1] == 5.4 and np.all(np.diff(iv["s_km"]) > 0)
+    ground = 100.0 + 0.1 * 1000.0 * np.asarray(iv["s_km"]) + 0.2 * 400.0
+    np.testing.assert_allclose(iv["floor_m"], ground + 50.0, atol=0.051)   # AGL: over the track's ground
+    assert iv["top_m"] == [1500.0] * len(iv["s_km"])
+    (iv,) = reserve["intervals"]                            # open floor: the ground; open top: None
+    assert iv["s_km"][0] == 8.0 and iv["s_km"][-1] == 9.0 and iv["top_m"] is None
+    np.testing.assert_allclose(iv["floor_m"], 100.0 + 100.0 * np.asarray(iv["s_km"]) + 80.0, atol=0.051)
+    # a path that starts inside, leaves and comes back: two passes, the first from along-track 0
+    vee = np.c_[[5000.0, 7000.0, 5000.0], [400.0, 400.0, 500.0], [900.0, 900.0, 900.0]]
+    (zone,) = scene.airspace_profile([circle], vee, t)
+    first, second = zone["intervals"]
+    assert first["s_km"][0] == 0.0 and first["s_km"][-1] == 0.4
+    leg = math.hypot(2000.0, 100.0)
+    # the return leg a fraction w before its end is (5000 + 2000 w, 500 - 100 w), 500 m from the
+    # centre where 4.01e6 w^2 + 4e4 w - 2.1e5 = 0
+    w = (-4e4 + math.sqrt(4e4**2 + 4.0 * 4.01e6 * 2.1e5)) / (2.0 * 4.01e6)
+    assert second["s_km"][-1] == pytest.approx((2000.0 + leg) / 1e3, abs=0.0005)
+    assert second["s_km"][0] == pytest.approx((2000.0 + leg * (1.0 - w)) / 1e3, abs=0.0005)   # 3.554

@@ -156,6 +156,7 @@ def scene(scenario, labels, samples, tables: dict, runs=(), recommended=None) ->
                       "planned": sc.planned_data(xyz, t, speed), "ground": sc.ground_data(xyz, t),
                       "flown": sc.flown_data(tables[label], flown_points) if label in tables else None,
                       "montecarlo": sc.montecarlo_data([r for r in runs if r.label == label], mc_points),
+                      "airspace": sc.airspace_profile(getattr(scenario, "airspace", ()) or (), xyz, t),
                       "via_s_km": sc._r(via, 3),
                       "via_z_m": [float(v[2]) for v in scenario.path.via_points_m]})
     area = np.asarray(area_vertices_m(scenario), float)

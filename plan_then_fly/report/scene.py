@@ -27,6 +27,7 @@ FLOWN_TOTAL = 6000       # ... and over all candidates (more than 10: fewer each
 MC_POINTS = 1500         # most Monte Carlo track points drawn per candidate (all its runs)
 MC_TOTAL = 15000         # ... and over all candidates
 GROUND_POINTS = 400      # samples of the terrain under a planned path in the profile
+AIRSPACE_BISECTIONS = 30  # halvings of a footprint crossing's sample interval (2^-30 of ~60 m)
 
 
 def _r(values, decimals: int) -> list:
@@ -120,3 +121,51 @@ def ground_data(xyz: np.ndarray, terrain, points: int = GROUND_POINTS) -> dict:
     """The terrain under a planned path against along-track km (the profile's ground)."""
     d, s = densify(xyz, points)
     return {"s_km": _r(s / KM, 3), "z_m": _r(terrain.height_m(d[:, 0], d[:, 1]), 1)}
+
+
+def _crossing_m(volume, xyz: np.ndarray, s: np.ndarray, a: float, b: float) -> float:
+    """The along-track distance in ``[a, b]`` where the path's ground track crosses the
+    footprint's boundary (its signed distance changes sign between a and b), by bisection."""
+    at = lambda q: np.array([np.interp(q, s, xyz[:, k]) for k in range(2)])  # noqa: E731
+    inside_a = volume.signed_distance_m(at(a)) <= 0.0
+    for _ in range(AIRSPACE_BISECTIONS):
+        m = 0.5 * (a + b)
+        if (volume.signed_distance_m(at(m)) <= 0.0) == inside_a:
+            a = m
+        else:
+            b = m
+    return 0.5 * (a + b)
+
+
+def airspace_profile(volumes, xyz: np.ndarray, terrain, points: int = GROUND_POINTS) -> list[dict]:
+    """The volumes a planned path ``xyz (n, 3)`` passes through or over, for its altitude profile:
+    per volume, each along-track interval where the ground track is over the footprint (the ends
+    found by bisection between samples) as ``s_km`` with the floor and top there (m ASL; an AGL
+    extent over the terrain under the track, as the flight check judges it; an open floor is the
+    ground, an open top None).  Volumes whose footprint the track never crosses are left out."""
+    xyz = np.asarray(xyz, float)
+    d, q = densify(xyz, points)
+    s = horizontal_distance_m(xyz)
+    out = []
+    for v in volumes:
+        inside = v.signed_distance_m(d[:, :2]) <= 0.0
+        if not inside.any():
+            continue
+        change = np.flatnonzero(np.diff(inside.astype(int)))
+        starts = np.r_[0 if inside[0] else [], change[~inside[change]] + 1].astype(int)
+        ends = np.r_[change[inside[change]], len(d) - 1 if inside[-1] else []].astype(int)
+        intervals = []
+        for i0, i1 in zip(starts, ends):
+            a = q[0] if i0 == 0 else _crossing_m(v, xyz, s, q[i0 - 1], q[i0])
+            b = q[-1] if i1 == len(d) - 1 else _crossing_m(v, xyz, s, q[i1], q[i1 + 1])
+            sv = np.r_[a, q[i0:i1 + 1], b]
+            p = np.column_stack([np.interp(sv, s, xyz[:, k]) for k in range(2)])
+            ground = terrain.height_m(p[:, 0], p[:, 1])
+            floor = (np.full(len(sv), v.floor_m) if v.floor_m is not None else
+                     ground + v.floor_agl_m if v.floor_agl_m is not None else ground)
+            top = (np.full(len(sv), v.top_m) if v.top_m is not None else
+                   ground + v.top_agl_m if v.top_agl_m is not None else None)
+            intervals.append({"s_km": _r(sv / KM, 3), "floor_m": _r(floor, 1),
+                              "top_m": None if top is None else _r(top, 1)})
+        out.append({"name": str(v.name), "intervals": intervals})
+    return out

@@ -175,6 +175,20 @@
         hovertemplate: hover(c, FLOWN), line: {color: "#111", width: 1.2, dash: "dash"}, name: "flown",
         meta: "flown"});
     }
+    var roof = S.ceiling_m + 0.08 * (S.ceiling_m - base);   // the plot's top: an open top reaches it
+    c.airspace.forEach(function (v) {   // each volume over the track: floor to top, one shape per pass
+      var x = [], y = [];
+      v.intervals.forEach(function (iv) {
+        var top = iv.top_m === null ? iv.s_km.map(function () { return roof; }) : iv.top_m;
+        x = x.concat(iv.s_km, iv.s_km.slice().reverse(), [iv.s_km[0], null]);
+        y = y.concat(iv.floor_m, top.slice().reverse(), [iv.floor_m[0], null]);
+      });
+      ts.push({type: "scatter", mode: "lines", x: x, y: y, fill: "toself", fillcolor: "rgba(214,39,40,0.2)",
+        line: {color: "#d62728", width: 1}, hoveron: "fills+points", legendgroup: "airspace",
+        showlegend: !ts.some(function (t) { return t.legendgroup === "airspace"; }),
+        name: "airspace (no-fly)", meta: "airspace " + v.name,
+        hovertemplate: v.name + (v.intervals[0].top_m === null ? " (no top)" : "") + "<br>%{y:.1f} m at %{x:.3f} km<extra></extra>"});
+    });
     if (c.via_s_km.length) {
       ts.push({type: "scatter", mode: "markers", x: c.via_s_km, y: c.via_z_m, name: "via point",
         marker: {symbol: "diamond", color: "yellow", size: 10, line: {color: "#000", width: 1}},
@@ -186,7 +200,7 @@
     var lay = {margin: {l: 55, r: 10, t: 10, b: 40}, hovermode: "closest",
       legend: narrow ? {orientation: "h", y: -0.2, font: {size: 10}} : {font: {size: 11}},
       xaxis: {title: {text: "along track (km)"}}, yaxis: {title: {text: "altitude (m ASL)"},
-      range: [base, S.ceiling_m + 0.08 * (S.ceiling_m - base)]}};
+      range: [base, roof]}};
     return Plotly.react("ptf-profile", ts, lay, CONFIG);
   }
 
