@@ -7,9 +7,11 @@ scroll), every image loaded, every link resolving, the recommended candidate nam
 decision summary.  A screenshot of every page and width is kept under ``tmp_path``.
 
 The interactive views (plotly, WebGL in SwiftShader): the 3-D view draws a WebGL canvas from the
-one shared plotly.js and no request leaves the machine; hovering a known flown point shows its
-flight CSV values; a decision-table row selects its candidate in every view; without JavaScript
-and in print the PNG figures show.
+one shared plotly.js and no request leaves the machine; the mouse (Chrome's input events, the
+3-D view picking in WebGL) over a known flown point in the profile and in the 3-D view shows
+its flight CSV values; the profile draws an airspace volume over the stretch the route passes
+over; a decision-table row selects its candidate in every view; without JavaScript and in print
+the PNG figures show.
 """
 
 import json
@@ -17,6 +19,7 @@ import shutil
 from pathlib import Path
 from urllib.parse import unquote, urlparse
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -188,43 +191,126 @@ def test_3d_view_renders_from_the_shared_plotly_without_the_network(reports, bro
     _screenshot(browser, tmp_path / f"{page.replace('/', '-')}-views.png", 1400)
 
 
-def _hover_text(browser, plot: str, trace_meta: str, t_s: float) -> tuple[list, str]:
-    """Hover the point of the trace (by ``meta``) whose time is nearest ``t_s``; its customdata
-    row and the hover label's text."""
-    return browser.execute_script("""
+# The screen position of a trace's point: in the profile from its axes (l2p + the plot area's
+# offset), in the 3-D view through the scene's camera matrices (column-major, as gl-matrix keeps
+# them) applied to the point scaled by the scene's dataScale, as plotly places 3-D annotations.
+_SCREEN_XY = """
+    const gd = document.getElementById(arguments[0]), i = arguments[1], k = arguments[2];
+    const t = gd.data[i], r = gd.getBoundingClientRect(), L = gd._fullLayout;
+    if (!t.z) { return [r.left + L.xaxis._offset + L.xaxis.l2p(t.x[k]), r.top + L.yaxis._offset + L.yaxis.l2p(t.y[k])]; }
+    const sc = L.scene._scene, cp = sc.glplot.cameraParams, ds = sc.dataScale, s = L._size;
+    const mul = (m, v) => [0, 1, 2, 3].map(j => m[j] * v[0] + m[4 + j] * v[1] + m[8 + j] * v[2] + m[12 + j] * v[3]);
+    const p = mul(cp.projection, mul(cp.view, mul(cp.model, [t.x[k] * ds[0], t.y[k] * ds[1], t.z[k] * ds[2], 1])));
+    return [r.left + s.l + 0.5 * (1 + p[0] / p[3]) * s.w, r.top + s.t + 0.5 * (1 - p[1] / p[3]) * s.h];
+"""
+
+
+def _hover_text(browser, plot: str, label: str, t_s: float) -> tuple[int, list, str]:
+    """Move the mouse (Chrome's own input events, no plotly call) onto the point of candidate
+    ``label``'s flown trace whose time is ``t_s`` and return how many points off the one plotly
+    hovered is, that point's customdata row and the hover label's text as plotly drew it.  The
+    planned curves, which lie under the flown one, are hidden first (as a click on their legend
+    entries does); the pixels around the point are tried until the profile hovers exactly that
+    point; the 3-D view picks by rendering and its flown points (0.05 s, ~1 m apart) share
+    pixels, so there the first flown point under the mouse is taken."""
+    import time
+
+    i, k = browser.execute_script("""
         const gd = document.getElementById(arguments[0]);
-        const i = gd.data.findIndex(t => t.meta === arguments[1]);
-        const rows = gd.data[i].customdata;
-        let k = 0;
-        rows.forEach((r, j) => { if (Math.abs(r[4] - arguments[2]) < Math.abs(rows[k][4] - arguments[2])) k = j; });
-        Plotly.Fx.hover(gd, [{curveNumber: i, pointNumber: k}]);
-        return [rows[k], [...gd.querySelectorAll('.hoverlayer .hovertext')].map(e => e.textContent).join(' | ')];
-    """, plot, trace_meta, t_s)
+        const i = gd.data.findIndex(t => t.name === 'flown' && (t.meta === arguments[1] || gd.id === 'ptf-profile'));
+        const k = gd.data[i].customdata.findIndex(r => r[4] === arguments[2]);
+        const planned = gd.data.map((t, j) => t.name === 'planned' ? j : -1).filter(j => j >= 0);
+        window.ptfHovered = null;
+        gd.on('plotly_hover', e => { window.ptfHovered = [e.points[0].curveNumber, e.points[0].pointNumber]; });
+        return Plotly.restyle(gd, {visible: 'legendonly'}, planned).then(() => [i, k]);
+    """, plot, label, t_s)
+    assert k >= 0, f"no drawn point at t = {t_s} s"
+    browser.execute_script("document.getElementById(arguments[0]).scrollIntoView()", plot)
+    x, y = browser.execute_script(_SCREEN_XY, plot, i, k)
+    seen = []
+    for dx, dy in [(0, 0), (1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (-1, -1), (1, -1), (-1, 1), (2, 0), (-2, 0)]:
+        browser.execute_cdp_cmd("Input.dispatchMouseEvent", {"type": "mouseMoved", "x": x + dx, "y": y + dy})
+        deadline = time.monotonic() + 3.0
+        while browser.execute_script("return window.ptfHovered") is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+        hovered = browser.execute_script("return window.ptfHovered")
+        if hovered is not None and hovered[0] == i and (hovered[1] == k or plot == "ptf-3d"):
+            row, text = browser.execute_script(
+                "const gd = document.getElementById(arguments[0]);"
+                "return [gd.data[arguments[1]].customdata[arguments[2]],"
+                " [...gd.querySelectorAll('.hovertext')].map(e => e.textContent).join(' | ')]",
+                plot, i, hovered[1])
+            return hovered[1] - k, row, text
+        seen.append(hovered)
+        browser.execute_script("window.ptfHovered = null")
+    raise AssertionError(f"the mouse at ({x:.0f}, {y:.0f}) px never hovered point {k} of trace {i}: {seen}")
 
 
-def test_hover_shows_the_flight_csv_values_of_a_known_point(reports, browser):
+@pytest.mark.parametrize("plot", ["ptf-profile", "ptf-3d"])
+def test_hover_shows_the_flight_csv_values_of_a_known_point(reports, browser, plot):
+    """A real mouse hover (Chrome's input events; the 3-D view picks in WebGL, SwiftShader) at the
+    recommended candidate's flown point of least clearance (always drawn): the label plotly shows
+    carries that row of flights/<label>.csv (the 3-D view: the row under the mouse, at most a few
+    rows away), each value to its rounding."""
     import re
 
     candidates = pd.read_csv(reports / "tiny" / "candidates.csv")
     rec = candidates.loc[candidates["recommended"], "label"].iloc[0]
     flight = pd.read_csv(reports / "tiny" / "flights" / f"{rec}.csv")
-    row = flight.loc[flight["agl_m"].idxmin()]           # the least clearance: always drawn
+    target = flight.loc[flight["agl_m"].idxmin()]
     _views(browser, reports / "tiny" / "report.html")     # the recommended candidate's profile
-    data, text = _hover_text(browser, "ptf-profile", "flown", float(row["t_s"]))
+    off, data, text = _hover_text(browser, plot, rec, round(float(target["t_s"]), 2))
+    assert off == 0 if plot == "ptf-profile" else abs(off) <= 10, off
     shown = {k: float(re.search(rf"{k} (-?[\d.]+) {u}", text).group(1)) for k, u in
              (("along", "km"), ("altitude", "m"), ("clearance", "m"), ("bank", "deg"), ("time", "s"))}
+    row = flight.iloc[int(np.argmin(np.abs(flight["t_s"].to_numpy() - shown["time"])))]
     assert text.startswith(f"{rec} flown"), text
     assert shown["along"] == pytest.approx(row["along_track_m"] / 1000.0, abs=0.0005 + 1e-9)
     assert shown["altitude"] == pytest.approx(row["z_m"], abs=0.05 + 1e-9)
     assert shown["clearance"] == pytest.approx(row["agl_m"], abs=0.05 + 1e-9)
     assert shown["bank"] == pytest.approx(row["roll_deg"], abs=0.05 + 1e-9)
     assert shown["time"] == pytest.approx(row["t_s"], abs=0.005 + 1e-9)
-    # the 3-D view carries the same point (its hover reads the same customdata)
-    same = browser.execute_script(
-        "const gd = document.getElementById('ptf-3d');"
-        "return gd.data.filter(t => t.meta === arguments[0] && t.name === 'flown')[0].customdata",
-        rec)
-    assert data in same
+    assert abs(row["t_s"] - target["t_s"]) <= 10 * 0.05 + 1e-9
+    assert data == [shown[k] for k in ("along", "altitude", "clearance", "bank", "time")]
+
+
+def test_the_profile_draws_each_volume_the_route_passes_over(browser, tmp_path):
+    """A page of the tiny scenario with a circular volume over its straight route (no planning,
+    no flight): the profile draws the volume's extent over the along-track interval
+    :func:`plan_then_fly.report.scene.airspace_profile` found, with a legend entry."""
+    import dataclasses
+
+    from plan_then_fly.report import html, interactive
+    from planner.path.airspace import Volume
+    from planner.scenario.load import load_scenario
+
+    s = load_scenario(HERE / "tiny.toml")
+    zone = Volume("zone", centre_m=(1000.0, 1000.0), radius_m=200.0, floor_agl_m=20.0, top_m=380.0)
+    s = dataclasses.replace(s, airspace=(zone,))
+    line = np.c_[np.linspace(200.0, 1800.0, 33), np.full(33, 1000.0), np.full(33, 300.0)]
+    data = interactive.scene(s, ["A"], [line], {}, (), "A")
+    (vol,) = data["candidates"][0]["airspace"]
+    (iv,) = vol["intervals"]
+    assert (iv["s_km"][0], iv["s_km"][-1]) == (0.6, 1.0)  # x from 800 to 1200 m, the route from 200 m
+    page = tmp_path / "one" / "report.html"
+    page.parent.mkdir()
+    page.write_text(html.page("one", [interactive.section(data)]), encoding="utf-8")
+    interactive.write_shared(tmp_path)
+    _views(browser, page)
+    drawn = browser.execute_script("""
+        const gd = document.getElementById('ptf-profile');
+        const t = gd.data.find(t => t.meta === 'airspace zone');
+        return [t.x.filter(v => v !== null), t.y.filter(v => v !== null), t.fill,
+                [...gd.querySelectorAll('.legendtext')].map(e => e.textContent)];
+    """)
+    x, y, fill, legend = drawn
+    assert fill == "toself" and "airspace (no-fly)" in legend
+    assert (min(x), max(x)) == (0.6, 1.0)
+    assert max(y) == 380.0 and min(y) == min(iv["floor_m"])
+    # the AGL floor follows the ground under the track (s rounded to 1 m: ~0.1 m on the hill's flank)
+    ground = s.terrain.height_m(1000.0 * np.asarray(iv["s_km"]) + 200.0, np.full(len(iv["s_km"]), 1000.0))
+    assert iv["floor_m"] == pytest.approx(list(ground + 20.0), abs=0.2)
+    assert np.ptp(ground) > 1.0                             # over the hill: the floor is not flat
 
 
 def test_a_decision_row_selects_its_candidate_in_every_view(reports, browser, tmp_path):
