@@ -167,6 +167,12 @@ def seed_row(hyb: dict, algos: dict, reference: np.ndarray) -> dict:
     row = {"hv_hybrid": h, "hv_reference": hv2d(N["reference"]), "n_candidates": len(hyb["front"]),
            "n_eval": hyb["n_eval"], "wall_hybrid_s": hyb["wall_s"], "cpu_hybrid_s": hyb["cpu_s"]}
     row["hyb_ref"] = _ratio(h, row["hv_reference"])
+    # where the shortfall against the reference lies: the best n-point subset of the reference
+    # (no n candidates can do better) and of the hybrid's own archive (what it had evaluated)
+    n = max(1, len(hyb["front"]))
+    N_arch = normalised({"a": hyb["archive"]}, every.min(axis=0), every.max(axis=0))["a"]
+    row.update({"hv_hybrid_archive": hv2d(N_arch), "hvn_hybrid_archive": best_subset_hv(N_arch, n),
+                "hvn_reference": best_subset_hv(N["reference"], n)})
     for a, r in algos.items():
         whole, best = hv2d(N[a]), best_subset_hv(N[a], k)
         row.update({f"hv_{a}": whole, f"hv10_{a}": best, f"ratio_{a}": _ratio(h, whole),
@@ -232,7 +238,7 @@ def _log(text: str) -> None:
 def _command(argv) -> str:
     import sys
 
-    return " ".join(["python benchmarks/bench_moea.py", *(sys.argv[1:] if argv is None else argv)])
+    return " ".join(["python benchmarks/bench_moea.py", *map(str, sys.argv[1:] if argv is None else argv)])
 
 
 def main(argv=None) -> list[dict]:

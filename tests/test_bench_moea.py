@@ -60,10 +60,20 @@ def test_the_script_runs_on_a_reduced_budget(bench, tmp_path):
     for a in ("NSGA2", "GDE3"):          # a subset of a front covers no more than the front
         assert row[f"hv10_{a}"] <= row[f"hv_{a}"] + 1e-12
     assert 0.0 < row["hyb_ref"] <= 1.0 + 1e-12
+    # each candidate is in the hybrid's archive, each archive point under the reference front: n
+    # candidates cover no more than the best n of either, and those no more than the whole
+    eps = 1e-12
+    assert row["hv_hybrid"] <= row["hvn_hybrid_archive"] + eps <= row["hv_hybrid_archive"] + 2 * eps
+    assert row["hv_hybrid"] <= row["hvn_reference"] + eps <= row["hv_reference"] + 2 * eps
+    assert row["hv_hybrid_archive"] <= row["hv_reference"] + eps
     assert row["ratio_NSGA2"] == pytest.approx(row["hv_hybrid"] / row["hv_NSGA2"])
     page = (tmp_path / "moea-benchmark.md").read_text()
     assert "| tiny |" in page and "NSGA2" in page and "GDE3" in page and "SMS-EMOA" not in page
     assert (tmp_path / "moea-benchmark.png").stat().st_size > 10_000
+    # its commands run from the repository's root: no scratch folder named, the scenario relative
+    assert str(tmp_path) not in page and "/tmp" not in page
+    assert "`python benchmarks/bench_moea.py tests/scenarios/tiny.toml --seeds 1 --quick" in page
+    assert "--save tiny.pkl`" in page
     # results saved apart and merged give the same tables
     (tmp_path / "merged").mkdir()
     bench.main(["--merge", str(tmp_path / "tiny.pkl"), "--algorithms", "NSGA2", "GDE3",
