@@ -206,6 +206,7 @@ def flight_settings(spec) -> dict:
 
     model = navigation_model(spec.preset, spec.outage_s, spec.outage_start_s)
     servo = None
-    if spec.servo_rate_deg_s > 0 or spec.loop_delay_s > 0:
-        servo = ServoModel(rate_deg_s=spec.servo_rate_deg_s or math.inf, delay_s=spec.loop_delay_s)
+    if spec.servo_rate_deg_s > 0 or spec.loop_delay_s > 0 or spec.servo_deflection_fraction < 1:
+        servo = ServoModel(rate_deg_s=spec.servo_rate_deg_s or math.inf, delay_s=spec.loop_delay_s,
+                           deflection_limit=spec.servo_deflection_fraction)
     return {"navigation": None if model.ideal else model, "servo": servo}

@@ -95,3 +95,17 @@ def test_a_slower_later_loop_overshoots_the_roll_in_more(flat, envelope):
                envelope, start=plain.start)
     assert plain.max_bank_deg < real.max_bank_deg < slow.max_bank_deg
     assert slow.reached_goal and slow.flown_feasible, slow.flown_reasons
+
+
+def test_a_servo_deflection_limit_slows_the_roll_into_a_turn(flat, envelope):
+    # the arc's roll-in asks for more aileron than 10 % of the Aerosonde's +-25 deg: clipped there,
+    # the aircraft rolls slower (measured from the flown bank) and lags the turn further
+    full = fly(arc(), flat, dataclasses.replace(CONFIG, servo=ServoModel()), envelope)
+    short = fly(arc(), flat, dataclasses.replace(CONFIG, servo=ServoModel(deflection_limit=0.1)), envelope,
+                start=full.start)
+
+    def roll_rate(r):
+        return np.max(np.abs(np.diff(r.roll_deg) / np.diff(r.t_s)))
+
+    assert roll_rate(short) < 0.6 * roll_rate(full)
+    assert short.xtrack_max_m > full.xtrack_max_m

@@ -5,6 +5,7 @@ import math
 import pytest
 
 from flightcheck.sensors import NAV_ERROR_P95_M, PRESETS, flight_settings
+from flightcheck.servo import Servos
 from planner.scenario.load import ScenarioError, load_scenario
 from planner.scenario.tables import NAVIGATION_PRESETS, NavigationSpec
 from plan_then_fly.pipeline import flight_config
@@ -60,6 +61,20 @@ def test_table_reaches_the_flight_config(tmp_path):
     assert config.servo.delay_steps(120.0) == 2
 
 
+def test_deflection_fraction_reaches_the_servos_and_clips_the_commands(tmp_path):
+    s = load(tmp_path, "[navigation]\nservo_deflection_fraction = 0.6")
+    assert flight_config(s).servo.deflection_limit == 0.6 and flight_config(load(tmp_path, "")).servo.deflection_limit == 1
+    # the ideal loop with a deflection share below 1: servos with no delay and no rate limit that clip
+    servo = flight_settings(NavigationSpec("ideal", servo_rate_deg_s=0.0, loop_delay_s=0.0,
+                                           servo_deflection_fraction=0.25))["servo"]
+    assert (servo.rate_deg_s, servo.delay_s, servo.deflection_limit) == (math.inf, 0.0, 0.25)
+    written = [[], [], [], []]
+    servos = Servos(servo, 120.0, [w.append for w in written], (0.0, 0.0, 0.0))
+    servos.command(0, 0.9, -0.1, -0.7, 0.5)
+    servos.advance(0)
+    assert [w[-1] for w in written] == [0.25, -0.1, -0.25, 0.5]
+
+
 def test_delay_only_is_a_servo_without_slew_limit():
     settings = flight_settings(NavigationSpec("gnss", servo_rate_deg_s=0.0, loop_delay_s=0.01))
     assert settings["servo"].rate_deg_s == math.inf and settings["navigation"].preset == "gnss"
@@ -72,6 +87,8 @@ def test_delay_only_is_a_servo_without_slew_limit():
     ("[navigation]\npreset = \"ideal\"\noutage_s = 10.0", "navigation.outage_s"),   # no estimator
     ("[navigation]\nservo_rate_deg_s = -1.0", "navigation.servo_rate_deg_s"),
     ("[navigation]\nloop_delay_s = 2.0", "navigation.loop_delay_s"),
+    ("[navigation]\nservo_deflection_fraction = 0.0", "navigation.servo_deflection_fraction"),
+    ("[navigation]\nservo_deflection_fraction = 1.5", "navigation.servo_deflection_fraction"),
     ("[navigation]\nsensors = \"good\"", "navigation.sensors"),
 ])
 def test_bad_values_are_named(tmp_path, navigation, field):

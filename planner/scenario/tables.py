@@ -409,7 +409,9 @@ class NavigationSpec:
     "degraded", none otherwise).  ``servo_rate_deg_s``: the servos' slew rate over their +-45 deg
     travel (0: no servo model; 600: 60 deg in 0.1 s, a typical hobby / light industrial servo);
     ``loop_delay_s``: the sensor-to-servo delay of the loop (15 ms: 10-20 ms on a small-UAV
-    autopilot).  The defaults are a real small UAV's: GNSS + barometer, servos, delay; "ideal"
+    autopilot); ``servo_deflection_fraction``: the share of each surface's full travel (the
+    aircraft file's, the Aerosonde's +-25 deg) the servos are set up to reach (1: all of it, as an
+    autopilot's servo end points set to the surface's mechanical travel).  The defaults are a real small UAV's: GNSS + barometer, servos, delay; "ideal"
     with 0 and 0 is the true state with commands at once.  The verdict judges the true state
     whatever the preset.
     """
@@ -419,6 +421,7 @@ class NavigationSpec:
     outage_start_s: float | None = None
     servo_rate_deg_s: float = 600.0
     loop_delay_s: float = 0.015
+    servo_deflection_fraction: float = 1.0
 
     def __post_init__(self):
         _require(self.preset in NAVIGATION_PRESETS, "navigation.preset",
@@ -433,6 +436,8 @@ class NavigationSpec:
         _require(0 <= self.servo_rate_deg_s <= 1e5, "navigation.servo_rate_deg_s",
                  "must be in [0, 100000] deg/s (0 = no servo model)")
         _require(0 <= self.loop_delay_s <= 0.5, "navigation.loop_delay_s", "must be in [0, 0.5] s")
+        _require(0 < self.servo_deflection_fraction <= 1, "navigation.servo_deflection_fraction",
+                 "must be in (0, 1] (the share of the surfaces' full travel)")
 
 
 @dataclass(frozen=True)
