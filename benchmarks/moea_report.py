@@ -57,7 +57,24 @@ def shortfall(results: list[dict], algorithms) -> list[str]:
             continue
         lines.append(f"| {res['name']} | {res['factor']:g}x | {m['n_candidates']:.0f} | {m['hyb_ref']:.3f} | "
                      f"{m['refn_ref']:.3f} | {m['arch_ref']:.3f} | {m['archn_ref']:.3f} |")
-    return lines
+    return lines + [""] + [f"- {res['name']}: {reading(medians(res, algorithms))}" for res in results
+                           if "refn_ref" in medians(res, algorithms)]
+
+
+def reading(m: dict, target: float = 0.98) -> str:
+    """What one scenario's shortfall row says about the target ``target`` x the reference."""
+    n = f"{m['n_candidates']:.0f}"
+    if m["hyb_ref"] >= target:
+        return f"met ({m['hyb_ref']:.3f})"
+    if m["refn_ref"] < target:
+        return (f"no {n} points of the reference front reach {target:g} (best {n}: {m['refn_ref']:.3f}): "
+                f"the target needs more than {n} candidates")
+    if m["archn_ref"] < target:
+        return (f"the hybrid's archive holds no {n} paths that reach {target:g} (its best {n}: "
+                f"{m['archn_ref']:.3f}, whole {m['arch_ref']:.3f}) while {n} points of the reference do "
+                f"({m['refn_ref']:.3f}): the shortfall is in the search, not in picking {n} candidates")
+    return (f"the hybrid's archive holds {n} paths reaching {m['archn_ref']:.3f}; its pick of {n} keeps "
+            f"{m['hyb_ref']:.3f}: the shortfall is in the pick")
 
 
 def _cell(ratio: float) -> str:

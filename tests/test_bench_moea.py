@@ -80,3 +80,13 @@ def test_the_script_runs_on_a_reduced_budget(bench, tmp_path):
                 "--docs", str(tmp_path / "merged")])
     merged = (tmp_path / "merged" / "moea-benchmark.md").read_text()
     assert merged.split("## Hypervolume")[1] == page.split("## Hypervolume")[1]
+
+
+def test_the_shortfall_reading_names_where_the_hypervolume_is_lost(bench):
+    from moea_report import reading
+
+    row = {"n_candidates": 10, "hyb_ref": 0.962, "refn_ref": 0.991, "arch_ref": 0.975, "archn_ref": 0.966}
+    assert "in the search" in reading(row) and "best 10: 0.966" in reading(row)
+    assert "in the pick" in reading(dict(row, archn_ref=0.985))
+    assert "needs more than 10 candidates" in reading(dict(row, refn_ref=0.975))
+    assert reading(dict(row, hyb_ref=0.981)) == "met (0.981)"
