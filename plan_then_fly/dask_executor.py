@@ -38,6 +38,8 @@ from plan_then_fly.dask_worker import EventProgress, cores, run_job
 POLL_PERIOD_S = 0.5
 #: How long to try to reach a scheduler before the run is refused (a typo should fail fast).
 CONNECT_TIMEOUT_S = 5.0
+#: No-op jobs timed one after another at connect: their median is ``task_overhead_s``.
+OVERHEAD_PROBES = 9
 INSTALL_HINT = "Dask is not installed: pip install 'uav-plan-then-fly[dask]'"
 
 
@@ -63,8 +65,10 @@ class DaskPool:
                  "reruns its jobs elsewhere")
 
     def __init__(self, client, cluster=None, scatter: bool = False, numba_threads: int | None = None,
-                 here: frozenset = frozenset()):
+                 here: frozenset = frozenset(), task_overhead_s: float = 0.0):
         self.client, self.cluster, self.scatter = client, cluster, scatter
+        # what one job costs beyond its work (Monte Carlo runs are batched against it)
+        self.task_overhead_s = task_overhead_s
         self.here = here
         self.threads = ThreadPoolExecutor(1, thread_name_prefix="plan-then-fly-here")
         self.numba_threads = numba_threads  # per task; None: each worker shares its own cores
@@ -249,7 +253,20 @@ def _connect(address: str, workers: int, scatter: bool = False, here=()) -> Dask
         raise
     # a LocalCluster's workers share this machine's cores, as the local pool's do
     threads = max(1, cores() // workers) if cluster is not None else None
-    return DaskPool(client, cluster, scatter, threads, frozenset(here) if cluster is None else frozenset())
+    return DaskPool(client, cluster, scatter, threads, frozenset(here) if cluster is None else frozenset(),
+                    round_trip_s(client))
+
+
+def round_trip_s(client, probes: int = OVERHEAD_PROBES) -> float:
+    """Median time of a no-op job through the scheduler and back, one at a time: the latency a
+    job pays (more than its share of the scheduler's time when many are queued, so batching
+    against it errs towards fewer jobs)."""
+    times = []
+    for _ in range(probes):
+        t0 = time.perf_counter()
+        client.submit(len, "x", pure=False).result()
+        times.append(time.perf_counter() - t0)
+    return float(sorted(times)[len(times) // 2])
 
 
 async def _probe(address: str) -> None:

@@ -44,6 +44,9 @@ Z95 = 1.959963984540054   # two-sided 95 % normal quantile
 #: mc_success_lower95 = 0.987; a candidate at exactly required_success is never decided sooner)
 AUTO_BATCH_RUNS = 10
 AUTO_MAX_RUNS = 300
+#: Several runs go in one job when the executor's cost per job would otherwise exceed this
+#: fraction of the flight time (a Dask scheduler's few milliseconds against short flights)
+MAX_OVERHEAD_FRACTION = 0.02
 
 
 def conditions(wind: WindSpec, scenario_seed: int, candidate: int, runs=None):
@@ -95,6 +98,22 @@ def mc_stage(label: str, run: int, condition, path_xyz_m, terrain, config, env=N
     return MonteCarloRun(label, run, condition, bool(r.flown_feasible), tuple(str(x) for x in r.flown_reasons),
                          {m: getattr(r, m) for m in RUN_METRICS}, xyz[idx], np.asarray(r.along_track_m)[idx],
                          time.perf_counter() - t0)
+
+
+def mc_batch(fly, jobs) -> tuple:
+    """Several Monte Carlo runs in one job: ``fly(*args)`` (:func:`mc_stage`) for each argument
+    tuple of ``jobs``, in order.  Each run carries its own seed, so the runs are the same in
+    one job as in one job each; the shared terrain is pickled once for the job."""
+    return tuple(fly(*args) for args in jobs)
+
+
+def runs_per_job(overhead_s: float, flight_s: float, limit: int = AUTO_BATCH_RUNS) -> int:
+    """How many runs one job carries so that the executor's ``overhead_s`` per job is at most
+    :data:`MAX_OVERHEAD_FRACTION` of its flight time (``flight_s`` per run, as measured), at most
+    ``limit`` (the workers should end together) and at least 1."""
+    if overhead_s <= 0.0 or not flight_s > 0.0:
+        return 1
+    return int(max(1, min(limit, math.ceil(overhead_s / (MAX_OVERHEAD_FRACTION * flight_s)))))
 
 
 def wilson_lower95(successes: int, n: int) -> float:

@@ -42,7 +42,7 @@ from plan_then_fly.workers import executor_for
 #: How long the loop waits for a job before it looks at the pool and the progress queue again.
 POLL_S = 0.2
 #: The order ready jobs are handed to the pool in (lower first).
-RANK = {"plan": 0, "fly": 1, "report": 2, "mc": 3}
+RANK = {"plan": 0, "fly": 1, "report": 2, "mc": 3, "mcs": 3}   # mcs: several runs in one job
 #: Jobs in the pool beyond one per worker, so that a worker that finishes has its next job at once.
 EXTRA_IN_POOL = 2
 
@@ -126,10 +126,12 @@ class _Run:
             return  # the scenario already failed
         try:
             result = future.result()
-            if flown and kind in ("fly", "mc"):
-                self.bars.meter.flown()
-            if key is not None and name in self.journals:
-                self.journals[name].add(key, result)
+            keyed = zip(key or [None] * len(result), result) if kind == "mcs" else [(key, result)]
+            for k, flight in keyed:   # each run of a batch is kept on its own
+                if flown and kind in ("fly", "mc", "mcs"):
+                    self.bars.meter.flown()
+                if k is not None and name in self.journals:
+                    self.journals[name].add(k, flight)
             getattr(self, f"_after_{kind}")(name, label, result)
         except Exception as exc:  # noqa: BLE001 - one scenario's failure must not stop the rest
             self._failed(name, exc)
@@ -167,10 +169,34 @@ class _Run:
     def _after_fly(self, name, label, flight) -> None:
         self.flights[name][label] = flight
         self.mc_next[name][label][2] = flight.flight.start
-        for args in self.mc_jobs[name].pop(label):     # one trim per candidate for all its runs
-            self.submit("mc", name, label, self.stages.mc, *args, flight.flight.start,
-                        length_m=_length_m(args[3]))
+        # one trim per candidate for all its runs
+        self._queue_mc(name, label, [(*args, flight.flight.start) for args in self.mc_jobs[name].pop(label)],
+                       flight.wall_time_s)
         self._flown(name)
+
+    def _queue_mc(self, name, label, jobs, flight_s) -> None:
+        """Queue Monte Carlo runs: one job each, or several per job where the executor's cost per
+        job (``task_overhead_s``) would be over 2 % of a flight (``flight_s``: the candidate's
+        latest measured flight time); the runs are the same either way.  Runs in the journal are
+        read back one by one, whatever the batching was when they were flown."""
+        journal, fresh = self.journals.get(name), []
+        for args in jobs:
+            if journal is not None and _flight_key("mc", args) in journal.reused:
+                self.submit("mc", name, label, self.stages.mc, *args)
+            else:
+                fresh.append(args)
+        k = montecarlo.runs_per_job(getattr(self.pool, "task_overhead_s", 0.0), flight_s)
+        for i in range(0, len(fresh), k):
+            group, length_m = tuple(fresh[i:i + k]), _length_m(fresh[i][3])
+            if len(group) == 1:
+                self.submit("mc", name, label, self.stages.mc, *group[0], length_m=length_m)
+            else:
+                self.submit("mcs", name, label, montecarlo.mc_batch, self.stages.mc, group,
+                            length_m=length_m * len(group))
+
+    def _after_mcs(self, name, label, runs) -> None:
+        for run in runs:
+            self._after_mc(name, label, run)
 
     def _after_mc(self, name, label, run) -> None:
         self.mc[name].append(run)
@@ -183,10 +209,10 @@ class _Run:
         scenario = self.plans[name].scenario
         index, (legs, *rest), start = self.mc_next[name][label]
         runs = [r for r in self.mc[name] if r.label == label]
-        for run, cond in montecarlo.next_batch(scenario.wind, scenario.seed, index, runs):
-            self.mc_out[name][label] += 1
-            self.submit("mc", name, label, self.stages.mc, label, run, cond, legs, *rest, start,
-                        length_m=_length_m(legs))
+        batch = montecarlo.next_batch(scenario.wind, scenario.seed, index, runs)
+        self.mc_out[name][label] += len(batch)
+        measured = float(np.mean([r.wall_time_s for r in runs])) if runs else 0.0
+        self._queue_mc(name, label, [(label, run, cond, legs, *rest, start) for run, cond in batch], measured)
 
     def _flown(self, name) -> None:
         """Progress of a scenario's flights (calm and Monte Carlo); report once all are done
@@ -213,6 +239,8 @@ class _Run:
         flown = "" if row["flown_feasible"] is None else f", {row['flown_feasible']} flown-feasible"
         self.bars.write(f"{name}: {row['status']}, {row['candidates']} candidates, "
                         f"{row['planner_feasible']} planner-feasible{flown} -> {self.out_dir / name}")
+        if row.get("robustness_diagnosis"):
+            self.bars.write(f"{name}: {row['robustness_diagnosis']}")
 
 
 def _flight_key(kind: str, args: tuple) -> tuple | None:
@@ -222,6 +250,8 @@ def _flight_key(kind: str, args: tuple) -> tuple | None:
         return job_key(kind, args[0], -1, args[1])
     if kind == "mc":
         return job_key(kind, args[0], args[1], args[3])
+    if kind == "mcs":   # (the flight function, the runs' argument tuples)
+        return tuple(_flight_key("mc", a) for a in args[1])
     return None
 
 

@@ -58,11 +58,20 @@ def cluster():
         yield c
 
 
-def test_a_two_worker_cluster_writes_the_same_csvs(scenarios, reference, cluster, tmp_path):
+def test_a_two_worker_cluster_writes_the_same_csvs_with_its_runs_batched(scenarios, reference, cluster, tmp_path,
+                                                                         monkeypatch):
+    from plan_then_fly import dask_executor, schedule
+
     assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
+    # a scheduler as slow as a second per job: each candidate's 2 runs go in one job
+    monkeypatch.setattr(dask_executor, "round_trip_s", lambda client: 1.0)
+    batches = []
+    after = schedule._Run._after_mcs
+    monkeypatch.setattr(schedule._Run, "_after_mcs", lambda run, *a: (batches.append(len(a[2])), after(run, *a)))
     assert main([*scenarios, "--out", str(tmp_path), "--quick", "--dask", cluster.scheduler_address]) == 0
     for name in ("tiny", "windy"):
         assert csvs(tmp_path, name) == csvs(reference, name), name
+    assert batches and set(batches) == {2}
     runs = pd.read_csv(tmp_path / "windy" / "montecarlo.csv")
     labels = pd.read_csv(tmp_path / "windy" / "candidates.csv")["label"]
     assert len(labels) >= 2 and sorted(runs["label"]) == sorted(list(labels) * 2)
