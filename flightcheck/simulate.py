@@ -183,7 +183,9 @@ def _run_loop(fdm, frame, ground, guide, reference, autopilot, st: LoopSettings,
     sx, sy = (float(v) for v in reference.xyz[0, :2])
     gx, gy, gz = (float(v) for v in reference.xyz[-1])
     tfx, tfy = _final_tangent(reference)
-    final_from = reference.length_m - 2.0 * st.capture_radius_m
+    # the autopilot's along-track runs on its own track (the legs' fillets cut every corner: a
+    # mission of many circles is tens of metres shorter than its reference)
+    final_from = guide.length_m - 2.0 * st.capture_radius_m
     r_end2 = st.capture_radius_m ** 2
     ref = _Reference(reference)
     rx0, ry0, rtx, rty, rseg, rs0, rz0, rslope = ref.geometry[ref.k]

@@ -23,6 +23,8 @@ PHASES = ("climb_out", "enroute", "end")
 ENDS = ("goal", "loiter", "rtl", "land")
 #: Positions closer than this are one (mission files round positions to 0.1 mm, altitudes to 1 mm).
 SAME_POINT_M = 0.01
+#: A target this near a circle is on it (a position computed on it, or a file's rounding of one).
+ON_CIRCLE_M = 0.5
 #: Spacing of a phase's reference when it is its own legs (the planned track's, ~10 m).
 REFERENCE_SPACING_M = 10.0
 
@@ -163,7 +165,7 @@ def circle(centre_xyz, radius_m: float, from_xy, turns: float, z0: float, z1: fl
 
 def loiter_to_altitude(centre_xyz, radius_m: float, from_xyz, climb_deg: float, descent_deg: float,
                        exit_towards=None) -> np.ndarray:
-    """Whole turns around ``centre_xyz`` from ``from_xyz``'s nearest point, climbing or
+    """Whole turns around ``centre_xyz`` from where ``from_xyz`` joins it (:func:`entry_point`), climbing or
     descending linearly to the centre's height at most the limit (at least one turn), then
     (``exit_towards`` (x, y) outside the circle) on along it to where it heads there, as an
     autopilot leaves a loiter for its next waypoint."""
@@ -171,8 +173,8 @@ def loiter_to_altitude(centre_xyz, radius_m: float, from_xyz, climb_deg: float, 
     angle = climb_deg if dz > 0 else descent_deg
     r = abs(radius_m)
     turns = abs(dz) / (2 * math.pi * r * math.tan(math.radians(angle))) if angle > 0 and dz else 0.0
-    ring = circle(centre_xyz, radius_m, from_xyz, max(math.ceil(turns - 1e-9), 1), float(from_xyz[2]),
-                  float(centre_xyz[2]))
+    ring = circle(centre_xyz, radius_m, entry_point(centre_xyz, radius_m, from_xyz), max(math.ceil(turns - 1e-9), 1),
+                  float(from_xyz[2]), float(centre_xyz[2]))
     if exit_towards is None:
         return ring
     return np.vstack([ring, exit_arc(centre_xyz, radius_m, ring[-1], exit_towards)[1:]])
@@ -180,23 +182,28 @@ def loiter_to_altitude(centre_xyz, radius_m: float, from_xyz, climb_deg: float, 
 
 def home_ring(home_xy, z_m: float, prev_xy, radius_m: float) -> np.ndarray:
     """Where an autopilot's return ends: one turn of its loiter circle around home (clockwise for
-    a positive radius), joined on the tangent from ``prev_xy`` as a loiter is captured (from
-    inside the circle: at its nearest point); ``(13, 3)``."""
+    a positive radius), joined on the tangent from ``prev_xy`` (:func:`entry_point`); ``(13, 3)``."""
     c = np.array([home_xy[0], home_xy[1], z_m], float)
+    return circle(c, radius_m, entry_point(c, radius_m, prev_xy), 1.0, z_m, z_m)
+
+
+def entry_point(centre_xy, radius_m: float, prev_xy) -> np.ndarray:
+    """Where an aircraft coming from ``prev_xy`` joins a loiter circle (clockwise for a positive
+    radius): on the tangent from it, as a loiter is captured; from inside the circle, ``prev_xy``
+    itself (:func:`circle` starts at its nearest point)."""
+    c = np.asarray(centre_xy, float)[:2]
     p = np.asarray(prev_xy, float)[:2]
-    d = p - c[:2]
+    d = p - c
     dist, r = float(np.hypot(*d)), abs(float(radius_m))
-    entry = p
     if dist > r:
         sense = -math.copysign(1.0, radius_m)            # +1 anticlockwise
         for sign in (1.0, -1.0):
             phi = math.atan2(d[1], d[0]) + sign * math.acos(r / dist)
-            t = c[:2] + r * np.array([math.cos(phi), math.sin(phi)])
+            t = c + r * np.array([math.cos(phi), math.sin(phi)])
             along = sense * np.array([-math.sin(phi), math.cos(phi)])    # the direction of travel there
             if float(along @ (t - p)) > 0:
-                entry = t
-                break
-    return circle(c, radius_m, entry, 1.0, z_m, z_m)
+                return t
+    return p
 
 
 def _unit(v) -> np.ndarray:
@@ -214,19 +221,22 @@ def tangent_circles(point, heading_xy, radius_m: float):
 
 def exit_arc(centre_xyz, radius_m: float, from_xyz, target_xy, points_per_turn: int = 12) -> np.ndarray:
     """From ``from_xyz`` on the circle along it (clockwise for a positive radius) to the point
-    whose tangent heads for ``target_xy``, at the same height; just ``from_xyz`` when the target
-    is on or inside the circle (the tangent point is ``from_xyz``'s own when already heading there)."""
+    whose tangent heads for ``target_xy``, at the same height (to the target itself when it is on
+    the circle); just ``from_xyz`` when the target is inside the circle or already headed for."""
     c, p = np.asarray(centre_xyz, float), np.asarray(from_xyz, float)
     r = abs(float(radius_m))
     d = np.asarray(target_xy, float)[:2] - c[:2]
     dist = float(np.hypot(*d))
-    if dist <= r + SAME_POINT_M:
+    if dist < r - ON_CIRCLE_M:
         return p[None].copy()
     sense = -math.copysign(1.0, radius_m)          # +1 anticlockwise
     phi_from = math.atan2(p[1] - c[1], p[0] - c[0])
-    phi_e = math.atan2(d[1], d[0]) - sense * math.acos(r / dist)
+    if dist <= r + ON_CIRCLE_M:            # a target on the circle is its own tangent point
+        phi_e = math.atan2(d[1], d[0])
+    else:
+        phi_e = math.atan2(d[1], d[0]) - sense * math.acos(r / dist)
     sweep = ((phi_e - phi_from) * sense) % (2 * math.pi)
-    if min(sweep, 2 * math.pi - sweep) * r < SAME_POINT_M:   # already heading there (a file's rounding)
+    if min(sweep, 2 * math.pi - sweep) * r < ON_CIRCLE_M:     # already there or heading there
         return p[None].copy()
     n = max(1, int(math.ceil(sweep / (2 * math.pi) * points_per_turn)))
     phi = phi_from + sense * np.linspace(0.0, sweep, n + 1)
@@ -237,6 +247,24 @@ def turn_deg(a_xy, b_xy) -> float:
     """The heading change from direction ``a_xy`` to ``b_xy`` (deg, 0..180)."""
     a, b = _unit(a_xy), _unit(b_xy)
     return math.degrees(math.atan2(abs(a[0] * b[1] - a[1] * b[0]), float(a @ b)))
+
+
+#: How far behind the joined waypoint, in loiter radii, a climb-out circle meets the path's line.
+ALIGNED_SETBACKS = (0.0, 0.5, 1.0, 1.5, 2.0, 3.0)
+
+
+def aligned_circles(point_xyz, heading_xy, radius_m: float):
+    """Loiter circles from which an aircraft reaches ``point_xyz`` on ``heading_xy`` without a
+    turn: tangent to the line through it along the heading, at :data:`ALIGNED_SETBACKS` radii
+    behind it (0: through it), both senses, nearest first ((signed radius, centre) each; centres
+    at the point's height).  Left on its tangent towards the point, such a circle flies the last
+    stretch along the line."""
+    u = _unit(heading_xy)
+    p = np.asarray(point_xyz, float)
+    out = []
+    for back in ALIGNED_SETBACKS:
+        out += tangent_circles(np.r_[p[:2] - back * abs(radius_m) * u, p[2]], u, radius_m)
+    return out
 
 
 def circle_candidates(point_xyz, heading_xy, radius_m: float):

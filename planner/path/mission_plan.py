@@ -2,11 +2,16 @@
 
 * Climb-out.  The launch (not simulated) ends ``launch_height_agl_m`` over home.  With home
   under the start, the start cannot be reached by a straight climb: the aircraft loiters to
-  altitude on a circle of the loiter radius through the start, tangent to the path's first leg
-  (the sense whose circle stays clear and inside the area), whole turns at most the climb
-  limit, so it leaves the circle at the start on the path's heading.  With home elsewhere, a
-  straight climb leg to the start when it is within the climb limit and clear, else a loiter to
-  altitude over home then the leg.
+  altitude on a circle of the loiter radius, first the two through the start tangent to the
+  path's first leg (whole turns at most the climb limit, so it leaves the circle at the start on
+  the path's heading), then circles moved away, from which it leaves on the tangent towards the
+  waypoint it joins.  The circle's altitude is the joined waypoint's, raised where the terrain
+  around the circle needs it (the leg from it then descends within the limit).  Where no circle
+  joins the path at the start (a start nearer the area's edge than a turn needs, terrain rising
+  around it), the climb-out joins the path at a later waypoint, the first that works within
+  half its length; the path before it is not flown and the phase's note says so.  With home
+  elsewhere, a straight climb leg to the start when it is within the climb limit and clear,
+  else the loiter.
 * End.  ``loiter``: one turn of a circle through the goal tangent to the last leg (the autopilot
   goes on circling).  ``rtl``: the autopilot's own return is a straight line at the altitude it
   holds; it is taken only when that line is clear, else a return is planned over the planner's
@@ -32,8 +37,8 @@ import numpy as np
 
 from planner.evaluate.kernels import min_clearance
 from planner.optimize.lattice import LatticeLimits, LatticeSettings, build_lattice, route
-from planner.path.mission import (Mission, Phase, circle, circle_candidates, densified, exit_arc, home_ring,
-                                  loiter_to_altitude, tangent_circles, turn_deg)
+from planner.path.mission import (Mission, Phase, aligned_circles, circle, circle_candidates, densified, exit_arc, home_ring,
+                                  loiter_to_altitude, tangent_circles, turn_deg, SAME_POINT_M)
 
 
 @dataclass(frozen=True)
@@ -129,47 +134,112 @@ def _best(tries):
     return min(tries[:2], key=lambda t: (weight(t[2]), round(t[3] / 15.0)))[:3]
 
 
+#: How far along the path the climb-out may join it: the first waypoints within this share of its length.
+JOIN_SHARE = 0.5
+
+
+def _join_indices(path_xyz) -> list[int]:
+    """The waypoints the climb-out may join the path at: the start, then the following ones within
+    :data:`JOIN_SHARE` of the path's horizontal length (the last leg always left to fly)."""
+    w = np.asarray(path_xyz, float)
+    s = np.r_[0.0, np.cumsum(np.hypot(*np.diff(w[:, :2], axis=0).T))]
+    return [k for k in range(len(w) - 1) if k == 0 or s[k] <= JOIN_SHARE * s[-1]]
+
+
 def climb_out(path_xyz, terrain, lim: LatticeLimits, s: MissionPlanSettings):
-    """(climb-out waypoints from the launch to the start, exported items, problems)."""
-    home, start = np.asarray(s.home_xyz_m, float), np.asarray(path_xyz[0], float)
+    """(climb-out waypoints from the launch to where it joins the path, exported items, problems,
+    the index of the path's waypoint it joins).
+
+    A straight climb leg to the start when home is elsewhere and the leg is clear and within the
+    limits.  Else a loiter to altitude on a circle near the start: the two through it tangent to
+    the first leg first, then circles moved away (:func:`planner.path.mission.circle_candidates`);
+    its altitude the joined waypoint's, raised until the circle keeps the planned clearance (the
+    leg from the circle then descends within the descent limit).  Where no circle joins the path
+    at the start without leaving the area, hitting the terrain or turning tighter than the
+    aircraft can, the climb-out joins it at a later waypoint (the first that works, within
+    :data:`JOIN_SHARE` of its length): the path before it is not flown.
+    """
+    w = np.asarray(path_xyz, float)
+    home, start = np.asarray(s.home_xyz_m, float), w[0]
     launch = np.r_[home[:2], home[2] + s.launch_height_agl_m]
     takeoff = Item(22, tuple(launch), (15.0, 0.0, 0.0, None))
-    heading = path_xyz[1] - path_xyz[0]
     if np.hypot(*(start[:2] - launch[:2])) >= 1.0:
         leg = np.array([launch, start])
         gamma = math.degrees(math.atan2(start[2] - launch[2], float(np.hypot(*(start[:2] - launch[:2])))))
         if -s.descent_angle_deg <= gamma <= s.climb_angle_deg and not _problems("climb-out leg", leg, terrain, lim):
-            return leg, (takeoff,), []
+            return leg, (takeoff,), [], 0
     elif abs(start[2] - launch[2]) < 1e-6:
-        return start[None], (takeoff,), []
-    tries = []
-    for radius, centre in circle_candidates(np.r_[start[:2], start[2]], heading, s.loiter_radius_m):
-        z0 = _launch_z(centre, radius, launch, start, terrain, lim, s)
-        helix = loiter_to_altitude(centre, radius, np.r_[launch[:2], z0], s.climb_angle_deg, s.descent_angle_deg,
-                                   exit_towards=start[:2])
-        xyz = np.vstack([np.r_[launch[:2], z0], helix, start])
-        xyz = xyz[np.r_[True, np.any(np.abs(np.diff(xyz, axis=0)) > 1e-6, axis=1)]]
-        items = (Item(22, (launch[0], launch[1], z0), takeoff.params), Item(31, tuple(centre), (0.0, radius, 0.0, 0.0)))
-        problems = _problems("climb-out loiter", xyz, terrain, lim) + \
-            _turn_problems("climb-out", xyz, None, np.r_[start[:2] + heading[:2], start[2]], lim)
-        tries.append((xyz, items, problems, _sharpness(xyz, heading)))
-        if not tries[-1][2] and tries[-1][3] < 15.0:
-            break                      # clear, and onto the path without a turn: none better
-    return _best(tries)
+        return start[None], (takeoff,), [], 0
+    first = []
+    for k in _join_indices(w):
+        tries = [_loiter_try(w, k, radius, centre, launch, takeoff, terrain, lim, s)
+                 for radius, centre in aligned_circles(w[k], w[k + 1] - w[k], s.loiter_radius_m)]
+        first = first or tries
+        clear = [t for t in tries if not t[2]]
+        if clear:   # the shortest; a turn onto the path sharper than a 12-point circle's own last
+            xyz, items, problems, _ = min(clear, key=lambda t: (t[3] > 30.0 + 1e-6, _length(t[0])))
+            return xyz, items, problems, k
+    return _best(first) + (0,)
 
 
-def _launch_z(centre, radius, launch, start, terrain, lim: LatticeLimits, s: MissionPlanSettings) -> float:
+def _length(xyz) -> float:
+    return float(np.sum(np.linalg.norm(np.diff(np.asarray(xyz, float), axis=0), axis=1)))
+
+
+def _loiter_try(w, k: int, radius: float, centre, launch, takeoff: Item, terrain, lim: LatticeLimits,
+                s: MissionPlanSettings):
+    """One climb-out loiter: (waypoints, items, problems, sharpest turn) on the circle of
+    ``centre`` (x, y) and signed ``radius`` joining the path at its waypoint ``k``."""
+    target, heading = w[k], w[k + 1] - w[k]
+    z_c = _circle_z(centre, radius, float(target[2]), terrain, lim)
+    top = np.r_[centre[:2], z_c]
+    z0 = _launch_z(top, radius, launch, z_c, terrain, lim, s)
+    helix = loiter_to_altitude(top, radius, np.r_[launch[:2], z0], s.climb_angle_deg, s.descent_angle_deg,
+                               exit_towards=target[:2])
+    xyz = [np.r_[launch[:2], z0]]
+    for p in helix:                # a point the one before already is (the launch on the circle) once
+        if np.linalg.norm(p - xyz[-1]) > SAME_POINT_M:
+            xyz.append(p)
+    if np.linalg.norm(xyz[-1] - target) <= SAME_POINT_M:
+        xyz[-1] = target           # the circle through it ends there: exactly
+    else:
+        xyz.append(target)
+    xyz = np.array(xyz)
+    items = (Item(22, (launch[0], launch[1], z0), takeoff.params), Item(31, tuple(top), (0.0, radius, 0.0, 0.0)))
+    problems = _problems("climb-out loiter", xyz, terrain, lim) + \
+        _turn_problems("climb-out", xyz, None, np.r_[target[:2] + heading[:2], target[2]], lim)
+    h = float(np.hypot(*(target[:2] - helix[-1, :2])))
+    gamma = math.degrees(math.atan2(z_c - float(target[2]), max(h, 1e-9)))
+    if gamma > s.descent_angle_deg + 1e-6:
+        problems.append(f"climb-out: the leg down from the circle at {gamma:.1f} deg > {s.descent_angle_deg:.1f} deg")
+    return xyz, items, problems, _sharpness(xyz, heading)
+
+
+def _circle_z(centre, radius: float, z_m: float, terrain, lim: LatticeLimits) -> float:
+    """The loiter's altitude: ``z_m``, raised until its circle keeps the planned clearance (at most
+    to the planned ceiling)."""
+    for _ in range(6):
+        ring = circle(np.r_[centre[:2], z_m], radius, np.asarray(centre[:2]) + [1.0, 0.0], 1.0, z_m, z_m)
+        c = float(min_clearance(np.ascontiguousarray(ring[None]), terrain.x_m, terrain.y_m, terrain.z_m)[0])
+        if c >= lim.clearance_m - 1e-6 or z_m >= lim.ceiling_m:
+            break
+        z_m = min(z_m + lim.clearance_m - c + 0.5, float(lim.ceiling_m))
+    return float(z_m)
+
+
+def _launch_z(centre, radius, launch, z_top: float, terrain, lim: LatticeLimits, s: MissionPlanSettings) -> float:
     """The launch altitude: ``launch``'s, raised (when the planner chooses it) until the climb-out
-    circle from there keeps the planned clearance (terrain rising around home), at most to the start's."""
+    circle from there keeps the planned clearance (terrain rising around home), at most to ``z_top``."""
     z0 = float(launch[2])
     if not s.launch_auto:
         return z0
     for _ in range(6):
         ring = loiter_to_altitude(centre, radius, np.r_[launch[:2], z0], s.climb_angle_deg, s.descent_angle_deg)
-        c = float(min_clearance(np.ascontiguousarray(ring[None]), terrain.x_m, terrain.y_m, terrain.z_m)[0])
-        if c >= lim.clearance_m - 1e-6 or z0 >= start[2]:
+        c = float(min_clearance(np.ascontiguousarray(np.vstack([np.r_[launch[:2], z0], ring])[None]),
+                                terrain.x_m, terrain.y_m, terrain.z_m)[0])
+        if c >= lim.clearance_m - 1e-6 or z0 >= z_top:
             break
-        z0 = min(z0 + lim.clearance_m - c + 0.5, float(start[2]))
+        z0 = min(z0 + lim.clearance_m - c + 0.5, z_top)
     return z0
 
 
@@ -283,10 +353,18 @@ def plan_mission(label: str, waypoints_xyz, track_xyz, terrain, lim: LatticeLimi
                  s: MissionPlanSettings) -> PlannedMission:
     """The whole mission of one candidate (waypoints ``(k, 3)`` of its planned ``track``)."""
     w = np.asarray(waypoints_xyz, float)
-    climb, c_items, c_problems = climb_out(w, terrain, lim, s)
+    climb, c_items, c_problems, k = climb_out(w, terrain, lim, s)
     end, e_items, e_problems, note = end_phase(w, terrain, lim, s)
-    phases = ([Phase("climb_out", climb, note="loiter to altitude" if len(c_items) > 1 else "climb leg")]
-              if len(climb) > 1 else []) + [Phase("enroute", w, track_xyz, "planned"), Phase("end", end, note=note)]
+    how = "loiter to altitude" if len(c_items) > 1 else "climb leg"
+    track = None if track_xyz is None else np.asarray(track_xyz, float)
+    if k:      # the en-route phase from the joined waypoint on, its curve from the nearest point on
+        along = float(np.sum(np.hypot(*np.diff(w[:k + 1, :2], axis=0).T)))
+        how += f", joining the path at its waypoint {k} ({along:.0f} m along: the path before it is not flown)"
+        if track is not None:
+            j = int(np.argmin(np.linalg.norm(track - w[k], axis=1)))
+            track = np.vstack([w[k], track[j + 1:]])
+    phases = ([Phase("climb_out", climb, note=how)] if len(climb) > 1 else []) + \
+        [Phase("enroute", w[k:], track, "planned"), Phase("end", end, note=note)]
     rally = np.asarray(s.rally_xyz_m, float).reshape(-1, 3)
     r_problems = []
     for i, p in enumerate(rally):
@@ -294,5 +372,5 @@ def plan_mission(label: str, waypoints_xyz, track_xyz, terrain, lim: LatticeLimi
         r_problems += _problems(f"rally point {i + 1} (its loiter circle)", ring, terrain, lim)
     launch_h = float(c_items[0].xyz_m[2] - s.home_xyz_m[2])
     mission = Mission(label, np.asarray(s.home_xyz_m, float), tuple(phases), launch_h, rally, s.end)
-    items = c_items + _arc_items(w) + e_items
+    items = c_items + _arc_items(w[k:]) + e_items
     return PlannedMission(mission, items, tuple(c_problems + e_problems + r_problems))
