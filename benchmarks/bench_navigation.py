@@ -1,10 +1,11 @@
 """Navigation error per preset: the sensor and estimator model alone, no JSBSim (run by hand).
 
-    python benchmarks/bench_navigation.py [--runs N] [--flights ROUNDS]
+    python benchmarks/bench_navigation.py [--runs N] [--duration S] [--flights ROUNDS]
 
 A synthetic flight of 150 s at 25 m/s in a 3 m/s wind from the west: 30 s straight, a 180 deg
 turn at 0.1 rad/s, straight, a 180 deg turn back, straight (the "degraded" outage, 20-50 s,
-covers the end of the first leg and the first turn).  Per run (its own seed) the largest
+covers the end of the first leg and the first turn); ``--duration S`` repeats that pattern
+for S seconds (1800 s: a 45 km flight, longer than any built-in's slowest).  Per run (its own seed) the largest
 horizontal (magnitude) and vertical estimate error; printed: p50 / p95 / max over the runs per
 preset, the numbers behind flightcheck.sensors.NAV_ERROR_P95_M, and the cost of one update.
 
@@ -27,11 +28,11 @@ from flightcheck.sensors import PRESETS, navigation_model
 DT_S, V_MPS, T_S, WIND_EAST_MPS = 0.05, 25.0, 150.0, 3.0
 
 
-def synthetic_flight():
+def synthetic_flight(duration_s: float = T_S):
     """(t, x, y, vx, vy, heading) of the module text's flight, arrays at DT_S."""
-    t = np.arange(int(T_S / DT_S)) * DT_S
-    half = math.pi / 0.1
-    rate = np.where((t > 30) & (t < 30 + half), 0.1, 0.0) - np.where((t > 90) & (t < 90 + half), 0.1, 0.0)
+    t = np.arange(int(duration_s / DT_S)) * DT_S
+    half, tp = math.pi / 0.1, t % T_S
+    rate = np.where((tp > 30) & (tp < 30 + half), 0.1, 0.0) - np.where((tp > 90) & (tp < 90 + half), 0.1, 0.0)
     psi = np.cumsum(rate) * DT_S
     vx, vy = V_MPS * np.sin(psi) + WIND_EAST_MPS, V_MPS * np.cos(psi)
     return t, np.cumsum(vx) * DT_S, np.cumsum(vy) * DT_S, vx, vy, psi
@@ -79,13 +80,14 @@ def flight_costs(rounds: int) -> None:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=300)
+    ap.add_argument("--duration", type=float, default=T_S)
     ap.add_argument("--flights", type=int, default=0)
     args = ap.parse_args()
     if args.flights:
         flight_costs(args.flights)
         return
     runs = args.runs
-    flight = synthetic_flight()
+    flight = synthetic_flight(args.duration)
     print(f"{'preset':10s} {'horizontal p50/p95/max m':>26s} {'vertical p50/p95/max m':>24s}  us/update")
     for preset in PRESETS:
         if preset == "ideal":

@@ -42,21 +42,23 @@ N_NOISE = 20
 #: started flag, update count
 STATE_NAMES = ("b_x", "b_y", "b_z", "b_vx", "b_vy", "b_vz", "b_phi", "b_theta", "b_psi",
                "baro_bias", "baro_drift", "airspeed_scale",
-               "e_x", "e_y", "e_h", "e_vx", "e_vy", "e_vz", "e_v", "wind_x", "wind_y", "started", "count")
+               "e_x", "e_y", "e_h", "e_vx", "e_vy", "e_vz", "e_v", "wind_x", "wind_y", "started", "count",
+               "baro_corr")
 PARAM_NAMES = ("dt", "a_pos", "q_pos_h", "q_pos_v", "n_pos_h", "n_pos_v", "a_vel", "q_vel_h", "q_vel_v",
                "n_vel_h", "n_vel_v", "a_att", "q_att_rp", "q_att_psi", "n_att_rp", "n_att_psi", "n_baro",
                "n_airspeed", "k_pos", "k_vel", "k_baro", "k_airspeed", "k_wind", "height_gnss",
-               "off_x", "off_y", "off_z", "fix_every", "outage_from_s", "outage_to_s")
+               "off_x", "off_y", "off_z", "fix_every", "outage_from_s", "outage_to_s", "k_baro_gnss")
 
 
 # Index constants of the two arrays (numba reads module-level ints as compile-time constants).
 (_S_BX, _S_BY, _S_BZ, _S_BVX, _S_BVY, _S_BVZ, _S_BPHI, _S_BTHETA, _S_BPSI, _S_BARO_BIAS, _S_BARO_DRIFT,
- _S_SCALE, _S_EX, _S_EY, _S_EH, _S_EVX, _S_EVY, _S_EVZ, _S_EV, _S_WX, _S_WY, _S_STARTED, _S_COUNT) = range(23)
+ _S_SCALE, _S_EX, _S_EY, _S_EH, _S_EVX, _S_EVY, _S_EVZ, _S_EV, _S_WX, _S_WY, _S_STARTED, _S_COUNT,
+ _S_BARO_CORR) = range(24)
 (_P_DT, _P_A_POS, _P_Q_POS_H, _P_Q_POS_V, _P_N_POS_H, _P_N_POS_V, _P_A_VEL, _P_Q_VEL_H, _P_Q_VEL_V, _P_N_VEL_H,
  _P_N_VEL_V, _P_A_ATT, _P_Q_ATT_RP, _P_Q_ATT_PSI, _P_N_ATT_RP, _P_N_ATT_PSI, _P_N_BARO, _P_N_AIRSPEED, _P_K_POS,
  _P_K_VEL, _P_K_BARO, _P_K_AIRSPEED, _P_K_WIND, _P_HEIGHT_GNSS, _P_OFF_X, _P_OFF_Y, _P_OFF_Z, _P_FIX_EVERY,
- _P_OUTAGE_FROM, _P_OUTAGE_TO) = range(30)
-assert len(STATE_NAMES) == 23 and len(PARAM_NAMES) == 30
+ _P_OUTAGE_FROM, _P_OUTAGE_TO, _P_K_BARO_GNSS) = range(31)
+assert len(STATE_NAMES) == 24 and len(PARAM_NAMES) == 31
 
 
 @nb.njit(cache=True)
@@ -102,10 +104,12 @@ def _nav_step(s, p, noise, i, t, x, y, h, vx, vy, vz, v, phi, theta, psi):
         s[_S_EVX], s[_S_EVY] = ax + s[_S_WX] - vx, ay + s[_S_WY] - vy
         s[_S_EX] += s[_S_EVX] * p[_P_DT]
         s[_S_EY] += s[_S_EVY] * p[_P_DT]
-        s[_S_EH] += p[_P_K_BARO] * (baro - s[_S_EH])
+        s[_S_EH] += p[_P_K_BARO] * (baro - s[_S_BARO_CORR] - s[_S_EH])
     else:
         if p[_P_HEIGHT_GNSS] == 0.0:
-            s[_S_EH] += p[_P_K_BARO] * (baro - s[_S_EH])
+            if fix:     # the baro's own error, estimated slowly against the GNSS height
+                s[_S_BARO_CORR] += p[_P_K_BARO_GNSS] * (baro - gz - s[_S_BARO_CORR])
+            s[_S_EH] += p[_P_K_BARO] * (baro - s[_S_BARO_CORR] - s[_S_EH])
         if fix:
             s[_S_EX] += p[_P_K_POS] * (gx - s[_S_EX])
             s[_S_EY] += p[_P_K_POS] * (gy - s[_S_EY])
@@ -146,7 +150,8 @@ def _params(model: NavigationModel, dt_s: float) -> np.ndarray:
                   k_airspeed=min(1.0, dt_s / g.airspeed_time_s), k_wind=min(1.0, fix_every * dt_s / g.wind_time_s),
                   height_gnss=1.0 if e.height_source == "gnss" else 0.0, off_x=e.offset_m[0], off_y=e.offset_m[1],
                   off_z=e.offset_m[2], fix_every=float(fix_every), outage_from_s=model.outage_start_s,
-                  outage_to_s=model.outage_start_s + model.outage_s)
+                  outage_to_s=model.outage_start_s + model.outage_s,
+                  k_baro_gnss=min(1.0, fix_every * dt_s / g.baro_gnss_time_s))
     return np.array([values[name] for name in PARAM_NAMES], dtype=float)
 
 

@@ -172,7 +172,8 @@ class FlightConfig:
                    bank_guard_deg=flight.bank_guard_deg, clearance_margin_m=flight.clearance_margin_m,
                    ceiling_m=flight.ceiling_m, corridor_half_width_m=flight.corridor_half_width_m,
                    flyable_extent_m=flight.flyable_extent_m, flyable_polygon_m=flight.flyable_polygon_m or None,
-                   waypoint_turn_radius_m=flight.waypoint_turn_radius_m, **flying)
+                   waypoint_turn_radius_m=flight.waypoint_turn_radius_m, capture_radius_m=flight.capture_radius_m,
+                   capture_height_m=flight.capture_height_m, **flying)
 
     @property
     def vne_mps(self) -> float:

@@ -35,6 +35,8 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from flightcheck.errors import FlightCheckError
 
 HEIGHT_SOURCES = ("baro", "gnss")
@@ -124,12 +126,15 @@ class EstimatorGains:
     baro_time_s: float = 2.0       # the baro's noise filtered over ~2 s
     airspeed_time_s: float = 1.0   # as ArduPilot's TECS airspeed filter, ~1 s
     wind_time_s: float = 20.0      # the wind estimate dead reckoning uses
+    # the baro's bias and drift estimated against the GNSS height over this time (inf: never, the
+    # height then drifts with the baro; 0.005 m/s is 8 m after a 27 min flight); docs/navigation.md
+    baro_gnss_time_s: float = 600.0
 
     def __post_init__(self):
         for name in ("position", "velocity"):
             if not 0.0 < getattr(self, name) <= 1.0:
                 raise FlightCheckError(f"EstimatorGains.{name} must be in (0, 1], got {getattr(self, name)!r}")
-        for name in ("baro_time_s", "airspeed_time_s", "wind_time_s"):
+        for name in ("baro_time_s", "airspeed_time_s", "wind_time_s", "baro_gnss_time_s"):
             if not getattr(self, name) > 0.0:
                 raise FlightCheckError(f"EstimatorGains.{name} must be > 0, got {getattr(self, name)!r}")
 
@@ -180,23 +185,41 @@ def with_errors(model: NavigationModel, **changes) -> NavigationModel:
     return dataclasses.replace(model, errors=dataclasses.replace(model.errors, **changes))
 
 
-#: preset -> (horizontal, vertical) p95 of the per-flight largest estimate error, m: what the
-#: planner's navigation allowances need.  Measured by ``python benchmarks/bench_navigation.py
-#: --runs 300`` (the sensor and estimator model alone, no JSBSim: 150 s at 25 m/s with two
-#: 180 deg turns in a 3 m/s wind; horizontal = the error's magnitude, an upper bound of its
-#: cross-track part).  "degraded" includes its 30 s outage over the first turn: dead reckoning
-#: through a turn carries the heading bias and the airspeed scale error round with it.
-NAV_ERROR_P95_M = {"ideal": (0.0, 0.0), "gnss": (5.6, 2.6), "rtk": (0.03, 0.04), "degraded": (50.1, 2.6)}
+#: preset -> ((flight duration s, horizontal p95 m, vertical p95 m), ...): the p95 of the per-flight
+#: largest estimate error over a flight that long, what the planner's navigation allowances need.
+#: Measured by ``python benchmarks/bench_navigation.py --runs 300 --duration S`` (the sensor and
+#: estimator model alone, no JSBSim: 25 m/s in a 3 m/s wind, a 180 deg turn out and one back every
+#: 150 s; horizontal = the error's magnitude, an upper bound of its cross-track part; 3600 s with
+#: --runs 200).  The vertical error grows with the flight: the baro's drift, until the GNSS
+#: correction (``EstimatorGains.baro_gnss_time_s``) holds it near the GNSS's own vertical bias.
+#: "degraded" includes its 30 s outage over the first turn: dead reckoning through a turn carries
+#: the heading bias and the airspeed scale error round with it.
+NAV_ERROR_P95_M = {
+    "ideal": ((150.0, 0.0, 0.0),),
+    "gnss": ((150.0, 5.5, 2.6), (600.0, 6.1, 5.5), (1800.0, 7.0, 7.9), (3600.0, 7.2, 9.0)),
+    "rtk": ((150.0, 0.03, 0.04), (600.0, 0.04, 0.05), (1800.0, 0.04, 0.05), (3600.0, 0.05, 0.06)),
+    "degraded": ((150.0, 50.1, 3.6), (600.0, 50.1, 11.0), (1800.0, 50.1, 15.8), (3600.0, 47.1, 18.1)),
+}
+#: the duration the navigation errors are read at when none is given: the measurement's shortest
+NAV_SHORT_FLIGHT_S = 150.0
 
 
-def nav_horizontal_p95_m(preset: str) -> float:
-    """The p95 horizontal navigation error of ``preset`` (:data:`NAV_ERROR_P95_M`), m."""
-    return NAV_ERROR_P95_M[preset][0]
+def _nav_p95_m(preset: str, duration_s: float, axis: int) -> float:
+    """:data:`NAV_ERROR_P95_M` of ``preset`` at ``duration_s`` (linear between the measured
+    durations; outside them the nearest, never below the shortest's), m."""
+    rows = NAV_ERROR_P95_M[preset]
+    d = [r[0] for r in rows]
+    return round(float(np.interp(duration_s, d, [r[axis] for r in rows])), 2)
 
 
-def nav_vertical_p95_m(preset: str) -> float:
-    """The p95 vertical navigation error of ``preset`` (:data:`NAV_ERROR_P95_M`), m."""
-    return NAV_ERROR_P95_M[preset][1]
+def nav_horizontal_p95_m(preset: str, duration_s: float = NAV_SHORT_FLIGHT_S) -> float:
+    """The p95 horizontal navigation error of ``preset`` over a ``duration_s`` flight, m."""
+    return _nav_p95_m(preset, duration_s, 1)
+
+
+def nav_vertical_p95_m(preset: str, duration_s: float = NAV_SHORT_FLIGHT_S) -> float:
+    """The p95 vertical navigation error of ``preset`` over a ``duration_s`` flight, m."""
+    return _nav_p95_m(preset, duration_s, 2)
 
 
 def flight_settings(spec) -> dict:

@@ -224,15 +224,22 @@ def power_model(scenario: Scenario, env):
 def with_derived_limits(scenario: Scenario, env) -> Scenario:
     """The scenario with its limits derived for the aircraft's measured envelope ``env``
     (:meth:`flightcheck.envelope.FlightEnvelope.inputs`) and the declared sky: the p95 errors of
-    its ``[navigation]`` preset (:mod:`flightcheck.sensors`) and the gust sigmas of its ``[wind]``
+    its ``[navigation]`` preset over the flight's duration (:mod:`flightcheck.sensors`,
+    :func:`planner.limit_terms.navigation_duration_s`) and the gust sigmas of its ``[wind]``
     turbulence (:func:`flightcheck.turbulence.scales`), the vertical one at the highest height a
     plan may fly, the horizontal one at the lowest (:func:`planner.limits.gust_heights_m`).  The
     derivation itself is :func:`planner.limits.derive_limits`."""
+    from flightcheck.flight import FlightConfig
     from flightcheck.sensors import nav_horizontal_p95_m, nav_vertical_p95_m
     from flightcheck.turbulence import scales
+    from planner.limit_terms import navigation_duration_s
 
     c, w, preset = scenario.constraints, scenario.wind, scenario.navigation.preset
-    nav = SkyInputs(nav_horizontal_p95_m=nav_horizontal_p95_m(preset), nav_vertical_p95_m=nav_vertical_p95_m(preset))
+    straight_m = float(np.hypot(*(np.asarray(scenario.path.goal_m[:2]) - np.asarray(scenario.path.start_m[:2]))))
+    t_s = navigation_duration_s(straight_m, scenario.aircraft.cruise_speed_mps, w.speed_range_mps[1],
+                                FlightConfig.timeout_factor, FlightConfig.min_ground_speed_fraction)
+    nav = SkyInputs(nav_horizontal_p95_m=nav_horizontal_p95_m(preset, t_s),
+                    nav_vertical_p95_m=nav_vertical_p95_m(preset, t_s), nav_duration_s=t_s)
     planned = scenario.with_measured(None, nav).limits.planned       # the allowances, with the navigation's
     low_m, high_m = gust_heights_m(c, planned, scenario.terrain.z_min_m, scenario.terrain.z_max_m,
                                    w.turbulence_model)

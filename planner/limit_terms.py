@@ -47,6 +47,13 @@ MIN_RESERVED_ANGLE_RAD = math.radians(1.0)
 #: along the track adds to the ground speed at once (the autopilot holds the airspeed), and the
 #: bank a turn over the ground needs grows with its square.  2 sigma: ~95 % of the gust's values.
 GUST_GROUND_SPEED_SIGMA = 2.0
+#: The goal capture cylinder a flight is judged against with ideal navigation (m): within this
+#: radius horizontally and half-height vertically of the goal (flightcheck.flight.FlightConfig's
+#: defaults, held equal by tests/test_limits.py).  With a navigation model the autopilot arrives
+#: on its estimate, off the true goal by the estimate's error: :func:`capture_limits`.
+CAPTURE_RADIUS_M, CAPTURE_HEIGHT_M = 30.0, 15.0
+
+
 @dataclass(frozen=True)
 class Term:
     """One term of a derived limit: ``limit`` the field it enters (of :class:`PlannedLimits`, or
@@ -79,7 +86,7 @@ def allowances(c, wind, terrain, sky: SkyInputs) -> tuple[float, float, float, l
         terms.append(Term("corridor_half_width_m", "5 x the horizontal need (at least 10 m)", corridor, "m"))
         if nav_h > 0:
             corridor += nav_h
-            terms.append(Term("corridor_half_width_m", "navigation error, horizontal p95", nav_h, "m"))
+            terms.append(Term("corridor_half_width_m", f"navigation error, horizontal p95{_over(sky)}", nav_h, "m"))
     if a is None:
         a = allowance.ceiling_allowance_m(t, c.ceiling_m, lo, model)
         terms.append(Term("tracking_allowance_m", _source(t, "at the ceiling"), a, "m"))
@@ -89,7 +96,7 @@ def allowances(c, wind, terrain, sky: SkyInputs) -> tuple[float, float, float, l
             ground = nav_clearance(ground, terrain, sky, terms)
         if nav_v > 0:
             a += nav_v
-            terms.append(Term("tracking_allowance_m", "navigation error, vertical p95", nav_v, "m"))
+            terms.append(Term("tracking_allowance_m", f"navigation error, vertical p95{_over(sky)}", nav_v, "m"))
     return a, a if ground is None else ground, corridor, terms
 
 
@@ -104,15 +111,47 @@ def nav_clearance(ground: float, terrain, sky: SkyInputs, terms: list) -> float:
     """The clearance allowance with the navigation's terms (see :func:`allowances`)."""
     if sky.nav_vertical_p95_m > 0:
         ground += sky.nav_vertical_p95_m
-        terms.append(Term("clearance_allowance_m", "navigation error, vertical p95", sky.nav_vertical_p95_m, "m"))
+        terms.append(Term("clearance_allowance_m", f"navigation error, vertical p95{_over(sky)}",
+                          sky.nav_vertical_p95_m, "m"))
     if sky.nav_horizontal_p95_m > 0:
         from planner.evaluate.clearance import cell_bounds
 
         slope = float(cell_bounds(terrain.x_m, terrain.y_m, terrain.z_m)[1].max())
         ground += slope * sky.nav_horizontal_p95_m
-        terms.append(Term("clearance_allowance_m", f"navigation error, horizontal p95 x the steepest slope "
+        terms.append(Term("clearance_allowance_m", f"navigation error, horizontal p95{_over(sky)} x the steepest slope "
                           f"{slope:.3g}", slope * sky.nav_horizontal_p95_m, "m"))
     return ground
+
+
+def navigation_duration_s(straight_m: float, cruise_mps: float, wind_mps: float, timeout_factor: float = 2.0,
+                          min_ground_speed_fraction: float = 0.25) -> float:
+    """The flight duration the navigation errors are read at (s): ``timeout_factor`` x the straight
+    start-goal distance at the slowest ground speed (cruise - the strongest mean wind, at least
+    ``min_ground_speed_fraction`` x cruise), the flight check's own timeout for a path twice that
+    long.  The baro's error grows with time until the GNSS correction holds it (docs/navigation.md):
+    a 31 km flight sees 3x the vertical error of a 4 km one."""
+    slowest = max(cruise_mps - wind_mps, min_ground_speed_fraction * cruise_mps)
+    return timeout_factor * straight_m / slowest
+
+
+def capture_limits(sky: SkyInputs, terms: list) -> tuple[float, float]:
+    """The goal capture cylinder (radius, half-height; m) judged on the true state: the autopilot
+    captures the goal on its estimate, so the cylinder of ideal navigation (:data:`CAPTURE_RADIUS_M`,
+    :data:`CAPTURE_HEIGHT_M`) grows by the navigation error's p95 over the flight (horizontal,
+    vertical); ``terms`` gets their records."""
+    out = []
+    for name, base, nav, what in (("capture_radius_m", CAPTURE_RADIUS_M, sky.nav_horizontal_p95_m, "horizontal"),
+                                  ("capture_height_m", CAPTURE_HEIGHT_M, sky.nav_vertical_p95_m, "vertical")):
+        terms.append(Term(name, "goal capture cylinder with ideal navigation", base, "m"))
+        if nav > 0:
+            terms.append(Term(name, f"navigation error, {what} p95{_over(sky)}", nav, "m"))
+        out.append(base + nav)
+    return out[0], out[1]
+
+
+def _over(sky: SkyInputs) -> str:
+    """" over a N s flight" for a navigation term read at a flight duration (empty: none given)."""
+    return f" over a {sky.nav_duration_s:.0f} s flight" if sky.nav_duration_s > 0 else ""
 
 
 def commanded_turn_radius_m(airspeed_mps: float, bank_deg: float, keep_fraction: float) -> float:

@@ -27,7 +27,8 @@ import math
 from dataclasses import dataclass
 
 from planner import allowance
-from planner.limit_terms import Term, allowances, bank_guard_deg, envelope_limits
+from planner.limit_terms import (CAPTURE_HEIGHT_M, CAPTURE_RADIUS_M, Term, allowances, bank_guard_deg,
+                                  capture_limits, envelope_limits)
 
 
 @dataclass(frozen=True)
@@ -50,15 +51,18 @@ class SkyInputs:
     """What the declared sky does at the scenario's heights, as plain numbers: the vertical gust
     sigma (m/s) at the highest height a plan may fly and the horizontal one at the lowest
     (:func:`gust_heights_m`; ``flightcheck.turbulence.scales``), and the navigation error's p95
-    horizontally and vertically (m; 0 for an ideal navigation; ``flightcheck.sensors``)."""
+    horizontally and vertically (m; 0 for an ideal navigation; ``flightcheck.sensors``) over a
+    flight of ``nav_duration_s`` (:func:`planner.limit_terms.navigation_duration_s`)."""
 
     gust_sigma_w_mps: float = 0.0
     nav_horizontal_p95_m: float = 0.0
     nav_vertical_p95_m: float = 0.0
     gust_sigma_u_mps: float = 0.0
+    nav_duration_s: float = 0.0     # the flight duration the navigation p95s are read at (0: none)
 
     def __post_init__(self):
-        for name in ("gust_sigma_w_mps", "nav_horizontal_p95_m", "nav_vertical_p95_m", "gust_sigma_u_mps"):
+        for name in ("gust_sigma_w_mps", "nav_horizontal_p95_m", "nav_vertical_p95_m", "gust_sigma_u_mps",
+                     "nav_duration_s"):
             _positive("SkyInputs", name, getattr(self, name), zero=True)
 
 
@@ -137,7 +141,9 @@ class FlightTier:
     ``corridor_half_width_m``, ``bank_limit_deg``, ``flyable_extent_m`` (x_min, x_max, y_min, y_max),
     ``flyable_polygon_m`` (vertices, empty: the extent is the area)) and how the autopilot flies:
     ``bank_guard_deg`` (its bank commands stop that far inside the limit, :data:`BANK_GUARD_DEG`)
-    and ``waypoint_turn_radius_m`` (the turns joining a mission's legs; 0: none)."""
+    and ``waypoint_turn_radius_m`` (the turns joining a mission's legs; 0: none); the goal capture
+    cylinder (``capture_radius_m``, ``capture_height_m``: :data:`CAPTURE_RADIUS_M`,
+    :data:`CAPTURE_HEIGHT_M` + the navigation error, :func:`planner.limit_terms.capture_limits`)."""
 
     clearance_margin_m: float
     ceiling_m: float
@@ -147,9 +153,12 @@ class FlightTier:
     waypoint_turn_radius_m: float
     flyable_extent_m: tuple[float, float, float, float]
     flyable_polygon_m: tuple = ()
+    capture_radius_m: float = CAPTURE_RADIUS_M
+    capture_height_m: float = CAPTURE_HEIGHT_M
 
     def __post_init__(self):
-        _positive("FlightTier", "corridor_half_width_m", self.corridor_half_width_m)
+        for name in ("corridor_half_width_m", "capture_radius_m", "capture_height_m"):
+            _positive("FlightTier", name, getattr(self, name))
         _positive("FlightTier", "waypoint_turn_radius_m", self.waypoint_turn_radius_m, zero=True)
         if not 0.0 <= self.bank_guard_deg < self.bank_limit_deg - 1.0:
             raise ValueError(f"FlightTier.bank_guard_deg must be >= 0 and < bank_limit_deg - 1, got "
@@ -182,7 +191,7 @@ class Limits:
         terms = [t for t in self.terms if t.limit == limit]
         if not terms:
             return ""
-        value = self.flight.bank_guard_deg if limit == "bank_guard_deg" else getattr(self.planned, limit)
+        value = getattr(self.planned if hasattr(self.planned, limit) else self.flight, limit)
         return f"{limit} {value:.4g}: " + ", ".join(f"{t.name} {t.value:.4g} {t.unit}" for t in terms)
 
     def diagnosis(self, constraints) -> str:
@@ -236,9 +245,10 @@ def derive_limits(c, aircraft, wind, export, terrain, flyable_extent_m, flyable_
     ``[wind]``, ``[export]``), its terrain and flyable area, and the measured inputs."""
     planned, terms = _planned(c, aircraft, wind, terrain, envelope, sky)
     guard = bank_guard_deg(wind.turbulence, aircraft.bank_limit_deg)
+    capture_radius, capture_height = capture_limits(sky, terms)
     flight = FlightTier(c.clearance_margin_m, c.ceiling_m, planned.corridor_half_width_m, aircraft.bank_limit_deg,
                         guard, planned.min_turn_radius_m, tuple(float(v) for v in flyable_extent_m),
-                        tuple(flyable_polygon_m or ()))
+                        tuple(flyable_polygon_m or ()), capture_radius, capture_height)
     terms.append(Term("bank_guard_deg", f"bank guard for {wind.turbulence} turbulence (at most half the limit)",
                       guard, "deg"))
     return Limits(planned, waypoint_limits(planned, export), flight, tuple(terms))

@@ -180,7 +180,7 @@ def test_terms_say_what_each_derived_limit_is_made_of():
 
 def test_the_navigation_preset_reaches_the_limits_through_the_workflow(tmp_path):
     from flightcheck.sensors import nav_horizontal_p95_m, nav_vertical_p95_m
-    from plan_then_fly.pipeline import envelope, with_derived_limits
+    from plan_then_fly.pipeline import envelope, flight_config, with_derived_limits
 
     def with_preset(preset):
         f = tmp_path / f"{preset}.toml"
@@ -189,10 +189,34 @@ def test_the_navigation_preset_reaches_the_limits_through_the_workflow(tmp_path)
         return with_derived_limits(s, envelope(s))
 
     d, ideal = with_preset("gnss"), with_preset("ideal")
-    assert (d.sky.nav_horizontal_p95_m, d.sky.nav_vertical_p95_m) == (nav_horizontal_p95_m("gnss"), nav_vertical_p95_m("gnss"))
+    # paper-p1: 3,500 m start to goal, 25 m/s in at most 5 m/s: 2 x 3500 / 20 = 350 s
+    assert d.sky.nav_duration_s == pytest.approx(350.0)
+    h, v = nav_horizontal_p95_m("gnss", 350.0), nav_vertical_p95_m("gnss", 350.0)
+    assert (d.sky.nav_horizontal_p95_m, d.sky.nav_vertical_p95_m) == (h, v) and v > nav_vertical_p95_m("gnss")
     assert (ideal.sky.nav_horizontal_p95_m, ideal.sky.nav_vertical_p95_m) == (0.0, 0.0)
     p, q = d.limits.planned, ideal.limits.planned
-    assert p.tracking_allowance_m == pytest.approx(q.tracking_allowance_m + nav_vertical_p95_m("gnss"))
-    assert p.corridor_half_width_m == pytest.approx(q.corridor_half_width_m + nav_horizontal_p95_m("gnss"))
-    assert p.clearance_allowance_m > q.clearance_allowance_m + nav_vertical_p95_m("gnss")   # + the slope term
+    assert p.tracking_allowance_m == pytest.approx(q.tracking_allowance_m + v)
+    assert p.corridor_half_width_m == pytest.approx(q.corridor_half_width_m + h)
+    assert p.clearance_allowance_m > q.clearance_allowance_m + v   # + the slope term
     assert d.limits.flight.corridor_half_width_m == p.corridor_half_width_m
+    # the goal is captured on the estimate: the cylinder judged on the true state grows by the error
+    assert (d.limits.flight.capture_radius_m, d.limits.flight.capture_height_m) == (30.0 + h, 15.0 + v)
+    assert (ideal.limits.flight.capture_radius_m, ideal.limits.flight.capture_height_m) == (30.0, 15.0)
+    assert "vertical p95 over a 350 s flight" in d.limits.explain("capture_height_m")
+    config = flight_config(d)
+    assert (config.capture_radius_m, config.capture_height_m) == (30.0 + h, 15.0 + v)
+
+
+def test_navigation_duration_and_capture_cylinder_hand_worked():
+    from flightcheck.flight import FlightConfig
+    from planner.limit_terms import CAPTURE_HEIGHT_M, CAPTURE_RADIUS_M, capture_limits, navigation_duration_s
+
+    # Jacksboro: 31,241 m start to goal at 25 - 5 m/s; a wind faster than cruise: 0.25 x cruise
+    assert navigation_duration_s(31241.0, 25.0, 5.0) == pytest.approx(3124.1)
+    assert navigation_duration_s(1000.0, 25.0, 30.0) == pytest.approx(2 * 1000.0 / 6.25)
+    assert (CAPTURE_RADIUS_M, CAPTURE_HEIGHT_M) == (FlightConfig.capture_radius_m, FlightConfig.capture_height_m)
+    terms = []
+    assert capture_limits(SkyInputs(nav_horizontal_p95_m=7.0, nav_vertical_p95_m=8.5, nav_duration_s=3000.0),
+                          terms) == (37.0, 23.5)
+    assert [t.value for t in terms] == [30.0, 7.0, 15.0, 8.5] and "over a 3000 s flight" in terms[-1].name
+    assert capture_limits(SkyInputs(), []) == (30.0, 15.0)

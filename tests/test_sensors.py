@@ -9,8 +9,8 @@ import pytest
 
 from flightcheck.errors import FlightCheckError
 from flightcheck.estimator import STATE_NAMES, Navigator, sensor_rng
-from flightcheck.sensors import (NAV_ERROR_P95_M, PRESETS, NavigationModel, SensorErrors, navigation_model,
-                                 with_errors)
+from flightcheck.sensors import (PRESETS, EstimatorGains, NavigationModel, SensorErrors, nav_horizontal_p95_m,
+                                 nav_vertical_p95_m, navigation_model, with_errors)
 from flightcheck.servo import ServoModel, Servos
 
 DT = 0.05          # the autopilot's update (20 Hz); GNSS at 5 Hz = every 4th update
@@ -51,8 +51,9 @@ def filtered_sigma(k, sigma_white=0.0, sigma_markov=0.0, rho=0.0):
 def test_estimate_errors_of_a_long_straight_flight_match_the_sigmas():
     # the "gnss" suite with its correlation times shortened to 5 s, so that one 2000 s flight
     # holds ~200 independent bias samples (sampling error of a sigma ~5 %, tolerance 4 x that)
+    # (the baro alone: its GNSS correction is tested below)
     e = dataclasses.replace(PRESETS["gnss"], position_tau_s=5.0, velocity_tau_s=5.0, attitude_tau_s=5.0)
-    model = NavigationModel("gnss", errors=e)
+    model = NavigationModel("gnss", errors=e, gains=EstimatorGains(baro_gnss_time_s=math.inf))
     err, _ = fly_straight(model, 3, 2000.0)
     g = model.gains
     rho_fix = math.exp(-4 * DT / 5.0)                  # a bias's correlation from one fix to the next
@@ -84,7 +85,29 @@ def test_the_slow_bias_at_the_real_correlation_time_is_drawn_stationary():
 def test_rtk_flies_on_gnss_height_and_is_centimetric():
     err, _ = fly_straight(navigation_model("rtk"), 5, 120.0)
     assert np.max(np.abs(err[:, :3])) < 0.1
-    assert NAV_ERROR_P95_M["rtk"][0] < 0.1 and NAV_ERROR_P95_M["ideal"] == (0.0, 0.0)
+    assert nav_horizontal_p95_m("rtk", 3600.0) < 0.1 and nav_vertical_p95_m("rtk", 3600.0) < 0.1
+    assert (nav_horizontal_p95_m("ideal", 3600.0), nav_vertical_p95_m("ideal", 3600.0)) == (0.0, 0.0)
+
+
+def test_the_gnss_height_holds_the_baro_drift_to_drift_times_its_time_constant():
+    # only a baro drift d (set, not drawn): the correction c' = (baro - c) / tau leaves baro - c =
+    # d tau once settled, so the height error stops at d tau = 12 m instead of growing as d t
+    # (80 m after 4000 s, less the 2 s baro filter's lag)
+    d, tau = 0.02, 600.0
+    for gains, expected in ((EstimatorGains(baro_gnss_time_s=tau), d * tau),
+                            (EstimatorGains(baro_gnss_time_s=math.inf), d * (4000.0 - DT - 2.0))):
+        nav = Navigator(NavigationModel("gnss", errors=SensorErrors(), gains=gains), DT, sensor_rng(1))
+        nav.state[STATE_NAMES.index("baro_drift")] = d
+        for k in range(int(4000.0 / DT)):
+            h = nav.step(k * DT, 0.0, k * DT * V, 500.0, 0.0, V, 0.0, V, 0.0, 0.03, 0.0)[2]
+        assert h - 500.0 == pytest.approx(expected, rel=0.02)
+
+
+def test_navigation_p95_grows_with_the_flight_between_the_measured_durations():
+    assert nav_vertical_p95_m("gnss") == 2.6 and nav_vertical_p95_m("gnss", 1800.0) == 7.9
+    assert nav_vertical_p95_m("gnss", 375.0) == pytest.approx((2.6 + 5.5) / 2, abs=0.01)
+    assert nav_vertical_p95_m("gnss", 1e5) == nav_vertical_p95_m("gnss", 3600.0)
+    assert nav_vertical_p95_m("gnss", 10.0) == nav_vertical_p95_m("gnss", 150.0)
 
 
 #: no sensor errors but the heading bias fly_straight sets (constant: no drive, a = 1 - 5e-11),
