@@ -100,7 +100,8 @@ def summary_row(outcome: ScenarioOutcome, meta: dict) -> dict:
             "min_f1_length_m": float(c["f1_length_m"].min()) if len(c) else np.nan,
             "min_f2_risk": float(c["f2_risk"].min()) if len(c) else np.nan,
             "plan_wall_time_s": meta["wall_time_s"]["plan"],
-            "fly_wall_time_s": meta["wall_time_s"]["fly_total"]}
+            "fly_wall_time_s": meta["wall_time_s"]["fly_total"],
+            "robustness_diagnosis": meta.get("robustness_diagnosis", "")}   # the terminal's, not summary.csv's
 
 
 def error_row(name: str, message: str) -> dict:

@@ -240,7 +240,7 @@ class _Run:
         self.bars.write(f"{name}: {row['status']}, {row['candidates']} candidates, "
                         f"{row['planner_feasible']} planner-feasible{flown} -> {self.out_dir / name}")
         if row.get("robustness_diagnosis"):
-            self.bars.write(f"{name}: {row['robustness_diagnosis']}")
+            self.bars.write(f"{name}: {row['robustness_diagnosis']}", err=True)
 
 
 def _flight_key(kind: str, args: tuple) -> tuple | None:

@@ -175,6 +175,20 @@ CONSTRAINT_LIMITS = {"clearance": "clearance_allowance_m", "ceiling": "tracking_
                      "climb_angle": "max_climb_angle_deg", "descent_angle": "max_descent_angle_deg"}
 
 
+#: a flight verdict's reason -> the derived limits that plan (or judge) against it: a flight that
+#: overbanks flew a turn the radius (and the bank guard) did not leave room for, one below the
+#: margin had less clearance allowance than it needed, one outside the goal's cylinder missed it by
+#: more than the capture terms allow.  Reasons with no derived limit (energy, trim) have none.
+REASON_LIMITS = {"bank_limit_exceeded": ("min_turn_radius_m", "bank_guard_deg"),
+                 "load_factor_exceeded": ("min_turn_radius_m",),
+                 "clearance_below_margin": ("clearance_allowance_m",), "crash": ("clearance_allowance_m",),
+                 "ceiling_exceeded": ("tracking_allowance_m",),
+                 "corridor_exceeded": ("corridor_half_width_m",), "left_map": ("corridor_half_width_m",),
+                 "airspace_entered": ("corridor_half_width_m", "tracking_allowance_m"),
+                 "goal_not_reached": ("capture_radius_m", "capture_height_m"),
+                 "airspeed_below_stall_margin": ("max_climb_angle_deg",), "overspeed": ("max_descent_angle_deg",)}
+
+
 @dataclass(frozen=True)
 class Limits:
     """The three tiers of one scenario's limits (see the module docstring) and the terms each
@@ -200,6 +214,14 @@ class Limits:
         plan that cannot meet them says which term made it impossible."""
         parts = [self.explain(CONSTRAINT_LIMITS[n]) for n in dict.fromkeys(constraints) if n in CONSTRAINT_LIMITS]
         parts = [p for p in parts if p]
+        return f"; derived limits: {'; '.join(parts)}" if parts else ""
+
+    def flown_diagnosis(self, reasons) -> str:
+        """What the derived limits behind the verdict ``reasons`` (names, most frequent first)
+        were worked out from: "; derived limits: ..." (empty: none derived), so a scenario whose
+        flights all fail says which term did not hold."""
+        names = [n for r in reasons for n in REASON_LIMITS.get(r, ())]
+        parts = [p for p in (self.explain(n) for n in dict.fromkeys(names)) if p]
         return f"; derived limits: {'; '.join(parts)}" if parts else ""
 
 

@@ -240,7 +240,10 @@ def scenario_page(outcome, candidates: pd.DataFrame, meta: dict, folder: Path | 
                     f"local_search_h {s.optimizer.local_search_h}. Not the paper's budget.</p>")
     if o.plan_only:
         body.append("<p class='note'><b>plan only</b>: no flights were flown.</p>")
-    body += ["<h2>Decision</h2>", decision_html(candidates, dec.Limits.of(s), s.selection.weights), _facts(outcome, meta, folder), views]
+    body += ["<h2>Decision</h2>", decision_html(candidates, dec.Limits.of(s), s.selection.weights)]
+    if meta.get("robustness_diagnosis"):     # every candidate failed as flown or in its wind
+        body.append(f"<p class='note'><b>Why none is robust</b>: {esc(meta['robustness_diagnosis'])}</p>")
+    body += [_facts(outcome, meta, folder), views]
     if violations is not None:
         body.append(diagnosis_section(outcome.plan, violations, s))
     files = ["candidates.csv", "front.csv", "paths/"] + (["flights/", "verdict.csv"] if outcome.flights else []) + (

@@ -259,7 +259,10 @@ def _derived_limits(scenario) -> dict:
 
 
 def run_metadata(outcome: ScenarioOutcome) -> dict:
-    """The contents of run.json: settings, seed, budget, counts, versions and wall times."""
+    """The contents of run.json: settings, seed, budget, counts, versions and wall times, and why
+    no candidate is robust when none is (:func:`plan_then_fly.robustness.robustness_diagnosis`)."""
+    from plan_then_fly.robustness import robustness_diagnosis
+
     p, o = outcome.plan, outcome.options
     return _jsonable({
         "tool": "uav-plan-then-fly",  # the signature plan_then_fly.outdir looks for
@@ -276,6 +279,7 @@ def run_metadata(outcome: ScenarioOutcome) -> dict:
         "n_evaluations": {"nsga2": p.n_evaluations_nsga2, "local_search": p.n_evaluations_local_search},
         "flight_limits": _limits(outcome),
         "limits": _derived_limits(outcome.scenario),
+        "robustness_diagnosis": robustness_diagnosis(outcome),
         "wall_time_s": {"plan": outcome.plan_stage.wall_time_s, "nsga2": p.wall_time_nsga2_s,
                         "clustering": p.wall_time_clustering_s,
                         "local_search": p.wall_time_local_search_s,
