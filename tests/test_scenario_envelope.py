@@ -57,12 +57,12 @@ def test_builtins_leave_the_envelope_to_the_aircraft_and_get_it(env):
         assert p.min_turn_radius_m == pytest.approx(118.11 * (vg / 25.0) ** 2, abs=0.01), f.name
         if f.stem == "paper-p1":
             # light: sigma_w = 0.1 x 15 kt = 0.772 m/s; the clearance allowance 5.0 + the "gnss"
-            # navigation's 2.6 vertical + 0.237 (steepest slope) x 5.6 horizontal = 8.93 m, so
-            # 38.93 m = 127.7 ft: sigma_u = sigma_w / (0.177 + 0.000823 x 127.7)^0.4 = 1.281 m/s;
-            # (32.56 / 25)^2 x 118.1 = 200.3 m
-            assert p.clearance_allowance_m == pytest.approx(5.0 + 2.6 + 0.237 * 5.6, abs=0.01)
-            assert sigma_u == pytest.approx(1.281, abs=1e-3)
-            assert p.min_turn_radius_m == pytest.approx(200.3, abs=0.1)
+            # navigation's over a 2 x 3500 / 20 = 350 s flight, 3.89 vertical + 0.237 (steepest
+            # slope) x 5.77 horizontal = 10.26 m, so 40.26 m = 132.1 ft: sigma_u = sigma_w /
+            # (0.177 + 0.000823 x 132.1)^0.4 = 1.274 m/s; (32.55 / 25)^2 x 118.1 = 200.2 m
+            assert p.clearance_allowance_m == pytest.approx(5.0 + 3.89 + 0.237 * 5.77, abs=0.01)
+            assert sigma_u == pytest.approx(1.274, abs=1e-3)
+            assert p.min_turn_radius_m == pytest.approx(200.2, abs=0.1)
         assert s.limits.flight.waypoint_turn_radius_m == p.min_turn_radius_m
         assert s.limits.waypoint.min_turn_radius_m == p.min_turn_radius_m
     # The measured Aerosonde at 25 m/s and 40 deg: 76 m, 11.7 deg, 7.0 deg.
