@@ -235,6 +235,23 @@ def _log(text: str) -> None:
     print(text, flush=True)
 
 
+def code_version() -> str:
+    """The commit the planner ran at (``git rev-parse --short HEAD``), "+ uncommitted changes" when
+    the packages or scenarios differ from it; "unknown" outside a git work tree."""
+    import subprocess
+
+    root = SCENARIOS.parent
+    try:
+        head = subprocess.run(["git", "-C", str(root), "rev-parse", "--short", "HEAD"], capture_output=True,
+                              text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--", "planner", "flightcheck",
+                                "plan_then_fly", "aircraft", "scenarios"], capture_output=True, text=True,
+                               check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+    return head + (" + uncommitted changes" if dirty else "")
+
+
 def _command(argv) -> str:
     import sys
 
@@ -261,11 +278,12 @@ def main(argv=None) -> list[dict]:
     else:
         paths = [Path(s) if s.endswith(".toml") else SCENARIOS / f"{s}.toml" for s in args.scenarios] or \
             sorted(SCENARIOS.glob("*.toml"))
+        code = code_version()   # the modules are imported now: later edits do not reach this run
         warm_up(args.algorithms)
         results = []
         for p in paths:   # saved after each scenario: a run stopped early keeps what it finished
             results.append(dict(bench_scenario(p, args.seeds, args.reference_factor, args.quick,
-                                               args.algorithms, log=_log), command=_command(argv)))
+                                               args.algorithms, log=_log), command=_command(argv), code=code))
             if args.save is not None:
                 import pickle
 

@@ -73,7 +73,7 @@ def test_the_script_runs_on_a_reduced_budget(bench, tmp_path):
     # its commands run from the repository's root: no scratch folder named, the scenario relative
     assert str(tmp_path) not in page and "/tmp" not in page
     assert "`python benchmarks/bench_moea.py tests/scenarios/tiny.toml --seeds 1 --quick" in page
-    assert "--save tiny.pkl`" in page
+    assert "--save tiny.pkl` (code at " in page and res["code"] in page    # the commit it ran at
     # results saved apart and merged give the same tables
     (tmp_path / "merged").mkdir()
     bench.main(["--merge", str(tmp_path / "tiny.pkl"), "--algorithms", "NSGA2", "GDE3",
