@@ -188,3 +188,19 @@ def test_rally_points_are_checked_on_their_loiter_circle(tmp_path):
     (problem,) = [p for p in plan.problems if p.startswith("rally")]
     assert ridge_height(1850.0 + 114.0) - ridge_height(1850.0) > 25.0 + 30.0 + 50.0
     assert problem.startswith("rally point 2 (its loiter circle): clearance -")
+
+
+def test_a_mission_of_many_circles_captures_its_goal(tmp_path):
+    """Six turns of a 12-point circle, then a leg to the goal: the autopilot's fillets cut every
+    corner, so its own track is ~90 m shorter than the legs; the final approach opens on its own
+    track, and the goal is captured (it was never reached while measured on the legs')."""
+    from planner.path.mission import densified, tangent_circles
+
+    s = _scenario(tmp_path, start_z=380.0)
+    start, goal = np.array([500.0, 1000.0, 380.0]), np.array([1500.0, 1000.0, 380.0])
+    radius, centre = tangent_circles(start, [1.0, 0.0], 1.25 * 95.0)[0]
+    w = np.vstack([circle(centre, radius, start, 6.0, 380.0, 380.0), goal])
+    flight = fly_stage("loops", w, s.terrain, flight_config(s), envelope(s), densified(w)).flight
+    assert "goal_not_reached" not in flight.flown_reasons and flight.reached_goal
+    # six turns and the leg, at cruise: ~220 s (it flew on to the timeout, twice that, before)
+    assert flight.flight_time_s < 1.3 * (6 * 2 * math.pi * abs(radius) + 1000.0) / s.aircraft.cruise_speed_mps
