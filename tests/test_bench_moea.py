@@ -90,3 +90,20 @@ def test_the_shortfall_reading_names_where_the_hypervolume_is_lost(bench):
     assert "in the pick" in reading(dict(row, archn_ref=0.985))
     assert "needs more than 10 candidates" in reading(dict(row, refn_ref=0.975))
     assert reading(dict(row, hyb_ref=0.981)) == "met (0.981)"
+
+
+def test_the_hybrid_split_script_runs_against_a_saved_reference(bench, tmp_path):
+    import importlib
+
+    tiny = ROOT / "tests" / "scenarios" / "tiny.toml"
+    bench.main([str(tiny), "--seeds", "1", "--quick", "--reference-factor", "1", "--algorithms", "NSGA2",
+                "--save", str(tmp_path / "tiny.pkl")])
+    split = importlib.import_module("bench_hybrid_split")
+    rows = split.main([str(tmp_path / "tiny.pkl"), "--seeds", "1"])
+    assert list(rows) == list(split.variants(bench.load(tiny, 0, True)))
+    for (cand, whole, best_n, ref_n, n_eval, _), in rows.values():
+        assert 0.0 < cand <= best_n + 1e-12 <= whole + 2e-12          # n candidates within the archive
+        assert 0.0 < ref_n <= 1.0 + 1e-12
+    (default,), (quarter,), (three_quarters,), (longer,) = rows.values()
+    assert default[4] == quarter[4] == three_quarters[4]               # one total budget, split apart
+    assert longer[4] > 2.5 * default[4]
