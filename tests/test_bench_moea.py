@@ -46,11 +46,17 @@ def test_best_subset_is_the_exact_optimum(bench):
     assert bench.best_subset_hv(F, 20) == pytest.approx(bench.hv2d(F))   # k >= n: the whole set
 
 
-def test_the_script_runs_on_a_reduced_budget(bench, tmp_path):
+@pytest.fixture(scope="module")
+def reduced(bench, tmp_path_factory):
+    """The script on the tiny scenario, --quick, one seed, two algorithms: (results, its folder)."""
+    out = tmp_path_factory.mktemp("moea")
     tiny = ROOT / "tests" / "scenarios" / "tiny.toml"
-    results = bench.main([str(tiny), "--seeds", "1", "--quick", "--reference-factor", "1.5",
-                          "--algorithms", "NSGA2", "GDE3", "--docs", str(tmp_path),
-                          "--save", str(tmp_path / "tiny.pkl")])
+    return bench.main([str(tiny), "--seeds", "1", "--quick", "--reference-factor", "1.5",
+                       "--algorithms", "NSGA2", "GDE3", "--docs", str(out), "--save", str(out / "tiny.pkl")]), out
+
+
+def test_the_script_runs_on_a_reduced_budget(bench, reduced):
+    results, tmp_path = reduced
     (res,) = results
     row = res["rows"][0]
     assert row["n_eval"] > 0 and res["long_eval"] == round(1.5 * row["n_eval"])
@@ -92,14 +98,12 @@ def test_the_shortfall_reading_names_where_the_hypervolume_is_lost(bench):
     assert reading(dict(row, hyb_ref=0.981)) == "met (0.981)"
 
 
-def test_the_hybrid_split_script_runs_against_a_saved_reference(bench, tmp_path):
+def test_the_hybrid_split_script_runs_against_a_saved_reference(bench, reduced):
     import importlib
 
     tiny = ROOT / "tests" / "scenarios" / "tiny.toml"
-    bench.main([str(tiny), "--seeds", "1", "--quick", "--reference-factor", "1", "--algorithms", "NSGA2",
-                "--save", str(tmp_path / "tiny.pkl")])
     split = importlib.import_module("bench_hybrid_split")
-    rows = split.main([str(tmp_path / "tiny.pkl"), "--seeds", "1"])
+    rows = split.main([str(reduced[1] / "tiny.pkl"), "--seeds", "1"])
     assert list(rows) == list(split.variants(bench.load(tiny, 0, True)))
     for (cand, whole, best_n, ref_n, n_eval, _), in rows.values():
         assert 0.0 < cand <= best_n + 1e-12 <= whole + 2e-12          # n candidates within the archive
