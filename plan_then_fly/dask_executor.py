@@ -65,10 +65,11 @@ class DaskPool:
                  "reruns its jobs elsewhere")
 
     def __init__(self, client, cluster=None, scatter: bool = False, numba_threads: int | None = None,
-                 here: frozenset = frozenset(), task_overhead_s: float = 0.0):
+                 here: frozenset = frozenset(), costs_s: tuple = (0.0, 0.0)):
         self.client, self.cluster, self.scatter = client, cluster, scatter
-        # what one job costs beyond its work (Monte Carlo runs are batched against it)
-        self.task_overhead_s = task_overhead_s
+        # what one job costs beyond its work: its round trip, and the scheduler's time per job
+        # when many are queued (Monte Carlo runs are batched against both: montecarlo.runs_per_job)
+        self.task_overhead_s, self.hand_out_s = costs_s
         self.here = here
         self.threads = ThreadPoolExecutor(1, thread_name_prefix="plan-then-fly-here")
         self.numba_threads = numba_threads  # per task; None: each worker shares its own cores
@@ -83,6 +84,14 @@ class DaskPool:
         self.next_look = 0.0
         self.dashboard = _dashboard(client)
         self.closed = False
+
+    @property
+    def worker_threads(self) -> int:
+        """Task threads of every worker the scheduler has now."""
+        try:
+            return max(1, sum(self.client.nthreads().values()))
+        except Exception:  # noqa: BLE001 - a closing client: batching then assumes one
+            return 1
 
     def _ref(self, arg):
         from planner.terrain.grid import Terrain
@@ -254,19 +263,22 @@ def _connect(address: str, workers: int, scatter: bool = False, here=()) -> Dask
     # a LocalCluster's workers share this machine's cores, as the local pool's do
     threads = max(1, cores() // workers) if cluster is not None else None
     return DaskPool(client, cluster, scatter, threads, frozenset(here) if cluster is None else frozenset(),
-                    round_trip_s(client))
+                    job_costs_s(client))
 
 
-def round_trip_s(client, probes: int = OVERHEAD_PROBES) -> float:
-    """Median time of a no-op job through the scheduler and back, one at a time: the latency a
-    job pays (more than its share of the scheduler's time when many are queued, so batching
-    against it errs towards fewer jobs)."""
+def job_costs_s(client, probes: int = OVERHEAD_PROBES) -> tuple[float, float]:
+    """``(round trip, hand-out)`` of a no-op job: the median time through the scheduler and back
+    of ``probes`` sent one at a time (the latency a job pays), and the time per job of
+    ``5 * probes`` queued at once (the scheduler's and workers' share; the workers run in
+    parallel, so it is the scheduler's cost when it is the limit)."""
     times = []
     for _ in range(probes):
         t0 = time.perf_counter()
         client.submit(len, "x", pure=False).result()
         times.append(time.perf_counter() - t0)
-    return float(sorted(times)[len(times) // 2])
+    t0 = time.perf_counter()
+    client.gather([client.submit(len, "x", pure=False) for _ in range(5 * probes)])
+    return float(sorted(times)[len(times) // 2]), (time.perf_counter() - t0) / (5 * probes)
 
 
 async def _probe(address: str) -> None:

@@ -47,6 +47,9 @@ AUTO_MAX_RUNS = 300
 #: Several runs go in one job when the executor's cost per job would otherwise exceed this
 #: fraction of the flight time (a Dask scheduler's few milliseconds against short flights)
 MAX_OVERHEAD_FRACTION = 0.02
+#: ... and when the jobs of all workers would keep the scheduler busier than this fraction of the
+#: time (a large cluster of short flights: the scheduler, not the workers, would be the limit)
+MAX_SCHEDULER_LOAD = 0.5
 
 
 def conditions(wind: WindSpec, scenario_seed: int, candidate: int, runs=None):
@@ -107,13 +110,17 @@ def mc_batch(fly, jobs) -> tuple:
     return tuple(fly(*args) for args in jobs)
 
 
-def runs_per_job(overhead_s: float, flight_s: float, limit: int = AUTO_BATCH_RUNS) -> int:
-    """How many runs one job carries so that the executor's ``overhead_s`` per job is at most
-    :data:`MAX_OVERHEAD_FRACTION` of its flight time (``flight_s`` per run, as measured), at most
-    ``limit`` (the workers should end together) and at least 1."""
-    if overhead_s <= 0.0 or not flight_s > 0.0:
+def runs_per_job(overhead_s: float, flight_s: float, limit: int = AUTO_BATCH_RUNS, workers: int = 1,
+                 hand_out_s: float = 0.0) -> int:
+    """How many runs one job carries: enough that the executor's ``overhead_s`` per job (its
+    round trip) is at most :data:`MAX_OVERHEAD_FRACTION` of the job's flight time (``flight_s``
+    per run, as measured) and that ``workers`` task threads, each ending a job every k flights,
+    keep a scheduler that spends ``hand_out_s`` per job at most :data:`MAX_SCHEDULER_LOAD` busy;
+    at most ``limit`` (the workers should end together), at least 1."""
+    if not flight_s > 0.0:
         return 1
-    return int(max(1, min(limit, math.ceil(overhead_s / (MAX_OVERHEAD_FRACTION * flight_s)))))
+    need = max(overhead_s / MAX_OVERHEAD_FRACTION, workers * hand_out_s / MAX_SCHEDULER_LOAD) / flight_s
+    return int(max(1, min(limit, math.ceil(need - 1e-9))))
 
 
 def wilson_lower95(successes: int, n: int) -> float:

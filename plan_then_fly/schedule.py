@@ -176,8 +176,9 @@ class _Run:
 
     def _queue_mc(self, name, label, jobs, flight_s) -> None:
         """Queue Monte Carlo runs: one job each, or several per job where the executor's cost per
-        job (``task_overhead_s``) would be over 2 % of a flight (``flight_s``: the candidate's
-        latest measured flight time); the runs are the same either way.  Runs in the journal are
+        job would be over 2 % of a flight (``flight_s``: the candidate's latest measured flight
+        time) or its workers would keep its scheduler over half busy (runs_per_job); the runs
+        are the same either way.  Runs in the journal are
         read back one by one, whatever the batching was when they were flown."""
         journal, fresh = self.journals.get(name), []
         for args in jobs:
@@ -185,7 +186,9 @@ class _Run:
                 self.submit("mc", name, label, self.stages.mc, *args)
             else:
                 fresh.append(args)
-        k = montecarlo.runs_per_job(getattr(self.pool, "task_overhead_s", 0.0), flight_s)
+        pool = self.pool   # a Dask pool's measured costs (the local pool's are too small to count)
+        k = montecarlo.runs_per_job(getattr(pool, "task_overhead_s", 0.0), flight_s, workers=getattr(
+            pool, "worker_threads", 1), hand_out_s=getattr(pool, "hand_out_s", 0.0))
         for i in range(0, len(fresh), k):
             group, length_m = tuple(fresh[i:i + k]), _length_m(fresh[i][3])
             if len(group) == 1:

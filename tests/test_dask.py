@@ -64,7 +64,7 @@ def test_a_two_worker_cluster_writes_the_same_csvs_with_its_runs_batched(scenari
 
     assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
     # a scheduler as slow as a second per job: each candidate's 2 runs go in one job
-    monkeypatch.setattr(dask_executor, "round_trip_s", lambda client: 1.0)
+    monkeypatch.setattr(dask_executor, "job_costs_s", lambda client: (1.0, 0.0))
     batches = []
     after = schedule._Run._after_mcs
     monkeypatch.setattr(schedule._Run, "_after_mcs", lambda run, *a: (batches.append(len(a[2])), after(run, *a)))

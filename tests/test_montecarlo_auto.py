@@ -132,6 +132,10 @@ def test_runs_per_job_keeps_the_cost_per_job_under_2_percent_of_the_flights():
     assert montecarlo.runs_per_job(0.010, 0.26) == 2 and montecarlo.runs_per_job(0.011, 0.25) == 3
     assert montecarlo.runs_per_job(0.010, 0.001) == montecarlo.AUTO_BATCH_RUNS   # at most a batch
     assert montecarlo.runs_per_job(0.0, 0.1) == 1 and montecarlo.runs_per_job(0.01, 0.0) == 1
+    # 100 worker threads ending a 0.25 s job each: 400 jobs/s x 4 ms = 160 % of a scheduler; 4 runs
+    # per job make it 100 jobs/s x 4 ms = 40 % (3: 53 %, over the half it may be busy)
+    assert montecarlo.runs_per_job(0.0, 0.25, workers=100, hand_out_s=0.004) == 4
+    assert montecarlo.runs_per_job(0.010, 0.25, workers=10, hand_out_s=0.004) == 2   # the 2 % rule wins
 
 
 def test_batched_runs_are_the_runs_of_one_job_each(stage):
