@@ -1,10 +1,12 @@
 """Whole missions on the built-in scenarios: each candidate flown en route only and whole (run by hand).
 
-    python benchmarks/bench_mission.py [--quick] [--end loiter|rtl|land] [scenario ...]
+    python benchmarks/bench_mission.py [--quick] [--end loiter|rtl|land] [--flight enroute|whole] [scenario ...]
 
 Per built-in scenario (or the named ones): plan (``--quick``: the reduced budget of
-``plan-then-fly --quick``), plan each candidate's whole mission (``[mission]`` as in the file,
-``--end`` overrides its end), fly every candidate in calm air twice, the en-route waypoints
+``plan-then-fly --quick``; ``[mission] flight`` as in the file or ``--flight``: with ``"whole"``
+the planner keeps the turn after the goal clear, its ``end_turn`` constraint), plan each
+candidate's whole mission (``[mission]`` as in the file, ``--end`` overrides its end), fly every
+candidate in calm air twice, the en-route waypoints
 (what the default flight check flies) and the whole mission (``[mission] flight = "whole"``),
 and print per candidate the verdict of each phase (phases.csv's reasons), the mission's own
 problems, simulated and CPU seconds of both flights; then per scenario and in total the ratio
@@ -25,8 +27,10 @@ from plan_then_fly.report import phases
 from planner.scenario.load import load_scenario
 
 
-def _scenario(path, quick: bool, end: str | None):
+def _scenario(path, quick: bool, end: str | None, flight: str | None = None):
     s = load_scenario(path)
+    if flight is not None:
+        s = dataclasses.replace(s, mission=dataclasses.replace(s.mission, flight=flight))
     if quick:
         s = s.with_optimizer(**dict(QUICK_OPTIMIZER, n_clusters=min(s.optimizer.n_clusters, 5)))
     if end is not None:
@@ -46,13 +50,14 @@ def main() -> None:
     p = argparse.ArgumentParser()
     p.add_argument("--quick", action="store_true")
     p.add_argument("--end", choices=("loiter", "rtl", "land"))
+    p.add_argument("--flight", choices=("enroute", "whole"))
     p.add_argument("names", nargs="*")
     args = p.parse_args()
     files = sorted(builtin_scenarios().glob("*.toml"))
     files = [f for f in files if not args.names or f.stem in args.names]
     totals = [0.0, 0.0, 0.0, 0.0]
     for f in files:
-        s = _scenario(f, args.quick, args.end)
+        s = _scenario(f, args.quick, args.end, args.flight)
         stage = plan_stage(s)
         config, env = flight_config(s), envelope(s)
         sums = [0.0, 0.0, 0.0, 0.0]

@@ -97,3 +97,20 @@ def test_no_room_anywhere_keeps_the_circle_through_the_start_and_says_so():
     plan = plan_mission("A", w, w, _flat(), lim, _settings(w[0]))
     assert any("climb-out loiter: leaves the flyable area" in p for p in plan.problems)
     np.testing.assert_array_equal(plan.mission.phase("enroute").xyz_m, w)
+
+
+def test_a_loiter_above_climbs_at_the_limit_then_turns_once_level():
+    from planner.path.mission import loiter_climbing
+
+    climb = math.degrees(math.atan(0.1))               # 1 m up per 10 m along
+    ring = loiter_climbing([0.0, 0.0, 300.0], 100.0, [100.0, 0.0, 200.0], climb, 5.0)
+    s = np.r_[0.0, np.cumsum(np.hypot(*np.diff(ring[:, :2], axis=0).T))]
+    # 100 m up: 1000 m of circle climbing, then one whole level turn (12 chords of 2 pi 100 m)
+    np.testing.assert_allclose(ring[:, 2], np.minimum(200.0 + 0.1 * s, 300.0), atol=1e-9)
+    turns = 1.0 + 1000.0 / (2 * math.pi * 100.0)
+    n = math.ceil(12 * turns)                          # chords, each 2 R sin(half its angle)
+    assert len(ring) == n + 1 and s[-1] == pytest.approx(n * 200.0 * math.sin(math.pi * turns / n), rel=1e-12)
+    np.testing.assert_allclose(np.hypot(ring[:, 0], ring[:, 1]), 100.0, atol=1e-9)
+    # level: one turn at its altitude
+    flat = loiter_climbing([0.0, 0.0, 200.0], 100.0, [100.0, 0.0, 200.0], climb, 5.0)
+    assert len(flat) == 13 and np.all(flat[:, 2] == 200.0)

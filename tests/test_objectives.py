@@ -20,7 +20,7 @@ def _scenario(**over):
         "constraints": {"ceiling_m": 600.0, "clearance_margin_m": 20.0},
     }
     for k, v in over.items():
-        d[k].update(v)
+        d.setdefault(k, {}).update(v)
     return scenario_from_dict(d)
 
 
@@ -319,3 +319,33 @@ def test_feasible_means_every_constraint_met():
     assert feasible(G).tolist() == [True, False, False, True]
     assert feasible(np.zeros((3, 0))).tolist() == [True] * 3        # no constraints: every row
     assert feasible(np.zeros((0, 4))).shape == (0,)
+
+
+def test_end_turn_measures_the_goal_loiter_circle_outside_the_planned_area_and_below_the_clearance():
+    # the goal 50 m inside the east side of the planned box; a 200 m loiter circle after it, 200 m
+    # over the analytic terrain (at most 140 m high): only the area binds
+    sc = _scenario(path={"goal_m": [900.0, 400.0, 300.0]}, mission={"flight": "whole", "loiter_radius_m": 200.0})
+    ev = Evaluator(sc)
+    assert ev.constraint_names[-1] == "end_turn" and ev.end_loiter_radius_m == 200.0
+    x0, x1, y0, y1 = sc.planned_extent_m
+    goal = np.array([[900.0, 400.0, 300.0]] * 3)
+    heading = np.array([[1.0, 0.0], [0.0, 1.0], [np.cos(np.pi / 6), np.sin(np.pi / 6)]])
+    out = ev.end_turn_m(goal, heading)
+    # heading east at the edge: either circle reaches 200 m east of the goal
+    assert out[0] == pytest.approx(900.0 + 200.0 - x1)
+    # heading north along it: the circle centred 200 m west spans x 500..900, y 200..600
+    assert out[1] == pytest.approx(max(x0 - 500.0, 600.0 - y1, y0 - 200.0, 900.0 - x1))
+    # 30 deg north of east: the circle centred 200 m to the north-west of it reaches x = goal + 200 (1 - sin 30)
+    assert out[2] == pytest.approx(max(900.0 + 100.0 - x1, 400.0 + 200.0 * np.cos(np.pi / 6) + 200.0 - y1))
+    # at a goal altitude 5 m over the terrain's lowest point the circle passes 5 m over the ground
+    # at best: the clearance deficit (margin 20 + allowance 5) binds, whatever the heading
+    bottom = float(sc.terrain.z_m.min())
+    low = ev.end_turn_m(np.array([[500.0, 400.0, bottom + 5.0]]), np.array([[0.0, 1.0]]))[0]
+    assert low >= sc.limits.planned.planned_clearance_m - 5.0 - 1e-9
+    # through evaluate: the curve's last control leg is its end direction
+    X = np.random.default_rng(5).uniform(ev.encoding.xl, ev.encoding.xu, (4, ev.n_var))
+    P = ev.encoding.control_points(X)
+    G = ev.evaluate(X).G[:, -1]
+    np.testing.assert_allclose(G * ev.length_scale_m, ev.end_turn_m(P[:, -1], P[:, -1, :2] - P[:, -2, :2]))
+    # an en-route flight plans no turn after the goal
+    assert "end_turn" not in Evaluator(_scenario()).constraint_names

@@ -29,7 +29,7 @@ import numpy as np
 
 from plan_then_fly.missionfile import items as it
 from plan_then_fly.missionfile.items import MissionFileError
-from planner.path.mission import Mission, Phase, circle, home_ring, loiter_to_altitude
+from planner.path.mission import Mission, Phase, circle, home_ring, loiter_climbing, loiter_to_altitude
 
 #: ArduPlane's WP_LOITER_RAD default, for a loiter of radius 0 without a turn radius to use
 DEFAULT_LOITER_RADIUS_M = 60.0
@@ -101,7 +101,9 @@ def _loiter(item, centre, prev, s: Settings, next_xy=None) -> tuple[np.ndarray, 
     if item.command == it.NAV_LOITER_TIME:
         turns = max(item.params[0] * s.cruise_speed_mps / (2 * math.pi * r), 1.0 / 12)
         return circle(centre, radius, prev, turns, centre[2], centre[2]), False
-    if item.command == it.NAV_LOITER_UNLIM:
+    if item.command == it.NAV_LOITER_UNLIM:   # one turn; reaching its altitude first, at the limits
+        if abs(centre[2] - prev[2]) > SAME_POINT_M:
+            return loiter_climbing(centre, radius, prev, s.max_climb_angle_deg, s.max_descent_angle_deg), True
         return circle(centre, radius, prev, 1.0, centre[2], centre[2]), True
     # LOITER_TO_ALT: whole turns climbing or descending at the limit, then on to the exit
     return loiter_to_altitude(centre, radius, prev, s.max_climb_angle_deg, s.max_descent_angle_deg, next_xy), False

@@ -93,12 +93,14 @@ def polyline_evaluation(evaluator: Evaluator, missions) -> Evaluation:
                      0.0 if not np.isfinite(radius) else 1.0 / radius,
                      float(max(0.0, gamma.max())), float(max(0.0, -gamma.min()))))
     cols = np.array(rows, float).reshape(-1, 10).T
+    # a mission's end is its own legs, which ``extent`` already measures: no turn after them to plan
+    end_turn = np.zeros(len(missions)) if evaluator.end_loiter_radius_m is not None else None
     if evaluator.airspace is None:
-        return evaluator.assemble(*cols)
+        return evaluator.assemble(*cols, end_turn_m=end_turn)
     # with airspace: the legs' penetration of the volumes, and their height above the obstacles
     pen, above = np.array([evaluator.airspace.polyline(m.waypoints_xyz_m) for m in missions]).reshape(-1, 2).T
     cols[2] = np.minimum(cols[2], above)
-    return evaluator.assemble(*cols, pen)
+    return evaluator.assemble(*cols, pen, end_turn_m=end_turn)
 
 
 def _empty_plan_parts(n_var: int, n_con: int):

@@ -22,6 +22,7 @@ MEANING = {
     "turn_radius": "least ground-track turn radius",
     "climb_angle": "steepest climb",
     "descent_angle": "steepest descent",
+    "end_turn": "greatest distance outside the flyable area less the corridor of the loiter circle at the goal",
 }
 
 

@@ -38,7 +38,8 @@ def _masked(values: np.ndarray, mask: np.ndarray) -> np.ndarray:
 #: constraint -> its worst value in words
 WORST = {"clearance": "least clearance", "ceiling": "highest altitude", "extent": "farthest outside",
          "turn_angle": "least segment angle", "turn_radius": "least turn radius",
-         "climb_angle": "steepest climb", "descent_angle": "steepest descent"}
+         "climb_angle": "steepest climb", "descent_angle": "steepest descent",
+         "end_turn": "goal's loiter circle farthest outside"}
 
 
 def _worst_text(check) -> str:

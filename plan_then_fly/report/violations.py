@@ -172,6 +172,7 @@ def _worst_and_limit(scenario, ev, e) -> dict:
         "turn_radius": ("min", e.min_turn_radius_m[0], c.min_turn_radius_m or 0.0, "m"),
         "climb_angle": ("max", e.max_climb_angle_deg[0], c.max_climb_angle_deg or 0.0, "deg"),
         "descent_angle": ("max", e.max_descent_angle_deg[0], c.max_descent_angle_deg or 0.0, "deg"),
+        "end_turn": ("max", G.get("end_turn", 0.0) * ev.length_scale_m, 0.0, "m"),
     }
 
 

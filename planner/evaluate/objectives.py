@@ -28,6 +28,13 @@ Constraints (feasible where ``G <= 0``), each scaled to be dimensionless and com
   (exact segment by segment: > 0 exactly when it enters one, :mod:`planner.path.airspace_kernel`) / L.
   Obstacles (``[[obstacle]]``) lower ``clearance`` instead: the height above the obstacle's top
   where the polyline passes within its radius + the corridor, when that is below the terrain's.
+* ``end_turn``    (only with ``[mission] flight = "whole"``) the loiter circle at the goal's
+  altitude, tangent to the curve's last direction on the better side: the larger of how far it
+  reaches outside the planned area (the flyable area less the corridor) and how far it passes
+  below the planned clearance, / L.  Every mission end turns onto that circle after the goal
+  (:mod:`planner.path.mission_plan`), so a goal approached facing the area's edge nearer than a
+  turn needs, or rising ground beside it, would leave the area or hit the hill: the planner
+  arrives from where the turn is clear instead.
 * ``self_crossing`` number of crossings of the sampled ground track with itself (a loop), unless
   the scenario sets ``path.allow_loops``.
 * optional envelope: ``turn_radius`` (R_min * max ground-track curvature - 1),
@@ -127,6 +134,12 @@ class Evaluator:
             names.append("descent_angle")
         if scenario.airspace:
             names.append("airspace")
+        self.end_loiter_radius_m = None     # the whole mission's turn after the goal (None: not flown)
+        if scenario.mission.flight == "whole":
+            from planner.scenario.mission import mission_settings
+
+            self.end_loiter_radius_m = mission_settings(scenario).loiter_radius_m
+            names.append("end_turn")
         self._energy = self._energy_model(scenario)
         if scenario.constraints.max_energy_wh is not None:
             names.append("energy")
@@ -191,8 +204,41 @@ class Evaluator:
         airspace = None
         if self.airspace is not None:
             airspace, clearance = self.airspace.dense(P, enc.dense_first, enc.dense_weights, clearance).T
+        end_turn = None
+        if self.end_loiter_radius_m is not None:   # a clamped B-spline ends along its last control leg
+            end_turn = self.end_turn_m(P[:, -1], P[:, -1, :2] - P[:, -2, :2])
         return self.assemble(f1, f2, clearance, angle, max_alt, outside, crossings, kappa, climb, descent,
-                             airspace, energy_wh=energy, time_s=time_s)
+                             airspace, energy_wh=energy, time_s=time_s, end_turn_m=end_turn)
+
+    def end_turn_m(self, goal_xyz: np.ndarray, heading_xy: np.ndarray) -> np.ndarray:
+        """Per path, the ``end_turn`` constraint's measure (m, <= 0: met) of the better of the two
+        loiter circles through ``goal_xyz (n, 3)`` tangent to ``heading_xy (n, 2)``: the larger of
+        how far it reaches outside the planned area (exact for a box, the circle's farthest point
+        beyond each side; for a polygon the centre's distance + the radius, an upper bound) and how
+        far the first turn from the goal, climbing at the climb limit, passes below the planned
+        clearance (its 12 chords, exact, as the mission's own check)."""
+        r = float(self.end_loiter_radius_m)
+        goal = np.asarray(goal_xyz, float)
+        u = np.asarray(heading_xy, float)[:, :2]
+        u = u / np.maximum(np.hypot(u[:, 0], u[:, 1]), 1e-12)[:, None]
+        normal = np.c_[u[:, 1], -u[:, 0]]
+        c = self.scenario.limits.planned
+        t, need = self.terrain, c.planned_clearance_m
+        # the first turn from the goal, climbing at the limit (capped at the ceiling), as the
+        # mission's loiter climbs where the ground around it needs it (mission.loiter_climbing)
+        arc = np.linspace(0.0, 2.0 * np.pi, 13)
+        z = np.minimum(goal[:, 2, None] + r * arc * np.tan(np.radians(c.max_climb_angle_deg or 0.0)),
+                       max(c.planned_ceiling_m, float(goal[:, 2].max())))
+        sides = []
+        for sign in (1.0, -1.0):
+            centre = goal[:, :2] + sign * r * normal
+            # from the goal round the circle in the sense that carries on along the heading (a
+            # centre on the right: clockwise)
+            phi = np.arctan2(-sign * normal[:, 1], -sign * normal[:, 0])[:, None] - sign * arc
+            ring = np.stack([centre[:, 0, None] + r * np.cos(phi), centre[:, 1, None] + r * np.sin(phi), z], axis=-1)
+            low = need - kernels.min_clearance(np.ascontiguousarray(ring), t.x_m, t.y_m, t.z_m)
+            sides.append(np.maximum(self.outside_m(centre) + r, low))
+        return np.minimum(*sides)
 
     def outside_m(self, xy: np.ndarray) -> np.ndarray:
         """Per point ``xy (..., 2)``: the horizontal distance outside the planned area (the flyable
@@ -205,12 +251,13 @@ class Evaluator:
         return area.signed_distance_m(xy, self.scenario.flyable_polygon_m) + self._polygon[2]
 
     def assemble(self, f1, f2, clearance, angle, max_alt, outside, crossings, kappa, climb_rad,
-                 descent_rad, airspace_m=None, energy_wh=None, time_s=None) -> Evaluation:
+                 descent_rad, airspace_m=None, energy_wh=None, time_s=None, end_turn_m=None) -> Evaluation:
         """The :class:`Evaluation` (scaled constraint columns in :attr:`constraint_names` order)
         from the per-path quantities, one value per path each (angles of climb/descent in rad;
         ``airspace_m``: the penetration, needed when the scenario has volumes; ``energy_wh``,
         ``time_s``: the predicted energy and time in the declared wind, needed for a third
-        objective or ``max_energy_wh``)."""
+        objective or ``max_energy_wh``; ``end_turn_m``: :meth:`end_turn_m`, needed for a whole
+        mission's flight)."""
         c, L, on = self.scenario.limits.planned, self.length_scale_m, self.constraint_names
         climb, descent = np.degrees(climb_rad), np.degrees(descent_rad)
         cols = [(c.planned_clearance_m - clearance) / L,
@@ -228,6 +275,10 @@ class Evaluator:
             if airspace_m is None:
                 raise ValueError("the scenario has airspace volumes: assemble needs airspace_m")
             cols.append(np.asarray(airspace_m, float) / L)
+        if "end_turn" in on:
+            if end_turn_m is None:
+                raise ValueError("the scenario flies the whole mission: assemble needs end_turn_m")
+            cols.append(np.asarray(end_turn_m, float) / L)
         if "energy" in on:
             limit = self.scenario.constraints.max_energy_wh
             cols.append((np.asarray(energy_wh, float) - limit) / limit)

@@ -180,6 +180,23 @@ def loiter_to_altitude(centre_xyz, radius_m: float, from_xyz, climb_deg: float, 
     return np.vstack([ring, exit_arc(centre_xyz, radius_m, ring[-1], exit_towards)[1:]])
 
 
+def loiter_climbing(centre_xyz, radius_m: float, from_xyz, climb_deg: float, descent_deg: float,
+                    points_per_turn: int = 12) -> np.ndarray:
+    """A loiter entered at ``from_xyz`` (:func:`entry_point`) whose altitude is the centre's: along
+    the circle climbing (descending) at the limit until it is reached, then one level turn, as an
+    autopilot holding a loiter climbs to its altitude at its limits; ``(k, 3)``, one turn when the
+    altitudes are the same."""
+    c, p = np.asarray(centre_xyz, float), np.asarray(from_xyz, float)
+    r, dz = abs(float(radius_m)), float(c[2] - p[2])
+    angle = climb_deg if dz > 0 else descent_deg
+    reach = abs(dz) / math.tan(math.radians(angle)) if dz and angle > 0 else 0.0
+    turns = 1.0 + reach / (2 * math.pi * r)
+    ring = circle(c, radius_m, entry_point(c, radius_m, p), turns, 0.0, 0.0, points_per_turn)
+    s = np.r_[0.0, np.cumsum(np.hypot(*np.diff(ring[:, :2], axis=0).T))]
+    ring[:, 2] = c[2] if not reach else p[2] + math.copysign(1.0, dz) * np.minimum(s, reach) * abs(dz) / reach
+    return ring
+
+
 def home_ring(home_xy, z_m: float, prev_xy, radius_m: float) -> np.ndarray:
     """Where an autopilot's return ends: one turn of its loiter circle around home (clockwise for
     a positive radius), joined on the tangent from ``prev_xy`` (:func:`entry_point`); ``(13, 3)``."""
@@ -189,13 +206,14 @@ def home_ring(home_xy, z_m: float, prev_xy, radius_m: float) -> np.ndarray:
 
 def entry_point(centre_xy, radius_m: float, prev_xy) -> np.ndarray:
     """Where an aircraft coming from ``prev_xy`` joins a loiter circle (clockwise for a positive
-    radius): on the tangent from it, as a loiter is captured; from inside the circle, ``prev_xy``
-    itself (:func:`circle` starts at its nearest point)."""
+    radius): on the tangent from it, as a loiter is captured; from inside the circle or on it
+    (within :data:`ON_CIRCLE_M`: a file's rounding), ``prev_xy`` itself (:func:`circle` starts at
+    its nearest point)."""
     c = np.asarray(centre_xy, float)[:2]
     p = np.asarray(prev_xy, float)[:2]
     d = p - c
     dist, r = float(np.hypot(*d)), abs(float(radius_m))
-    if dist > r:
+    if dist > r + ON_CIRCLE_M:
         sense = -math.copysign(1.0, radius_m)            # +1 anticlockwise
         for sign in (1.0, -1.0):
             phi = math.atan2(d[1], d[0]) + sign * math.acos(r / dist)

@@ -13,7 +13,9 @@
   elsewhere, a straight climb leg to the start when it is within the climb limit and clear,
   else the loiter.
 * End.  ``loiter``: one turn of a circle through the goal tangent to the last leg (the autopilot
-  goes on circling).  ``rtl``: the autopilot's own return is a straight line at the altitude it
+  goes on circling), at the goal's altitude or, where the terrain around the circle needs it,
+  climbing on it at the climb limit to the altitude that clears it (:func:`loiter_climbing`).
+  ``rtl``: the autopilot's own return is a straight line at the altitude it
   holds; it is taken only when that line is clear, else a return is planned over the planner's
   lattice (:mod:`planner.optimize.lattice`: every edge clear, within the climb/descent limits);
   it ends over home, where the autopilot circles.  ``land``: to the start of a straight approach
@@ -38,6 +40,7 @@ import numpy as np
 from planner.evaluate.kernels import min_clearance
 from planner.optimize.lattice import LatticeLimits, LatticeSettings, build_lattice, route
 from planner.path.mission import (Mission, Phase, aligned_circles, circle, circle_candidates, densified, exit_arc, home_ring,
+                                  loiter_climbing,
                                   loiter_to_altitude, tangent_circles, turn_deg, SAME_POINT_M)
 
 
@@ -176,8 +179,9 @@ def climb_out(path_xyz, terrain, lim: LatticeLimits, s: MissionPlanSettings):
                  for radius, centre in aligned_circles(w[k], w[k + 1] - w[k], s.loiter_radius_m)]
         first = first or tries
         clear = [t for t in tries if not t[2]]
-        if clear:   # the shortest; a turn onto the path sharper than a 12-point circle's own last
-            xyz, items, problems, _ = min(clear, key=lambda t: (t[3] > 30.0 + 1e-6, _length(t[0])))
+        if clear:   # the shortest (to the metre, the first of equals); a turn onto the path
+            # sharper than a 12-point circle's own last counts against it
+            xyz, items, problems, _ = min(clear, key=lambda t: (t[3] > 30.0 + 1e-6, round(_length(t[0]))))
             return xyz, items, problems, k
     return _best(first) + (0,)
 
@@ -297,22 +301,30 @@ def _arc_items(xyz) -> tuple[Item, ...]:
     return tuple(Item(16, tuple(float(v) for v in p)) for p in xyz)
 
 
-def end_phase(path_xyz, terrain, lim: LatticeLimits, s: MissionPlanSettings):
+def end_phase(path_xyz, terrain, lim: LatticeLimits, s: MissionPlanSettings, heading_xy=None):
     """(end waypoints from the goal on, exported items, problems, how it was made)."""
     w = np.asarray(path_xyz, float)
-    goal, heading = w[-1], w[-1] - w[-2]
+    goal = w[-1]
+    heading = w[-1] - w[-2] if heading_xy is None else np.r_[np.asarray(heading_xy, float)[:2], 0.0]
     if s.end == "loiter":
         tries = []
         for radius, centre in circle_candidates(goal, heading, s.loiter_radius_m):
-            ring = circle(centre, radius, goal, 1.0, goal[2], goal[2])
-            xyz = np.vstack([goal, ring]) if np.any(np.abs(ring[0] - goal) > 1e-6) else ring
+            # at the goal's altitude, raised (climbing on the circle) where the terrain around it needs it
+            top = np.r_[centre[:2], _circle_z(centre, radius, float(goal[2]), terrain, lim)]
+            ring = loiter_climbing(top, radius, goal, s.climb_angle_deg, s.descent_angle_deg)
+            xyz = np.vstack([goal, ring]) if np.linalg.norm(ring[0] - goal) > SAME_POINT_M else ring
             problems = _problems("end loiter", xyz, terrain, lim) + _turn_problems("end loiter", xyz, w[-2], None, lim)
-            tries.append((xyz, (Item(17, tuple(centre), (0.0, 0.0, radius, None)),), problems,
+            tries.append((xyz, (Item(17, tuple(top), (0.0, 0.0, radius, None)),), problems,
                           _sharpness(np.vstack([w[-2], xyz]), xyz[-1] - xyz[-2])))
             if not tries[-1][2] and tries[-1][3] < 15.0:
                 break
         xyz, items, problems = _best(tries)
-        return xyz, items, problems, "loiter at the goal" if len(xyz) == 13 else "loiter near the goal (inside the area)"
+        note = "loiter at the goal" if np.linalg.norm(xyz[0] - goal) <= SAME_POINT_M and \
+            abs(np.hypot(*(goal[:2] - np.asarray(items[0].xyz_m[:2]))) - s.loiter_radius_m) < 1e-6 \
+            else "loiter near the goal (inside the area)"
+        if items[0].xyz_m[2] > goal[2] + 1e-6:
+            note += f", climbing on it to {items[0].xyz_m[2]:.0f} m over the terrain around it"
+        return xyz, items, problems, note
     home = np.asarray(s.home_xyz_m, float)
     if s.end == "rtl":
         z_r = _ring_height(home, goal[2], terrain, lim, s)     # the autopilot holds its altitude
@@ -354,7 +366,10 @@ def plan_mission(label: str, waypoints_xyz, track_xyz, terrain, lim: LatticeLimi
     """The whole mission of one candidate (waypoints ``(k, 3)`` of its planned ``track``)."""
     w = np.asarray(waypoints_xyz, float)
     climb, c_items, c_problems, k = climb_out(w, terrain, lim, s)
-    end, e_items, e_problems, note = end_phase(w, terrain, lim, s)
+    # the circles after the goal are tangent to the curve's end (what the planner's end_turn holds
+    # clear), the last leg being its chord
+    tangent = None if track_xyz is None or len(track_xyz) < 2 else np.subtract(track_xyz[-1], track_xyz[-2])
+    end, e_items, e_problems, note = end_phase(w, terrain, lim, s, tangent)
     how = "loiter to altitude" if len(c_items) > 1 else "climb leg"
     track = None if track_xyz is None else np.asarray(track_xyz, float)
     if k:      # the en-route phase from the joined waypoint on, its curve from the nearest point on
