@@ -19,7 +19,9 @@ def medians(result: dict, algorithms) -> dict:
     if "hvn_reference" in rows[0]:     # where a shortfall against the reference lies
         share = lambda key: float(np.median([r[key] / r["hv_reference"] for r in rows]))  # noqa: E731
         out.update({"n_candidates": med("n_candidates"), "refn_ref": share("hvn_reference"),
-                    "arch_ref": share("hv_hybrid_archive"), "archn_ref": share("hvn_hybrid_archive")})
+                    "arch_ref": share("hv_hybrid_archive"), "archn_ref": share("hvn_hybrid_archive"),
+                    "other_ref": float(np.median([max(r[f"hv_{a}"] for a in algorithms) / r["hv_reference"]
+                                                  for r in rows]))})
     for a in algorithms:
         out.update({f"ratio_{a}": med(f"ratio_{a}"), f"ratio10_{a}": med(f"ratio10_{a}"),
                     f"wall_{a}_s": med(f"wall_{a}_s"), f"cpu_{a}_s": med(f"cpu_{a}_s")})
@@ -50,13 +52,13 @@ def shortfall(results: list[dict], algorithms) -> list[str]:
     candidates could reach), and the hybrid's archive (every feasible non-dominated path it
     evaluated) whole and its best subset of that size (what its selection could have kept)."""
     lines = ["| scenario | reference | candidates | candidates / reference | best n of the reference | "
-             "hybrid archive, whole | best n of the archive |", "|" + "---|" * 7]
+             "hybrid archive, whole | best n of the archive | best other algorithm, whole |", "|" + "---|" * 8]
     for res in results:
         m = medians(res, algorithms)
         if "refn_ref" not in m:
             continue
         lines.append(f"| {res['name']} | {res['factor']:g}x | {m['n_candidates']:.0f} | {m['hyb_ref']:.3f} | "
-                     f"{m['refn_ref']:.3f} | {m['arch_ref']:.3f} | {m['archn_ref']:.3f} |")
+                     f"{m['refn_ref']:.3f} | {m['arch_ref']:.3f} | {m['archn_ref']:.3f} | {m['other_ref']:.3f} |")
     return lines + [""] + [f"- {res['name']}: {reading(medians(res, algorithms))}" for res in results
                            if "refn_ref" in medians(res, algorithms)]
 
@@ -70,9 +72,11 @@ def reading(m: dict, target: float = 0.98) -> str:
         return (f"no {n} points of the reference front reach {target:g} (best {n}: {m['refn_ref']:.3f}): "
                 f"the target needs more than {n} candidates")
     if m["archn_ref"] < target:
+        other = (f"; no other algorithm's whole front at the same budget reaches it either (the best: "
+                 f"{m['other_ref']:.3f})" if m.get("other_ref", 1.0) < target else "")
         return (f"the hybrid's archive holds no {n} paths that reach {target:g} (its best {n}: "
                 f"{m['archn_ref']:.3f}, whole {m['arch_ref']:.3f}) while {n} points of the reference do "
-                f"({m['refn_ref']:.3f}): the shortfall is in the search, not in picking {n} candidates")
+                f"({m['refn_ref']:.3f}): the shortfall is in the search, not in picking {n} candidates" + other)
     return (f"the hybrid's archive holds {n} paths reaching {m['archn_ref']:.3f}; its pick of {n} keeps "
             f"{m['hyb_ref']:.3f}: the shortfall is in the pick")
 
@@ -187,7 +191,8 @@ def write_docs(results: list[dict], folder: Path, command: str, algorithms) -> N
         "Medians over seeds of each HV divided by the reference front's HV, n = the hybrid's number of "
         "candidates. *Best n of the reference*: the best n points of the reference front, chosen exactly "
         "(no n candidates can cover more). *Hybrid archive*: every feasible non-dominated path the hybrid "
-        "evaluated, whole and its best n (what a selection of n from what it found could keep).", "",
+        "evaluated, whole and its best n (what a selection of n from what it found could keep). *Best other "
+        "algorithm*: the largest HV of any compared algorithm's whole final front at the same budget.", "",
         *shortfall(results, algorithms), "",
         "![fronts](moea-benchmark.png)", "",
         "The figure: the first seed of every scenario; grey: the reference front; markers: each "

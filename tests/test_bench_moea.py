@@ -93,6 +93,7 @@ def test_the_shortfall_reading_names_where_the_hypervolume_is_lost(bench):
 
     row = {"n_candidates": 10, "hyb_ref": 0.962, "refn_ref": 0.991, "arch_ref": 0.975, "archn_ref": 0.966}
     assert "in the search" in reading(row) and "best 10: 0.966" in reading(row)
+    assert "either" not in reading(row) and "either (the best: 0.931)" in reading(dict(row, other_ref=0.931))
     assert "in the pick" in reading(dict(row, archn_ref=0.985))
     assert "needs more than 10 candidates" in reading(dict(row, refn_ref=0.975))
     assert reading(dict(row, hyb_ref=0.981)) == "met (0.981)"
