@@ -219,5 +219,7 @@ def test_ctrl_c_cancels_the_jobs_and_leaves_no_half_report(scenarios, tmp_path):
         time.sleep(0.2)
     assert alive(children) == set()
     assert not (out / "summary.csv").exists()
-    # a Ctrl-C while the cluster still starts stops before --out is made (then there is no folder)
-    assert not out.exists() or not [p for p in out.iterdir() if p.name.startswith(".")]  # no half report
+    # a Ctrl-C while the cluster still starts stops before --out is made (then there is no folder);
+    # the flight journals stay, for --resume
+    assert not out.exists() or not [p for p in out.iterdir() if p.name.startswith(".")
+                                    and p.name not in (".tiny.journal", ".windy.journal")]  # no half report
