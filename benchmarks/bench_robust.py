@@ -66,13 +66,17 @@ def measure(name: str, speed: float, turbulence: str, args) -> dict:
         print(f"{tag}: exit {done.returncode}\n{done.stderr[-2000:]}", file=sys.stderr)
         return {"scenario": name, "wind_mps": speed, "turbulence": turbulence, "cpu_s": cpu}
     c = pd.read_csv(folder / "candidates.csv", keep_default_na=False)
-    ok = c["planner_feasible"].astype(str).str.lower() == "true"
+    meta = json.loads((folder / "run.json").read_text())
+    ok = c["planner_feasible"].astype(str).str.lower() == "true" if len(c) else pd.Series([], dtype=bool)
+    if not ok.sum() or not (folder / "montecarlo.csv").exists():   # nothing planned: the planner's word
+        return {"scenario": name, "wind_mps": speed, "turbulence": turbulence, "navigation": args.navigation,
+                "runs": args.runs, "quick": args.quick, "planner_feasible": int(ok.sum()), "cpu_s": cpu,
+                "diagnosis": meta.get("message", "")}
     robust = int((c.loc[ok, "robust_feasible"].astype(str).str.lower() == "true").sum())
     mc = pd.read_csv(folder / "montecarlo.csv", keep_default_na=False)
     mc = mc[mc["label"].isin(set(c.loc[ok, "label"]))]
     flown = mc["flown_feasible"].astype(str).str.lower() == "true"
     reasons = Counter(r for rs in mc.loc[~flown, "flown_reasons"] for r in str(rs).split(";") if r)
-    meta = json.loads((folder / "run.json").read_text())
     return {"scenario": name, "wind_mps": speed, "turbulence": turbulence, "navigation": args.navigation,
             "runs": args.runs, "quick": args.quick, "planner_feasible": int(ok.sum()), "robust": robust,
             "robust_pct": 100.0 * robust / ok.sum() if ok.sum() else np.nan, "runs_ok": int(flown.sum()),
