@@ -77,6 +77,9 @@ def main() -> None:
                   + (f" | mission problems: {'; '.join(plan.problems)}" if plan.problems else ""))
             for k, v in enumerate((enroute.flight_time_s, whole.flight_time_s, cpu_e, cpu_w)):
                 sums[k] += v
+        if not stage.plan.labels:
+            print(f"  no candidates: {stage.plan.message}")
+            continue
         print(f"  whole / en route: sim x{sums[1] / sums[0]:.2f}, CPU x{sums[3] / sums[2]:.2f}")
         totals = [a + b for a, b in zip(totals, sums)]
     print(f"all: sim {totals[0]:.0f} -> {totals[1]:.0f} s (x{totals[1] / totals[0]:.2f}), CPU {totals[2]:.1f} -> "
