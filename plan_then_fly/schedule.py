@@ -233,8 +233,11 @@ class _Run:
     def _report(self, name) -> None:
         labels = self.plans[name].plan.labels
         flights = tuple(self.flights[name][k] for k in labels if k in self.flights[name])
-        outcome = ScenarioOutcome(self.plans[name], flights, self.options, self.info,
-                                  montecarlo=tuple(self.mc.get(name, ())))
+        # runs in candidate and run order, not in the order they finished: every figure and page
+        # drawn from them is then the same from run to run (the CSVs are sorted when written)
+        rank = {k: i for i, k in enumerate(labels)}
+        runs = tuple(sorted(self.mc.get(name, ()), key=lambda r: (rank.get(r.label, len(rank)), r.run)))
+        outcome = ScenarioOutcome(self.plans[name], flights, self.options, self.info, montecarlo=runs)
         self.submit("report", name, None, self.stages.report, outcome, self.out_dir)
 
     def _after_report(self, name, _, row) -> None:

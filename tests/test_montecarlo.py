@@ -136,7 +136,7 @@ def test_altitude_band_is_the_percentiles_over_the_runs():
 
 def test_workflow_writes_the_same_montecarlo_csv_for_any_worker_count(tmp_path):
     # The tiny scenario with 2 runs per candidate in light turbulence, once inline and once in a
-    # pool: montecarlo.csv byte-identical; candidates.csv's mc_* agree with it; dispersion.png drawn.
+    # pool: montecarlo.csv and dispersion.png byte-identical; candidates.csv's mc_* agree with it.
     from pathlib import Path
 
     from plan_then_fly.cli import main
@@ -150,6 +150,8 @@ def test_workflow_writes_the_same_montecarlo_csv_for_any_worker_count(tmp_path):
     one, two = tmp_path / "one" / "windy", tmp_path / "two" / "windy"
     assert (one / "montecarlo.csv").read_bytes() == (two / "montecarlo.csv").read_bytes()
     assert (one / "dispersion.png").stat().st_size > 10_000
+    # the runs are drawn in candidate and run order, whichever finished first
+    assert (one / "dispersion.png").read_bytes() == (two / "dispersion.png").read_bytes()
     runs = pd.read_csv(one / "montecarlo.csv", keep_default_na=False)
     cands = pd.read_csv(one / "candidates.csv", keep_default_na=False)
     assert len(runs) == 2 * len(cands) and set(runs.turbulence) == {"light"}
