@@ -257,7 +257,8 @@ def test_a_scenario_that_keeps_killing_its_worker_is_the_only_error(tmp_path, mo
 
 
 # -- a signal in the first second: the heavy imports -------------------------------------------
-STOP_LINE = "plan-then-fly: stopped (exit {}); finished scenario folders are complete, summary.csv not updated"
+STOP_LINE = ("plan-then-fly: stopped (exit {}); finished scenario folders are complete, summary.csv not updated; "
+             "the same command with --resume continues it")
 
 
 def test_importing_the_command_loads_nothing_heavy():

@@ -26,7 +26,7 @@ def stop(signum, _frame):
 def stop_line(code: int) -> str:
     """What a stopped run prints on stderr."""
     return (f"plan-then-fly: stopped (exit {code}); finished scenario folders are complete, "
-            "summary.csv not updated")
+            "summary.csv not updated; the same command with --resume continues it")
 
 
 def deferred_signals(fn):
