@@ -139,9 +139,9 @@ def test_a_worker_killed_mid_job_has_its_job_rerun(reference, cluster, tmp_path,
             [str(TINY), "--out", str(tmp_path), "--quick", "--dask", cluster.scheduler_address])))
         run.start()
         deadline = time.monotonic() + 120
-        while True:  # the plan job, on one of the workers
+        while True:  # the plan job, on one of the workers (not the no-op probes that time a job at connect)
             assert run.is_alive() and time.monotonic() < deadline, "no job started"
-            busy = [w for w, keys in client.processing().items() if keys]
+            busy = [w for w, keys in client.processing().items() if any(str(k).startswith("run_job") for k in keys)]
             if busy:
                 break
             time.sleep(0.05)

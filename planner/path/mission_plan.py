@@ -39,9 +39,8 @@ import numpy as np
 
 from planner.evaluate.kernels import min_clearance
 from planner.optimize.lattice import LatticeLimits, LatticeSettings, build_lattice, route
-from planner.path.mission import (Mission, Phase, aligned_circles, circle, circle_candidates, densified, exit_arc, home_ring,
-                                  loiter_climbing,
-                                  loiter_to_altitude, tangent_circles, turn_deg, SAME_POINT_M)
+from planner.path.mission import (SAME_POINT_M, Mission, Phase, aligned_circles, circle, circle_candidates, densified,
+                                  exit_arc, home_ring, loiter_climbing, loiter_to_altitude, tangent_circles, turn_deg)
 
 
 @dataclass(frozen=True)
