@@ -188,7 +188,7 @@ class Evaluator:
     def evaluate(self, X: np.ndarray) -> Evaluation:
         """Objectives and constraints for decision vectors ``X (n, n_var)``."""
         X = np.atleast_2d(np.asarray(X, float))
-        enc, t, c = self.encoding, self.terrain, self.scenario.limits.planned
+        enc, t = self.encoding, self.terrain
         P = np.ascontiguousarray(enc.control_points(X))
         line, per_line = kernels.line_evaluate(P, enc.b_line, "self_crossing" in self.constraint_names)
         f1, angle, line_top, crossings = per_line.T
