@@ -175,3 +175,13 @@ def test_c172p_envelope_is_finite_and_physical():
     assert inputs.max_bank_trimmed_deg == env.max_bank_trimmed_deg
     assert np.isfinite(inputs.max_climb_angle_deg) and np.isfinite(inputs.max_descent_angle_deg)
     assert env.min_turn_radius_m == pytest.approx(50.0 ** 2 / (P.G0_MPS2 * math.tan(math.radians(40.0))), rel=1e-3)
+
+
+@pytest.mark.parametrize("heading_rad", [1.8219796980414362, 1.7])
+def test_level_trims_where_the_first_search_stopped_short_converge(heading_rad):
+    # two start conditions of a whole Jacksboro mission whose first least-squares search stopped at
+    # a residual of 0.002 (aileron 0.0144 instead of 0.0155): trimmed, as every other heading
+    fdm = prepare("aerosonde", 120.0, 36.679621642877834, -84.38008607714652, 727.7955944027708, 624.73225088857)
+    tp = trim(fdm, 25.0, 0.0, 0.0, heading_rad=heading_rad)
+    assert tp.success and tp.max_residual < 1e-8
+    assert tp.aileron == pytest.approx(0.01552, abs=1e-4)
