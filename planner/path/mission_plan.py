@@ -322,7 +322,7 @@ def end_phase(path_xyz, terrain, lim: LatticeLimits, s: MissionPlanSettings, hea
             abs(np.hypot(*(goal[:2] - np.asarray(items[0].xyz_m[:2]))) - s.loiter_radius_m) < 1e-6 \
             else "loiter near the goal (inside the area)"
         if items[0].xyz_m[2] > goal[2] + 1e-6:
-            note += f", climbing on it to {items[0].xyz_m[2]:.0f} m over the terrain around it"
+            note += f", climbing on it to {items[0].xyz_m[2]:.0f} m above sea level to clear the terrain around it"
         return xyz, items, problems, note
     home = np.asarray(s.home_xyz_m, float)
     if s.end == "rtl":
