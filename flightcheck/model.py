@@ -217,6 +217,10 @@ def _residual(fdm, settle_steps):
                      fdm[P.PDOT_RAD_S2], fdm[P.QDOT_RAD_S2], fdm[P.RDOT_RAD_S2]])
 
 
+#: A first trim search that ends within this factor of the tolerance is started again from where it stopped.
+RESTART_BELOW = 10.0
+
+
 def trim(fdm, airspeed_mps: float, gamma_rad: float = 0.0, bank_rad: float = 0.0,
          throttle: float | None = None, heading_rad: float | None = None, tol: float = 2e-3) -> TrimPoint:
     """Trim for steady flight at `airspeed_mps`, path angle `gamma_rad`, bank `bank_rad`.
@@ -244,9 +248,10 @@ def trim(fdm, airspeed_mps: float, gamma_rad: float = 0.0, bank_rad: float = 0.0
     lo = [-0.2, -0.2, -1.0, -1.0, -1.0, -0.6 if free_gamma else 0.0]
     hi = [0.4, 0.2, 1.0, 1.0, 1.0, 0.6 if free_gamma else 1.0]
     sol = least_squares(fun, z0, bounds=(lo, hi), diff_step=1e-3, xtol=1e-10, ftol=1e-12, max_nfev=200)
-    if not np.max(np.abs(sol.fun)) < tol:
+    if tol <= np.max(np.abs(sol.fun)) < RESTART_BELOW * tol:
         # the search can stop short (level Aerosonde trims at 728 m over Jacksboro, two headings of five:
-        # residual 0.002, aileron and rudder off); started again from there it converges in a few steps
+        # residual 0.002, aileron and rudder off); started again from there it converges in a few steps.
+        # A condition that cannot trim (too steep: residuals 0.08-0.09) is not searched twice.
         sol = least_squares(fun, sol.x, bounds=(lo, hi), diff_step=1e-3, xtol=1e-10, ftol=1e-12, max_nfev=200)
     a, b, de, da, dr, thr, gam = unpack(sol.x)
     psidot = set_condition(fdm, airspeed_mps, gam, bank_rad, a, b, heading_rad)
