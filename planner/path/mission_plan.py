@@ -218,15 +218,16 @@ def _loiter_try(w, k: int, radius: float, centre, launch, takeoff: Item, terrain
     return xyz, items, problems, _sharpness(xyz, heading)
 
 
-def _circle_z(centre, radius: float, z_m: float, terrain, lim: LatticeLimits) -> float:
-    """The loiter's altitude: ``z_m``, raised until its circle keeps the planned clearance (at most
-    to the planned ceiling)."""
+def _circle_z(centre, radius: float, z_m: float, terrain, lim: LatticeLimits, ceiling_m: float | None = None) -> float:
+    """A circle's altitude: ``z_m``, raised until the circle keeps the planned clearance (at most to
+    ``ceiling_m``; None: the planned ceiling)."""
+    top = float(lim.ceiling_m if ceiling_m is None else ceiling_m)
     for _ in range(6):
         ring = circle(np.r_[centre[:2], z_m], radius, np.asarray(centre[:2]) + [1.0, 0.0], 1.0, z_m, z_m)
         c = float(min_clearance(np.ascontiguousarray(ring[None]), terrain.x_m, terrain.y_m, terrain.z_m)[0])
-        if c >= lim.clearance_m - 1e-6 or z_m >= lim.ceiling_m:
+        if c >= lim.clearance_m - 1e-6 or z_m >= top:
             break
-        z_m = min(z_m + lim.clearance_m - c + 0.5, float(lim.ceiling_m))
+        z_m = min(z_m + lim.clearance_m - c + 0.5, top)
     return float(z_m)
 
 
@@ -247,14 +248,9 @@ def _launch_z(centre, radius, launch, z_top: float, terrain, lim: LatticeLimits,
 
 
 def _ring_height(home, z_m: float, terrain, lim: LatticeLimits, s: MissionPlanSettings) -> float:
-    """The return's altitude: ``z_m``, raised until the circle over home keeps the planned clearance."""
-    for _ in range(6):
-        ring = circle([home[0], home[1], z_m], s.loiter_radius_m, home[:2] + [1.0, 0.0], 1.0, z_m, z_m)
-        c = float(min_clearance(np.ascontiguousarray(ring[None]), terrain.x_m, terrain.y_m, terrain.z_m)[0])
-        if c >= lim.clearance_m - 1e-6:
-            break
-        z_m += lim.clearance_m - c + 0.5
-    return float(z_m)
+    """The return's altitude: ``z_m``, raised until the circle over home keeps the planned clearance
+    (not held to the ceiling: what it must reach is listed as a problem)."""
+    return _circle_z(home, s.loiter_radius_m, z_m, terrain, lim, ceiling_m=math.inf)
 
 
 def _goal_arc(goal, heading_xy, target_xyz, radius_m: float) -> np.ndarray:
