@@ -4,11 +4,11 @@
   grid: nodes are the pixel centres, local (0, 0) is the south-west one, and the terrain's
   :class:`planner.terrain.geodesy.MapCRS` is the DEM's CRS offset to that node.
 * Any other DEM (geographic lon/lat such as SRTM or Copernicus GLO-30, foot units, rotated grids)
-  is resampled with ``rasterio.warp.reproject`` (bilinear) onto a square grid on the tangent
-  plane at the centre of the DEM (or of the ``bounds`` crop), in the DEM's own datum: local
-  (0, 0) is that centre.  The grid is the largest rectangle inside the DEM's footprint; its
-  distance error against the ellipsoid (geodesic from the centre to the farthest corner) is
-  measured and stated in the terrain's CRS description.
+  is resampled (bilinear) onto a square grid on the tangent plane at the centre of the DEM (or of
+  the ``bounds`` crop), in the DEM's own datum (:mod:`planner.terrain.resample`).
+
+Either way, with a ``reach`` (the box a scenario can reach, :mod:`planner.terrain.reach`) only the
+pixels that box needs are read, and its nodes are the whole read's, bit for bit.
 
 NODATA cells (the file's nodata value or NaN) are refused with their count and location, or
 filled by ``rasterio.fill.fillnodata`` (inverse-distance interpolation) when asked.
@@ -28,14 +28,13 @@ import rasterio.warp
 import rasterio.windows
 from affine import Affine
 from rasterio.crs import CRS as RasterioCRS
-from rasterio.enums import Resampling
 
 from planner.terrain import dem_checks as check
-from planner.terrain.geodesy import MapCRS, tangent_plane_crs
+from planner.terrain import resample
+from planner.terrain.geodesy import MapCRS
 from planner.terrain.grid import Terrain, TerrainError
 from planner.terrain.mosaic import Mosaic
 
-EDGE_SAMPLES = 64  # points per footprint edge when finding the rectangle inside it
 STRIP_ROWS = 256  # rows per read when the height range of a whole DEM is found around a window
 METRE_NAMES = ("m", "metre", "metres", "meter", "meters")  # band units taken as heights in metres
 
@@ -51,8 +50,9 @@ def load_geotiff(path, bounds=(), bounds_latlon_deg=(), fill_nodata: bool = Fals
     datum (at most one of the two).  ``spacing_m``: node spacing of a resampled grid (0: the DEM's
     finer pixel size at its centre).  ``crs``: the CRS of a file that has none (an error if the
     file has one that differs).  ``reach``: ``reach(map_crs) -> (x_min, x_max, y_min, y_max) | None``
-    in the local metres of the unwindowed read (:func:`planner.terrain.reach.reach_box_m`): a native
-    grid is read only there, on the same nodes and frame as the whole read.  ``max_memory_mb``:
+    in the local metres of the unwindowed read (:func:`planner.terrain.reach.reach_box_m`): the DEM
+    is read only there (a resampled one: the pixels under that box's nodes), on the same nodes and
+    frame as the whole read.  ``max_memory_mb``:
     the budget of :func:`planner.terrain.dem_checks.check_budget`, checked before reading.
     """
     paths = [Path(p) for p in path] if isinstance(path, (list, tuple)) else [Path(path)]
@@ -71,22 +71,47 @@ def load_geotiff(path, bounds=(), bounds_latlon_deg=(), fill_nodata: bool = Fals
                 raise TerrainError(f"{first}: heights are in {unit!r}; convert the DEM to metres")
             projected = pyproj.CRS.from_user_input(src_crs.to_wkt())
             base_transform = src.window_transform(base)
-            native = _is_native(projected, base_transform)
-            window = base
-            if native and reach is not None:
-                window = _reach_window(base, base_transform, reach(_native_crs(base_transform, base, projected,
-                                                                             first)))
-            check.check_nodes((round(window.height), round(window.width)), first, cap=False)
-            check.check_budget((round(window.height), round(window.width)), max_memory_mb, first)
-            z = src.read(1, window=window, masked=True).astype(np.float64)
-            transform = src.window_transform(window)
-            z_range = None if window == base else _height_range(src, base)
+            if _is_native(projected, base_transform):
+                return _read_native(src, base, base_transform, projected, first, name, reach,
+                                    max_memory_mb, fill_nodata)
+            return _read_resampled(src, base, base_transform, projected, first, name, reach,
+                                   max_memory_mb, fill_nodata, spacing_m)
     except rasterio.errors.RasterioError as exc:
         raise TerrainError(f"{first}: cannot read as a raster ({check.short(exc)})") from None
-    z = _checked_heights(z, transform, first, fill_nodata)
-    if native:
-        return _native(z, window, base, base_transform, projected, first, name, z_range)
-    return _resampled(z, transform, src_crs, first, name, spacing_m)
+
+
+def _read_native(src, base, base_transform, projected, path: Path, name: str, reach, max_memory_mb,
+                 fill_nodata) -> Terrain:
+    """A native grid (:func:`_is_native`): the window of ``base`` that ``reach`` asks for, or all."""
+    window = base
+    if reach is not None:
+        window = _reach_window(base, base_transform, reach(_native_crs(base_transform, base, projected, path)))
+    check.check_nodes((round(window.height), round(window.width)), path, cap=False)
+    check.check_budget((round(window.height), round(window.width)), max_memory_mb, path)
+    z = src.read(1, window=window, masked=True).astype(np.float64)
+    z_range = None if window == base else _height_range(src, base)
+    z = _checked_heights(z, src.window_transform(window), path, fill_nodata)
+    return _native(z, window, base, base_transform, projected, path, name, z_range)
+
+
+def _read_resampled(src, base, base_transform, projected, path: Path, name: str, reach, max_memory_mb,
+                    fill_nodata, spacing_m) -> Terrain:
+    """Any other grid, resampled (:mod:`planner.terrain.resample`): the nodes ``reach`` asks for,
+    or all, from the pixels their kernels touch.  The budget holds both the nodes and the pixels."""
+    shape = (round(base.height), round(base.width))
+    grid = resample.plan_grid(base_transform, shape, projected, path, spacing_m)
+    block = resample.node_block(grid, None if reach is None else reach(grid.map_crs))
+    check.check_budget((block[3] - block[2], block[1] - block[0]), max_memory_mb, path)
+    c0, r0, cols, rows = resample.source_window(grid, block, base_transform, shape, projected)
+    check.check_nodes((rows, cols), path, cap=False)
+    check.check_budget((rows, cols), max_memory_mb, path)
+    window = rasterio.windows.Window(base.col_off + c0, base.row_off + r0, cols, rows)
+    z = src.read(1, window=window, masked=True).astype(np.float64)
+    # the whole DEM's height range, whatever part is resampled (bilinear stays inside it)
+    z_range = _masked_range(z) if window == base else _height_range(src, base)
+    z = _checked_heights(z, src.window_transform(window), path, fill_nodata)
+    return resample.resampled_terrain(z, (c0, r0), grid, block, base_transform, shape, projected, path,
+                                      name, z_range)
 
 
 def _open(stack: contextlib.ExitStack, path: Path):
@@ -196,57 +221,13 @@ def _height_range(src, base) -> tuple[float, float] | None:
     rows, r0 = round(base.height), round(base.row_off)
     for r in range(0, rows, STRIP_ROWS):
         strip = rasterio.windows.Window(base.col_off, r0 + r, base.width, min(STRIP_ROWS, rows - r))
-        z = src.read(1, window=strip, masked=True).astype(np.float64)
-        z = np.ma.masked_invalid(z)
-        if z.count():
-            lo, hi = min(lo, float(z.min())), max(hi, float(z.max()))
+        part = _masked_range(src.read(1, window=strip, masked=True).astype(np.float64))
+        if part is not None:
+            lo, hi = min(lo, part[0]), max(hi, part[1])
     return (lo, hi) if lo <= hi else None
 
 
-def _resampled(z, transform, src_crs, path: Path, name: str, spacing_m: float) -> Terrain:
-    ny, nx = z.shape
-    geodetic = pyproj.CRS(src_crs.to_wkt()).geodetic_crs
-    to_geo = pyproj.Transformer.from_crs(pyproj.CRS(src_crs.to_wkt()), geodetic, always_xy=True)
-    # Footprint of the pixel centres, edge by edge (west, east, south, north).
-    t = np.linspace(0.0, 1.0, EDGE_SAMPLES)
-    c_w, c_e = np.full_like(t, 0.5), np.full_like(t, nx - 0.5)
-    r_s, r_n = np.full_like(t, ny - 0.5), np.full_like(t, 0.5)
-    cols, rows = t * (nx - 1) + 0.5, t * (ny - 1) + 0.5
-    edges = [_xy(transform, c, r) for c, r in ((c_w, rows), (c_e, rows), (cols, r_s), (cols, r_n))]
-    lon_c, lat_c = to_geo.transform(*_xy(transform, nx / 2.0, ny / 2.0))
-    map_crs = tangent_plane_crs(float(lat_c), float(lon_c), geodetic=geodetic.to_wkt())
-    to_map = pyproj.Transformer.from_crs(pyproj.CRS(src_crs.to_wkt()), pyproj.CRS(map_crs.definition),
-                                         always_xy=True)
-    (xw, _), (xe, _), (_, ys), (_, yn) = (to_map.transform(ex, ey) for ex, ey in edges)
-    x0, x1, y0, y1 = np.max(xw), np.min(xe), np.max(ys), np.min(yn)
-    if spacing_m <= 0:  # the finer of the DEM's pixel sizes at its centre
-        pc = [to_map.transform(*_xy(transform, nx / 2.0 + dc, ny / 2.0 + dr)) for dc, dr in
-              ((0, 0), (1, 0), (0, 1))]
-        spacing_m = min(np.hypot(pc[1][0] - pc[0][0], pc[1][1] - pc[0][1]),
-                        np.hypot(pc[2][0] - pc[0][0], pc[2][1] - pc[0][1]))
-    mx, my = int((x1 - x0) // spacing_m) + 1, int((y1 - y0) // spacing_m) + 1
-    if mx < 2 or my < 2:
-        raise TerrainError(f"{path}: terrain.spacing_m {spacing_m:g} m leaves fewer than 2 x 2 nodes")
-    dst = np.full((my, mx), np.nan)
-    dst_transform = Affine(spacing_m, 0.0, x0 - spacing_m / 2, 0.0, -spacing_m, y0 + (my - 0.5) * spacing_m)
-    rasterio.warp.reproject(z, dst, src_transform=transform, src_crs=src_crs, src_nodata=np.nan,
-                            dst_transform=dst_transform, dst_crs=RasterioCRS.from_wkt(map_crs.definition),
-                            dst_nodata=np.nan, resampling=Resampling.bilinear)
-    if not np.all(np.isfinite(dst)):
-        raise TerrainError(f"{path}: resampling left {int(np.sum(~np.isfinite(dst)))} cells empty")
-    xs, ys_ = x0 + np.arange(mx) * spacing_m, y0 + np.arange(my) * spacing_m
-    err = _distance_error_m(map_crs, xs, ys_)
-    map_crs = MapCRS(map_crs.definition, 0.0, 0.0,
-                     f"{path.name} resampled from {src_crs} (bilinear, {spacing_m:.2f} m nodes); "
-                     f"distance error <= {err:.3f} m over the extent")
-    return Terrain(xs, ys_, dst[::-1], name, map_crs)
-
-
-def _distance_error_m(map_crs: MapCRS, xs: np.ndarray, ys: np.ndarray) -> float:
-    """Largest |planar - geodesic| distance from the centre to the four corners of the grid."""
-    geod = pyproj.CRS(map_crs.definition).geodetic_crs.get_geod()
-    lat0, lon0 = map_crs.to_latlon(0.0, 0.0)
-    cx, cy = np.array([xs[0], xs[-1], xs[0], xs[-1]]), np.array([ys[0], ys[0], ys[-1], ys[-1]])
-    lat, lon = map_crs.to_latlon(cx, cy)
-    _, _, s = geod.inv(np.full(4, lon0), np.full(4, lat0), lon, lat)
-    return float(np.max(np.abs(np.hypot(cx, cy) - s)))
+def _masked_range(z: np.ma.MaskedArray) -> tuple[float, float] | None:
+    """(lowest, highest) of the valid (unmasked, finite) cells of ``z``; None when there are none."""
+    z = np.ma.masked_invalid(z)
+    return (float(z.min()), float(z.max())) if z.count() else None
