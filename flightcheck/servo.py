@@ -66,19 +66,27 @@ class Servos:
         self.at = [float(v) for v in initial[:3]]       # the servos' positions (normalised)
         self.target = list(self.at)
         self.pending = deque()                          # (due step, commands), oldest first
+        self.settled = True                             # every servo at its target: nothing to move
 
     def command(self, step: int, aileron: float, elevator: float, rudder: float, throttle: float) -> None:
         self.pending.append((step + self.delay, (aileron, elevator, rudder, throttle)))
 
     def advance(self, step: int) -> None:
         pending = self.pending
+        # at every JSBSim step; most steps have no command due and every servo already at its
+        # target (a command moves less than one step's slew), so they end here
+        if self.settled and (not pending or pending[0][0] > step):
+            return
         while pending and pending[0][0] <= step:
             c, cmd = self.clip, pending.popleft()[1]
             self.target = [-c if v < -c else (c if v > c else v) for v in cmd[:3]]
             self.setters[3](cmd[3])
         lim, at, target = self.limit, self.at, self.target
+        settled = True
         for i in range(3):
             d = target[i] - at[i]
             if d != 0.0:
                 at[i] = target[i] if -lim <= d <= lim else at[i] + (lim if d > 0.0 else -lim)
                 self.setters[i](at[i])
+                settled = settled and at[i] == target[i]      # a NaN target never settles
+        self.settled = settled
