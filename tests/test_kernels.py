@@ -158,6 +158,30 @@ def test_risk_within_a_radius_matches_the_reference_kernel(radius_m):
     assert got[0, 10] >= 1e6 and np.any(got == 0.0) == np.any(ref == 0.0)
 
 
+@pytest.mark.parametrize("radius_m", [250.0, 420.0])
+def test_risk_within_a_radius_on_a_fine_grid_matches_the_reference_kernel(radius_m):
+    # the four-row kernel of fine grids: an uneven grid of 4-9 m cells (row counts in the window
+    # not a multiple of four), curves that wander off the map, a point on a node
+    from kernels_reference import inverse_square_sums_within_reference
+    from planner.evaluate import risk_wide
+    rng = np.random.default_rng(int(radius_m))
+    x, y = np.cumsum(rng.uniform(4.0, 9.0, 260)), np.cumsum(rng.uniform(4.0, 9.0, 230))
+    z = rng.uniform(0.0, 300.0, (y.size, x.size))
+    curves = _paths(rng, 12, 30, x1=x[-1], y1=y[-1])
+    curves[0, 10] = [x[40], y[70], z[70, 40]]
+    assert risk_wide.is_wide(x, y, radius_m)
+    got = kernels.inverse_square_sums_within(curves, x, y, z, 1e-6, radius_m)
+    ref = inverse_square_sums_within_reference(curves.reshape(-1, 3), x, y, z, 1e-6, radius_m)
+    np.testing.assert_allclose(got, ref.reshape(12, 30), rtol=1e-12, atol=0)
+    assert got[0, 10] >= 1e6 and np.any(got == 0.0) == np.any(ref == 0.0)
+    # a coarse grid keeps the per-node kernel, bit for bit
+    xc, yc = x[::12], y[::12]
+    assert not risk_wide.is_wide(xc, yc, radius_m)
+    zc = np.ascontiguousarray(z[::12, ::12])
+    assert np.array_equal(kernels.inverse_square_sums_within(curves, xc, yc, zc, 1e-6, radius_m),
+                          kernels._sums_within_narrow(curves, xc, yc, zc, 1e-6, radius_m))
+
+
 def test_reference_signed_distance_of_an_l_shape_by_hand():
     from kernels_reference import polygon_signed_distance_reference
     # the L of tests/scenarios/l_shaped.toml: [150, 1850]^2 less its corner [900, 1850]^2

@@ -19,6 +19,7 @@ os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 import numba as nb  # noqa: E402
 import numpy as np  # noqa: E402
 
+from planner.evaluate import risk_wide  # noqa: E402
 # re-exported: the clearance kernels live in planner.evaluate.clearance
 from planner.evaluate.clearance import (  # noqa: E402, F401
     _cell_index, _walk_index, cell_bounds, min_clearance, min_clearance_bounded, path_clearance,
@@ -111,8 +112,17 @@ def _window(grid, lo, hi, v, r):
     return lo, hi
 
 
-@nb.njit(parallel=True, fastmath=True, cache=True)
 def inverse_square_sums_within(points, xg, yg, z, r_min2, radius_m):
+    """:func:`_sums_within_narrow`, or on a grid fine against ``radius_m``
+    (:func:`planner.evaluate.risk_wide.is_wide`) the same sums by
+    :func:`planner.evaluate.risk_wide.inverse_square_sums_within_wide` (fewer divisions)."""
+    if risk_wide.is_wide(xg, yg, radius_m):
+        return risk_wide.inverse_square_sums_within_wide(points, xg, yg, z, r_min2, radius_m)
+    return _sums_within_narrow(points, xg, yg, z, r_min2, radius_m)
+
+
+@nb.njit(parallel=True, fastmath=True, cache=True)
+def _sums_within_narrow(points, xg, yg, z, r_min2, radius_m):
     """Like :func:`inverse_square_sums`, per curve point of ``points (n, m, 3)`` -> ``(n, m)``, over
     only the nodes within ``radius_m`` of the point horizontally (``dx^2 + dy^2 <= radius^2``).
 
