@@ -9,8 +9,8 @@ system when it is written (a killed process loses none) and fsynced at most ever
 record torn by a kill mid-write fails its length or CRC and is dropped, with everything after it.
 
 With ``--resume`` a journal whose fingerprint matches is read back and its flights are not flown
-again; one written for another scenario, seed, option or package version is refused
-(:class:`JournalError`).  Without ``--resume`` a journal is started afresh (temp file + rename).
+again; one written for another scenario, seed, option, package version or package source
+(:func:`source_digest`: an edited editable install) is refused (:class:`JournalError`).  Without ``--resume`` a journal is started afresh (temp file + rename).
 The batch removes a scenario's journal once the whole run has written its report.  Records are
 pickles: resume only from an output folder you trust, as with any file you run.
 """
@@ -50,6 +50,29 @@ def fingerprint(scenario, options, extra: tuple = ()) -> str:
     ``extra`` (package versions, mission files' bytes)."""
     h = hashlib.sha256()
     _digest(h, (scenario, options, extra))
+    return h.hexdigest()
+
+
+#: The packages whose files a flight's result depends on (code, and the aircraft models' data).
+SOURCE_PACKAGES = ("planner", "flightcheck", "plan_then_fly", "aircraft")
+
+
+def source_digest(packages=SOURCE_PACKAGES) -> str:
+    """SHA-256 of every file of the installed ``packages`` (relative path and bytes; compiled
+    caches left out).  In an editable install the version number stays the same while the code
+    changes: this makes a journal written before an edit of the code or of an aircraft model
+    refused by ``--resume`` (the flights it holds may differ from what the code now flies)."""
+    import importlib.util
+
+    h = hashlib.sha256()
+    for name in packages:
+        spec = importlib.util.find_spec(name)
+        for root in sorted(spec.submodule_search_locations or ()):
+            base = Path(root)
+            for path in sorted(p for p in base.rglob("*") if p.is_file() and "__pycache__" not in p.parts
+                               and p.suffix not in (".pyc", ".nbi", ".nbc")):
+                h.update(f"{name}/{path.relative_to(base).as_posix()}\0{path.stat().st_size}\0".encode())
+                h.update(path.read_bytes())
     return h.hexdigest()
 
 

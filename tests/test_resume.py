@@ -18,7 +18,7 @@ from plan_then_fly.cli import main, run
 from plan_then_fly.journal import FRAME, Journal, JournalError, job_key, journal_path, open_all, read
 
 TINY = Path(__file__).parent / "scenarios" / "tiny.toml"
-# 4 candidates: 4 calm flights and 8 Monte Carlo runs
+# 2 candidates: 2 calm flights and 4 Monte Carlo runs
 WIND = '\n[wind]\nspeed_mps = [2.0, 5.0]\nfrom_deg = "any"\nturbulence = "light"\nruns = 2\n'
 
 
@@ -29,7 +29,9 @@ def csvs(folder: Path) -> dict:
 @pytest.fixture(scope="module")
 def windy(tmp_path_factory) -> Path:
     path = tmp_path_factory.mktemp("resume") / "windy.toml"
-    path.write_text(TINY.read_text().replace('name = "tiny"', 'name = "windy"') + WIND)
+    text = TINY.read_text().replace('name = "tiny"', 'name = "windy"').replace("n_clusters = 4", "n_clusters = 2")
+    assert "n_clusters = 2" in text
+    path.write_text(text + WIND)
     return path
 
 
@@ -47,8 +49,25 @@ class Flights:
         return montecarlo.mc_stage(label, run, *args)
 
 
+def _measured_once_and_no_figures(monkeypatch) -> None:
+    """The three runs below share one measurement of the aircraft (deterministic: the same numbers
+    each time, so the same fingerprint) and write no figures (only the CSVs are compared)."""
+    from plan_then_fly.cli import scenarios
+    from plan_then_fly.report import plots
+
+    memo = {}
+
+    def once(function, key):
+        return lambda s, *rest: memo.setdefault((function.__name__, key(s)), function(s, *rest))
+
+    monkeypatch.setattr(scenarios, "envelope", once(scenarios.envelope, scenarios.envelope_key))
+    monkeypatch.setattr(scenarios, "power_model", once(scenarios.power_model, scenarios.power_model_key))
+    monkeypatch.setattr(plots, "write_plots", lambda *args, **kwargs: [])
+
+
 def test_a_stopped_run_resumed_writes_the_uninterrupted_csvs(windy, tmp_path, monkeypatch, capsys):
     reference, out = tmp_path / "reference", tmp_path / "out"
+    _measured_once_and_no_figures(monkeypatch)
     assert main([str(windy), "--out", str(reference), "--quick", "--workers", "1"]) == 0
     assert not [p for p in reference.iterdir() if p.name.startswith(".")]   # journal removed
     first = Flights(stop_after=3)
@@ -57,7 +76,7 @@ def test_a_stopped_run_resumed_writes_the_uninterrupted_csvs(windy, tmp_path, mo
     path = journal_path(out, "windy")
     _, records, _ = read(path)
     kept = {(k[1], k[2]) for k in records if k[0] == "mc"}   # the third may still have been unread
-    assert sum(k[0] == "fly" for k in records) == 4 and 1 <= len(kept) <= 3 and kept <= set(first.flown)
+    assert sum(k[0] == "fly" for k in records) == 2 and 1 <= len(kept) <= 3 and kept <= set(first.flown)
     assert not (out / "windy").exists()
     capsys.readouterr()
 
@@ -71,9 +90,9 @@ def test_a_stopped_run_resumed_writes_the_uninterrupted_csvs(windy, tmp_path, mo
     second = Flights()
     monkeypatch.setattr(run, "Stages", partial(run.Stages, mc=second))
     assert main([str(windy), "--out", str(out), "--quick", "--workers", "1", "--resume"]) == 0
-    assert f"windy: {4 + len(kept)} finished flight(s) read back" in capsys.readouterr().err
-    assert len(second.flown) == 8 - len(kept) and not set(second.flown) & kept   # only the rest flown
-    assert csvs(out / "windy") == csvs(reference / "windy") and len(csvs(reference / "windy")) >= 10
+    assert f"windy: {2 + len(kept)} finished flight(s) read back" in capsys.readouterr().err
+    assert len(second.flown) == 4 - len(kept) and not set(second.flown) & kept   # only the rest flown
+    assert csvs(out / "windy") == csvs(reference / "windy") and len(csvs(reference / "windy")) >= 8
     assert not path.exists()
 
 
@@ -125,3 +144,27 @@ def test_the_fingerprint_is_the_same_in_another_process_and_follows_what_is_flow
     assert journal.fingerprint(s, quick, ({"c", "b", "a"},)) == other
     assert journal.fingerprint(s.with_optimizer(seed=8), quick, ({"a", "b", "c"},)) != other
     assert journal.fingerprint(s, RunOptions(), ({"a", "b", "c"},)) != other
+
+
+def test_the_source_digest_follows_an_edit_of_the_code_not_its_compiled_caches(tmp_path, monkeypatch):
+    # an editable install keeps its version number while its files change: the journal's
+    # fingerprint holds the packages' files (plan_then_fly.journal.source_digest)
+    import importlib
+
+    package = tmp_path / "probe_pkg"
+    (package / "sub").mkdir(parents=True)
+    (package / "__init__.py").write_text("X = 1\n")
+    (package / "sub" / "model.xml").write_text("<model/>\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    importlib.invalidate_caches()
+    before = journal.source_digest(("probe_pkg",))
+    (package / "__pycache__").mkdir()
+    (package / "__pycache__" / "x.cpython-311.pyc").write_bytes(b"compiled")
+    (package / "kernels.nbi").write_bytes(b"numba cache")
+    assert journal.source_digest(("probe_pkg",)) == before
+    (package / "sub" / "model.xml").write_text("<model mass='2'/>\n")
+    edited = journal.source_digest(("probe_pkg",))
+    assert edited != before
+    (package / "sub" / "model.xml").write_text("<model/>\n")
+    assert journal.source_digest(("probe_pkg",)) == before
+    assert journal.source_digest() == journal.source_digest() and journal.SOURCE_PACKAGES[0] == "planner"

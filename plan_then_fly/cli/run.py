@@ -43,9 +43,11 @@ def run_locked(scenarios: list, envelopes: dict, options, args, executor=None, s
 def open_journals(scenarios: list, options, args) -> dict:
     """Each scenario's flight journal in ``args.out`` (:mod:`plan_then_fly.journal`): read back
     with ``args.resume`` (refused, exit 2, when it was written for other settings), else new.
-    What the flights depend on beyond the scenario and ``options``: the package versions and
-    the mission files flown (``--mission``)."""
-    extra = (sorted(versions().items()), tuple(Path(m).read_bytes() for m in args.missions))
+    What the flights depend on beyond the scenario and ``options``: the package versions, the
+    packages' own files (:func:`plan_then_fly.journal.source_digest`) and the mission files flown
+    (``--mission``)."""
+    extra = (sorted(versions().items()), journal.source_digest(),
+             tuple(Path(m).read_bytes() for m in args.missions))
     prints = {s.name: journal.fingerprint(s, options, extra) for s in scenarios}
     return journal.open_all(args.out, prints, args.resume)
 
