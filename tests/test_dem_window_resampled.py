@@ -148,6 +148,16 @@ seed = 3
 
 
 def test_a_lonlat_dem_read_in_part_plans_what_the_whole_read_plans(tmp_path, monkeypatch):
+    from plan_then_fly.cli import scenarios
+    from plan_then_fly.report import plots
+
+    # the aircraft measured once for both runs (deterministic), no figures (CSVs are compared)
+    memo = {}
+    for name, key in (("envelope", scenarios.envelope_key), ("power_model", scenarios.power_model_key)):
+        real = getattr(scenarios, name)
+        monkeypatch.setattr(scenarios, name, lambda s, *rest, real=real, key=key, name=name:
+                            memo.setdefault((name, key(s)), real(s, *rest)))
+    monkeypatch.setattr(plots, "write_plots", lambda *args, **kwargs: [])
     dem = write(tmp_path / "dem.tif", "lonlat")
     toml = tmp_path / "s" / "geo.toml"
     toml.parent.mkdir()
