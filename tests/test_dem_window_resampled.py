@@ -29,10 +29,13 @@ def _jacksboro_pixels():
                 float(d["xmin"]) + COLS.start * float(d["dx"]), float(d["ymin"]) - ROWS.start * float(d["dy"]))
 
 
-def write(path: Path, kind: str) -> Path:
-    """The pixels as a GeoTIFF: ``"lonlat"`` (EPSG:4326), ``"feet"`` (the same heights on a
-    Tennessee State Plane grid in US feet) or ``"rotated"`` (that grid turned by 20 degrees)."""
+def write(path: Path, kind: str, cols=slice(None)) -> Path:
+    """The pixels (columns ``cols``) as a GeoTIFF: ``"lonlat"`` (EPSG:4326), ``"feet"`` (the same
+    heights on a Tennessee State Plane grid in US feet) or ``"rotated"`` (that grid turned by 20
+    degrees)."""
     z, dlon, dlat, west, north = _jacksboro_pixels()
+    west += (cols.start or 0) * dlon
+    z = z[:, cols]
     crs, t = "EPSG:4326", Affine(dlon, 0, west, 0, -dlat, north)
     if kind != "lonlat":  # ~90 m pixels, 300 ft
         crs, px = "EPSG:2274", 300.0
@@ -82,6 +85,11 @@ def test_a_window_of_a_resampled_dem_is_the_whole_read_bit_for_bit(tmp_path, kin
     # the heights came from a window of the pixels, not the whole file (then strips for the range)
     first = reads[0]
     assert first is not None and first.width * first.height < 0.5 * 200 * 250
+    if kind == "lonlat":  # two 1-degree-style tiles, the window straddling their seam
+        tiles = [write(tmp_path / "w.tif", kind, slice(0, 120)), write(tmp_path / "e.tif", kind, slice(120, None))]
+        mosaic = load_geotiff(tiles, reach=lambda crs: box)
+        assert np.array_equal(mosaic.z_m, part.z_m) and np.array_equal(mosaic.x_m, part.x_m)
+        assert mosaic.crs.definition == part.crs.definition
 
 
 def test_the_window_covers_every_bilinear_kernel(tmp_path):
