@@ -221,6 +221,18 @@ def power_model(scenario: Scenario, env):
         return None
 
 
+def battery(scenario: Scenario):
+    """What the scenario's battery may give (:class:`planner.limits.BatteryInputs`: usable and
+    reserve Wh of the flight check's energy store), or None when the planner cannot know it (no
+    limit, or fuel tanks whose contents are read at the flight's start)."""
+    from planner.limits import BatteryInputs
+
+    store = flight_config(scenario).energy_store(None)
+    if not np.isfinite(store.capacity_wh):
+        return None
+    return BatteryInputs(store.usable_wh, store.reserve_wh)
+
+
 def with_derived_limits(scenario: Scenario, env) -> Scenario:
     """The scenario with its limits derived for the aircraft's measured envelope ``env``
     (:meth:`flightcheck.envelope.FlightEnvelope.inputs`) and the declared sky: the p95 errors of

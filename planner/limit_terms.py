@@ -47,6 +47,16 @@ MIN_RESERVED_ANGLE_RAD = math.radians(1.0)
 #: along the track adds to the ground speed at once (the autopilot holds the airspeed), and the
 #: bank a turn over the ground needs grows with its square.  2 sigma: ~95 % of the gust's values.
 GUST_GROUND_SPEED_SIGMA = 2.0
+#: turbulence level -> the energy a flight draws beyond the planner's prediction in its own steady
+#: wind, as a fraction of that prediction (the p95 over flights): the planner flies the mean wind
+#: only, and the gusts cost power (the autopilot holds the airspeed and the path against them with
+#: the throttle, which cannot give back what a sink costs it).  Measured on Jacksboro-airspace's
+#: whole missions (31-72 km, 900 m above the lowest terrain; gnss navigation; 5 candidates x 20
+#: runs each; per run flown / predicted in that run's own wind, the whole mission predicted):
+#: light at 5 m/s: median +6.7 %, p95 +16.7 %, largest +24 %; moderate at 10 m/s: +12 %, +24.6 %,
+#: +37 %; severe (10 m/s, 5 x 6 runs, --quick): see docs/limits.md.  Calm flights: -1.2 to -0.6 %
+#: (the prediction is above what is flown).  Re-measure when the autopilot or the power model changes.
+ENERGY_EXCESS = {"none": 0.0, "light": 0.17, "moderate": 0.25, "severe": 0.25}
 #: The goal capture cylinder a flight is judged against with ideal navigation (m): within this
 #: radius horizontally and half-height vertically of the goal (flightcheck.flight.FlightConfig's
 #: defaults, held equal by tests/test_limits.py).  With a navigation model the autopilot arrives
@@ -152,6 +162,21 @@ def capture_limits(sky: SkyInputs, terms: list) -> tuple[float, float]:
 def _over(sky: SkyInputs) -> str:
     """" over a N s flight" for a navigation term read at a flight duration (empty: none given)."""
     return f" over a {sky.nav_duration_s:.0f} s flight" if sky.nav_duration_s > 0 else ""
+
+
+def energy_limit(battery, wind) -> tuple[float, list]:
+    """The limit on a path's predicted energy in the worst steady case of the declared ``wind``
+    (Wh) and its terms: what the battery may give down to the verdict's reserve (usable - reserve),
+    less the turbulence's measured excess over the prediction (:data:`ENERGY_EXCESS`):
+    (usable - reserve) / (1 + excess), so that a prediction within it, flown with that excess,
+    still ends above the reserve."""
+    excess = ENERGY_EXCESS[wind.turbulence]
+    name = "max_energy_wh"
+    terms = [Term(name, "usable energy (capacity x usable fraction)", battery.usable_wh, "Wh"),
+             Term(name, "reserve left at the end (capacity x reserve fraction)", battery.reserve_wh, "Wh"),
+             Term(name, f"{wind.turbulence} turbulence's energy beyond the prediction (p95 flown / predicted - 1)",
+                  excess, "")]
+    return (battery.usable_wh - battery.reserve_wh) / (1.0 + excess), terms
 
 
 def commanded_turn_radius_m(airspeed_mps: float, bank_deg: float, keep_fraction: float) -> float:

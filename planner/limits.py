@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 from planner import allowance
 from planner.limit_terms import (CAPTURE_HEIGHT_M, CAPTURE_RADIUS_M, Term, allowances, bank_guard_deg,
-                                  capture_limits, envelope_limits)
+                                  capture_limits, energy_limit, envelope_limits)
 
 
 @dataclass(frozen=True)
@@ -66,6 +66,22 @@ class SkyInputs:
             _positive("SkyInputs", name, getattr(self, name), zero=True)
 
 
+@dataclass(frozen=True)
+class BatteryInputs:
+    """What the aircraft's battery may give a mission, as plain numbers (Wh): ``usable_wh`` (the
+    capacity x its usable fraction) and ``reserve_wh`` (the capacity x the reserve fraction that
+    must be left at the end), from the flight check's energy store (``flightcheck.energy``)."""
+
+    usable_wh: float
+    reserve_wh: float
+
+    def __post_init__(self):
+        _positive("BatteryInputs", "usable_wh", self.usable_wh)
+        _positive("BatteryInputs", "reserve_wh", self.reserve_wh, zero=True)
+        if not self.reserve_wh < self.usable_wh:
+            raise ValueError(f"BatteryInputs.reserve_wh must be below usable_wh, got {self.reserve_wh!r}")
+
+
 def _positive(cls: str, name: str, v, zero: bool = False) -> None:
     ok = isinstance(v, (int, float)) and math.isfinite(v) and (v >= 0 if zero else v > 0)
     if not ok:
@@ -91,10 +107,14 @@ class PlannedLimits:
     min_turn_radius_m: float = 0.0
     max_climb_angle_deg: float = 0.0
     max_descent_angle_deg: float = 0.0
+    #: the limit on a path's predicted energy (Wh; 0: none): ``[constraints] max_energy_wh`` (on
+    #: the mean over the declared wind), or derived from the battery (on the worst steady case of
+    #: the declared wind, :func:`planner.limit_terms.energy_limit`)
+    max_energy_wh: float = 0.0
 
     def __post_init__(self):
         for name in ("clearance_margin_m", "tracking_allowance_m", "clearance_allowance_m", "min_turn_radius_m",
-                     "max_climb_angle_deg", "max_descent_angle_deg"):
+                     "max_climb_angle_deg", "max_descent_angle_deg", "max_energy_wh"):
             _positive("PlannedLimits", name, getattr(self, name), zero=True)
         _positive("PlannedLimits", "corridor_half_width_m", self.corridor_half_width_m)
         for name in ("max_climb_angle_deg", "max_descent_angle_deg"):
@@ -172,7 +192,8 @@ class FlightTier:
 #: the planner's constraint -> the derived limit that holds a path to it
 CONSTRAINT_LIMITS = {"clearance": "clearance_allowance_m", "ceiling": "tracking_allowance_m",
                      "extent": "corridor_half_width_m", "turn_radius": "min_turn_radius_m",
-                     "climb_angle": "max_climb_angle_deg", "descent_angle": "max_descent_angle_deg"}
+                     "climb_angle": "max_climb_angle_deg", "descent_angle": "max_descent_angle_deg",
+                     "energy": "max_energy_wh"}
 
 
 #: a flight verdict's reason -> the derived limits that plan (or judge) against it: a flight that
@@ -186,7 +207,8 @@ REASON_LIMITS = {"bank_limit_exceeded": ("min_turn_radius_m", "bank_guard_deg"),
                  "corridor_exceeded": ("corridor_half_width_m",), "left_map": ("corridor_half_width_m",),
                  "airspace_entered": ("corridor_half_width_m", "tracking_allowance_m"),
                  "goal_not_reached": ("capture_radius_m", "capture_height_m"),
-                 "airspeed_below_stall_margin": ("max_climb_angle_deg",), "overspeed": ("max_descent_angle_deg",)}
+                 "airspeed_below_stall_margin": ("max_climb_angle_deg",), "overspeed": ("max_descent_angle_deg",),
+                 "energy_reserve_below_margin": ("max_energy_wh",)}
 
 
 @dataclass(frozen=True)
@@ -226,13 +248,14 @@ class Limits:
 
 
 def planned_limits(c, aircraft, wind, terrain, envelope: EnvelopeInputs | None = None,
-                   sky: SkyInputs = SkyInputs()) -> PlannedLimits:
+                   sky: SkyInputs = SkyInputs(), battery: BatteryInputs | None = None) -> PlannedLimits:
     """The planned tier from the ``[constraints]`` ``c``, ``[aircraft]``, ``[wind]``, the terrain and
-    the measured inputs (envelope None: the envelope limits the file leaves out are off)."""
-    return _planned(c, aircraft, wind, terrain, envelope, sky)[0]
+    the measured inputs (envelope None: the envelope limits the file leaves out are off; battery
+    None: no energy limit unless the file gives one)."""
+    return _planned(c, aircraft, wind, terrain, envelope, sky, battery)[0]
 
 
-def _planned(c, aircraft, wind, terrain, envelope, sky) -> tuple[PlannedLimits, list]:
+def _planned(c, aircraft, wind, terrain, envelope, sky, battery=None) -> tuple[PlannedLimits, list]:
     a, ground, corridor, terms = allowances(c, wind, terrain, sky)
     derived, more = envelope_limits(c, aircraft, wind, envelope, sky) if envelope is not None else ({}, [])
 
@@ -241,9 +264,13 @@ def _planned(c, aircraft, wind, terrain, envelope, sky) -> tuple[PlannedLimits, 
         return float(given) if given is not None else float(derived.get(name, 0.0))
 
     terms += [t for t in more if getattr(c, t.limit) is None]
+    energy = c.max_energy_wh
+    if energy is None and battery is not None:
+        energy, energy_terms = energy_limit(battery, wind)
+        terms += energy_terms
     return PlannedLimits(c.clearance_margin_m, c.ceiling_m, a, ground, corridor, c.min_segment_angle_deg,
                          envelope_limit("min_turn_radius_m"), envelope_limit("max_climb_angle_deg"),
-                         envelope_limit("max_descent_angle_deg")), terms
+                         envelope_limit("max_descent_angle_deg"), float(energy or 0.0)), terms
 
 
 def waypoint_limits(planned: PlannedLimits, export) -> WaypointLimits:
@@ -262,10 +289,13 @@ def waypoint_limits(planned: PlannedLimits, export) -> WaypointLimits:
 
 
 def derive_limits(c, aircraft, wind, export, terrain, flyable_extent_m, flyable_polygon_m=None,
-                  envelope: EnvelopeInputs | None = None, sky: SkyInputs = SkyInputs()) -> Limits:
+                  envelope: EnvelopeInputs | None = None, sky: SkyInputs = SkyInputs(),
+                  battery: BatteryInputs | None = None) -> Limits:
     """Every limit of a scenario, from its tables (``[constraints]`` ``c``, ``[aircraft]``,
-    ``[wind]``, ``[export]``), its terrain and flyable area, and the measured inputs."""
-    planned, terms = _planned(c, aircraft, wind, terrain, envelope, sky)
+    ``[wind]``, ``[export]``), its terrain and flyable area, and the measured inputs (``battery``:
+    what the aircraft's battery may give, with a power model to predict against; None: no derived
+    energy limit)."""
+    planned, terms = _planned(c, aircraft, wind, terrain, envelope, sky, battery)
     guard = bank_guard_deg(wind.turbulence, aircraft.bank_limit_deg)
     capture_radius, capture_height = capture_limits(sky, terms)
     flight = FlightTier(c.clearance_margin_m, c.ceiling_m, planned.corridor_half_width_m, aircraft.bank_limit_deg,

@@ -9,8 +9,8 @@ from flightcheck.errors import FlightCheckError
 from plan_then_fly import outdir
 from plan_then_fly.cli.args import UsageError, builtin_scenarios
 from plan_then_fly.flight_csv_cap import check_flight_csv
-from plan_then_fly.pipeline import (envelope, envelope_key, flight_config, power_model, power_model_key, prepare,
-                                    with_derived_limits)
+from plan_then_fly.pipeline import (battery, envelope, envelope_key, flight_config, power_model, power_model_key,
+                                    prepare, with_derived_limits)
 from plan_then_fly.report.write import FLIGHT_COLUMNS
 from planner.scenario.load import ScenarioError, load_scenario
 
@@ -57,7 +57,8 @@ def load_all(files: list[Path], options) -> tuple[list, dict]:
         except FlightCheckError as exc:
             raise UsageError(f"{f}: aircraft: {exc}") from None
         try:
-            scenarios.append(with_derived_limits(s, envelopes[key]).with_power_model(powers[power_model_key(s)]))
+            scenarios.append(with_derived_limits(s, envelopes[key]).with_power_model(powers[power_model_key(s)],
+                                                                                     battery(s)))
         except ScenarioError as exc:  # limits derived from the aircraft are validated again
             a = s.aircraft
             raise ScenarioError(exc.field, f"{exc.problem} (derived from the measured envelope of "

@@ -20,6 +20,7 @@ from plan_then_fly.missionfile.convert import Imported, Settings, convert
 from plan_then_fly.missionfile.items import MissionFileError
 from plan_then_fly.missionfile.leg_checks import leg_table
 from plan_then_fly.missionfile.read import read_mission_file
+from planner.evaluate.energy import distinct
 from planner.evaluate.kernels import line_metrics, min_clearance, self_crossings
 from planner.evaluate.objectives import Evaluation, Evaluator
 from planner.optimize.nsga2 import OptimizationResult
@@ -95,12 +96,17 @@ def polyline_evaluation(evaluator: Evaluator, missions) -> Evaluation:
     cols = np.array(rows, float).reshape(-1, 10).T
     # a mission's end is its own legs, which ``extent`` already measures: no turn after them to plan
     end_turn = np.zeros(len(missions)) if evaluator.end_loiter_radius_m is not None else None
+    # the energy limit on the whole mission as flown (its reference: nothing around it to add)
+    limited = None
+    if "energy" in evaluator.constraint_names:
+        limited = np.array([float(evaluator.limited_energy_wh(distinct(m.reference_xyz_m)[None], whole=True)[0])
+                            for m in missions])
     if evaluator.airspace is None:
-        return evaluator.assemble(*cols, end_turn_m=end_turn)
+        return evaluator.assemble(*cols, end_turn_m=end_turn, limited_wh=limited)
     # with airspace: the legs' penetration of the volumes, and their height above the obstacles
     pen, above = np.array([evaluator.airspace.polyline(m.waypoints_xyz_m) for m in missions]).reshape(-1, 2).T
     cols[2] = np.minimum(cols[2], above)
-    return evaluator.assemble(*cols, pen, end_turn_m=end_turn)
+    return evaluator.assemble(*cols, pen, end_turn_m=end_turn, limited_wh=limited)
 
 
 def _empty_plan_parts(n_var: int, n_con: int):

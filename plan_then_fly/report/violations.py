@@ -160,7 +160,7 @@ def _dense_limits(scenario, ev, xyz, d1, d2, along) -> dict:
     }
 
 
-def _worst_and_limit(scenario, ev, e) -> dict:
+def _worst_and_limit(scenario, ev, e, X) -> dict:
     """name -> (kind, the evaluator's worst value, the limit it is held to, unit)."""
     c, G = scenario.limits.planned, dict(zip(ev.constraint_names, e.G[0]))
     return {
@@ -173,7 +173,16 @@ def _worst_and_limit(scenario, ev, e) -> dict:
         "climb_angle": ("max", e.max_climb_angle_deg[0], c.max_climb_angle_deg or 0.0, "deg"),
         "descent_angle": ("max", e.max_descent_angle_deg[0], c.max_descent_angle_deg or 0.0, "deg"),
         "end_turn": ("max", G.get("end_turn", 0.0) * ev.length_scale_m, 0.0, "m"),
+        "airspace": ("max", G.get("airspace", 0.0) * ev.length_scale_m, 0.0, "m"),
+        "energy": ("max", _limited_wh(ev, X), c.max_energy_wh, "Wh"),
     }
+
+
+def _limited_wh(ev, X) -> float:
+    """The predicted energy the ``energy`` constraint holds path ``X`` to, exactly (the evaluation
+    may hold a bound), NaN without it."""
+    value = ev.limited_energy_wh(ev.encoding.sample(np.asarray(X, float)[None]))
+    return math.nan if value is None else float(value[0])
 
 
 def find_violations(scenario, X: np.ndarray) -> Violations:
@@ -191,7 +200,7 @@ def find_violations(scenario, X: np.ndarray) -> Violations:
     crossings_along = np.array([along_of(xyz, q) for q in crossings])
     where = {"turn_angle": along_of(xyz, line[1 + np.argmin(angles)]) if len(angles) else math.nan,
              "self_crossing": float(crossings_along[0]) if len(crossings) else math.nan}
-    checks, limits = [], _worst_and_limit(scenario, ev, e)
+    checks, limits = [], _worst_and_limit(scenario, ev, e, X)
     for name, g in zip(ev.constraint_names, e.G[0]):
         kind, worst, limit, unit = limits[name]
         _, segments, at = dense.get(name, (None, None, where.get(name, math.nan)))

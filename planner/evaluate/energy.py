@@ -113,14 +113,17 @@ def segment_times(track_xyz_m, speed_mps: float, wind_en_mps=(0.0, 0.0)):
 
 
 def until_capture(track_xyz_m, capture_radius_m: float) -> np.ndarray:
-    """The track up to where it first comes within ``capture_radius_m`` (horizontally) of its
-    end, where a flight that captures the goal ends (the crossing point interpolated)."""
+    """The track up to where it comes within ``capture_radius_m`` (horizontally) of its end for
+    the last time, where a flight that captures the goal ends (the crossing point interpolated):
+    the flight check captures on the final approach only, so a whole mission whose loiter turn
+    starts at its goal and ends there flies the turn (cut at its first pass, its prediction
+    missed one loiter turn: 8-10 Wh of Jacksboro's 150-330 Wh)."""
     p = np.asarray(track_xyz_m, float)
     if capture_radius_m <= 0 or len(p) < 2:
         return p
     d = np.hypot(p[:, 0] - p[-1, 0], p[:, 1] - p[-1, 1])
-    inside = np.flatnonzero(d <= capture_radius_m)
-    k = int(inside[0]) if len(inside) else len(p) - 1
+    outside = np.flatnonzero(d > capture_radius_m)
+    k = int(outside[-1]) + 1 if len(outside) else 0
     if k == 0:
         return p[:1].repeat(2, axis=0)
     a, b = d[k - 1], d[k]
@@ -152,8 +155,15 @@ def wind_cases(speed_range_mps=(0.0, 0.0), from_deg="any", n_speeds: int = 5, n_
 
 def energy_and_time(tracks_xyz_m, model: PowerModel, winds=((0.0, 0.0),)) -> tuple[np.ndarray, np.ndarray]:
     """Mean energy (Wh) and flight time (s) over the steady ``winds`` (k, 2) of each track of
-    ``tracks_xyz_m`` (..., n, 3) -> two (...) arrays.  The geometry and the density are worked
-    out once; the winds are a leading axis of one array computation."""
+    ``tracks_xyz_m`` (..., n, 3) -> two (...) arrays."""
+    energy, time_s = energy_per_wind(tracks_xyz_m, model, winds)
+    return energy.mean(axis=0), time_s.mean(axis=0)
+
+
+def energy_per_wind(tracks_xyz_m, model: PowerModel, winds=((0.0, 0.0),)) -> tuple[np.ndarray, np.ndarray]:
+    """Energy (Wh) and flight time (s) of each track of ``tracks_xyz_m`` (..., n, 3) in each
+    steady wind of ``winds`` (k, 2) -> two (k, ...) arrays.  The geometry and the density are
+    worked out once; the winds are a leading axis of one array computation."""
     ds, tx, ty, slope, kappa, z = _geometry(tracks_xyz_m)
     rho = isa_density_kgm3(z)
     level = model.level_a * rho + model.level_b / rho
@@ -164,7 +174,7 @@ def energy_and_time(tracks_xyz_m, model: PowerModel, winds=((0.0, 0.0),)) -> tup
     tan2 = (v * vg * kappa / G0_MPS2) ** 2
     dt = ds / vg
     power = model.power_at(gamma, tan2, level)
-    return np.sum(power * dt, axis=-1).mean(axis=0) / 3600.0, np.sum(dt, axis=-1).mean(axis=0)
+    return np.sum(power * dt, axis=-1) / 3600.0, np.sum(dt, axis=-1)
 
 
 def predict_energy_wh(track_xyz_m, model: PowerModel, wind_en_mps=(0.0, 0.0)) -> float:

@@ -39,9 +39,11 @@ Constraints (feasible where ``G <= 0``), each scaled to be dimensionless and com
   the scenario sets ``path.allow_loops``.
 * optional envelope: ``turn_radius`` (R_min * max ground-track curvature - 1),
   ``climb_angle`` / ``descent_angle`` (steepest flight-path angle / limit - 1).
-* optional ``energy`` ([constraints] max_energy_wh): (predicted energy - limit) / limit, the
-  energy of the n_line-point curve flown in the declared wind (:mod:`planner.evaluate.energy`,
-  the mean over ``ENERGY_WIND_CASES`` steady winds).
+* optional ``energy`` (``limits.planned.max_energy_wh``): (predicted energy - limit) / limit, the
+  energy of the n_line-point curve flown in the declared wind (:mod:`planner.evaluate.energy`):
+  with ``[constraints] max_energy_wh`` the mean over ``ENERGY_WIND_CASES`` steady winds; with the
+  limit derived from the battery the worst steady case of the declared wind, the whole mission's
+  climb-out and end added (:mod:`planner.evaluate.energy_limit`).
 
 ``[optimizer] objectives = ["length", "risk", "energy"]`` (or ``"time"``) adds f3: that energy
 (Wh) or the flight time (s) in the same winds.
@@ -59,6 +61,7 @@ from planner.path.airspace import Airspace
 from planner.evaluate import kernels
 from planner.evaluate.clearance import cell_bounds
 from planner.evaluate.energy import energy_and_time, wind_cases
+from planner.evaluate.energy_limit import worst_energy
 from planner.path.bspline import PathEncoding
 from planner.scenario.load import Scenario
 
@@ -141,8 +144,12 @@ class Evaluator:
             self.end_loiter_radius_m = mission_settings(scenario).loiter_radius_m
             names.append("end_turn")
         self._energy = self._energy_model(scenario)
-        if scenario.constraints.max_energy_wh is not None:
+        # the energy limit derived from the battery is held by the worst case (energy_limit)
+        self._worst = None
+        if c.max_energy_wh > 0:
             names.append("energy")
+            if scenario.constraints.max_energy_wh is None:
+                self._worst = worst_energy(scenario)
         self.constraint_names = tuple(names)
 
     @staticmethod
@@ -207,8 +214,24 @@ class Evaluator:
         end_turn = None
         if self.end_loiter_radius_m is not None:   # a clamped B-spline ends along its last control leg
             end_turn = self.end_turn_m(P[:, -1], P[:, -1, :2] - P[:, -2, :2])
+        limited = self.limited_energy_wh(line, energy, screened=True)
         return self.assemble(f1, f2, clearance, angle, max_alt, outside, crossings, kappa, climb, descent,
-                             airspace, energy_wh=energy, time_s=time_s, end_turn_m=end_turn)
+                             airspace, energy_wh=energy, time_s=time_s, end_turn_m=end_turn, limited_wh=limited)
+
+    def limited_energy_wh(self, tracks_xyz_m, mean_wh=None, whole: bool = False, screened: bool = False):
+        """What the ``energy`` constraint holds to ``limits.planned.max_energy_wh``, per track of
+        ``tracks_xyz_m`` (n, m, 3) -> (n,) (None without the constraint): the mean over the declared
+        wind (``mean_wh`` when worked out already) for ``[constraints] max_energy_wh``, else the
+        worst case (:class:`planner.evaluate.energy_limit.WorstEnergy`; ``whole``: the tracks are
+        whole missions, nothing added; ``screened``: an upper bound where one is within the limit,
+        as :meth:`evaluate` holds it)."""
+        if "energy" not in self.constraint_names:
+            return None
+        if self._worst is not None:
+            if screened and not whole:
+                return self._worst.screened(tracks_xyz_m, self.scenario.limits.planned.max_energy_wh)
+            return self._worst(tracks_xyz_m, whole)
+        return mean_wh if mean_wh is not None else energy_and_time(tracks_xyz_m, *self._energy)[0]
 
     def end_turn_m(self, goal_xyz: np.ndarray, heading_xy: np.ndarray) -> np.ndarray:
         """Per path, the ``end_turn`` constraint's measure (m, <= 0: met) of the better of the two
@@ -251,13 +274,14 @@ class Evaluator:
         return area.signed_distance_m(xy, self.scenario.flyable_polygon_m) + self._polygon[2]
 
     def assemble(self, f1, f2, clearance, angle, max_alt, outside, crossings, kappa, climb_rad,
-                 descent_rad, airspace_m=None, energy_wh=None, time_s=None, end_turn_m=None) -> Evaluation:
+                 descent_rad, airspace_m=None, energy_wh=None, time_s=None, end_turn_m=None,
+                 limited_wh=None) -> Evaluation:
         """The :class:`Evaluation` (scaled constraint columns in :attr:`constraint_names` order)
         from the per-path quantities, one value per path each (angles of climb/descent in rad;
         ``airspace_m``: the penetration, needed when the scenario has volumes; ``energy_wh``,
         ``time_s``: the predicted energy and time in the declared wind, needed for a third
-        objective or ``max_energy_wh``; ``end_turn_m``: :meth:`end_turn_m`, needed for a whole
-        mission's flight)."""
+        objective; ``end_turn_m``: :meth:`end_turn_m`, needed for a whole mission's flight;
+        ``limited_wh``: :meth:`limited_energy_wh`, needed with an energy limit)."""
         c, L, on = self.scenario.limits.planned, self.length_scale_m, self.constraint_names
         climb, descent = np.degrees(climb_rad), np.degrees(descent_rad)
         cols = [(c.planned_clearance_m - clearance) / L,
@@ -280,8 +304,9 @@ class Evaluator:
                 raise ValueError("the scenario flies the whole mission: assemble needs end_turn_m")
             cols.append(np.asarray(end_turn_m, float) / L)
         if "energy" in on:
-            limit = self.scenario.constraints.max_energy_wh
-            cols.append((np.asarray(energy_wh, float) - limit) / limit)
+            if limited_wh is None:
+                raise ValueError("the scenario has an energy limit: assemble needs limited_wh")
+            cols.append((np.asarray(limited_wh, float) - c.max_energy_wh) / c.max_energy_wh)
         objectives = [f1, f2]
         if self.n_obj == 3:
             objectives.append(energy_wh if self.scenario.optimizer.objectives[2] == "energy" else time_s)

@@ -19,7 +19,7 @@ from planner.scenario.tables import (
     AircraftSpec, ConstraintSpec, OptimizerSettings, PathSpec, ScenarioError, SelectionSpec, TerrainSpec,
     WindSpec, ExportSpec, NavigationSpec,
 )
-from planner.limits import EnvelopeInputs, Limits, PlannedLimits, SkyInputs, derive_limits, planned_limits
+from planner.limits import BatteryInputs, EnvelopeInputs, Limits, PlannedLimits, SkyInputs, derive_limits, planned_limits
 from planner.path.area import bounds_m, closed_open, point_signed_distance_m
 from planner.scenario.fields import build as _build, coerce as _coerce
 from planner.scenario import airspace as airspace_tables
@@ -69,12 +69,16 @@ class Scenario:
     #: the aircraft's power model measured by the workflow (a planner.evaluate.energy.PowerModel,
     #: :meth:`with_power_model`); None: no energy is predicted
     power_model: object = None
+    #: what the battery may give (planner.limits.BatteryInputs; None: not known, e.g. fuel tanks
+    #: read at the flight's start): with a power model, the energy limit derived from it
+    battery: BatteryInputs | None = None
 
     def __post_init__(self):
         # Derived here, once per copy: a copy with other tables (dataclasses.replace) re-derives.
         object.__setattr__(self, "limits", derive_limits(self.constraints, self.aircraft, self.wind, self.export,
                                                          self.terrain, self.flyable_extent_m, self.flyable_polygon_m,
-                                                         self.envelope, self.sky))
+                                                         self.envelope, self.sky,
+                                                         self.battery if self.power_model is not None else None))
 
     # Short names used across the pipeline.
     n_clusters = property(lambda self: self.optimizer.n_clusters)
@@ -111,9 +115,10 @@ class Scenario:
         numbers ``sky`` (planner.limits; limits given in the file stay)."""
         return dataclasses.replace(self, envelope=envelope, sky=sky)
 
-    def with_power_model(self, model) -> "Scenario":
-        """A copy that predicts energy with ``model`` (planner.evaluate.energy.PowerModel)."""
-        return dataclasses.replace(self, power_model=model)
+    def with_power_model(self, model, battery: BatteryInputs | None = None) -> "Scenario":
+        """A copy that predicts energy with ``model`` (planner.evaluate.energy.PowerModel) and,
+        given the ``battery``, holds each path's prediction to it (planner.limit_terms.energy_limit)."""
+        return dataclasses.replace(self, power_model=model, battery=battery)
 
     def with_optimizer(self, **changes) -> "Scenario":
         """A copy with some optimiser settings replaced (validated again)."""
