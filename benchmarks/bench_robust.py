@@ -14,7 +14,12 @@ the work tree's), run through ``plan-then-fly --workers 1`` (one process: run it
   >= 95 % at 5 m/s light, >= 90 % at 10 m/s moderate);
 * runs flown-feasible, and the failing runs' reasons with their counts;
 * cross-track and vertical p95: over the runs of the planner-feasible candidates, each run's
-  largest error against the planned curve (``xtrack_max_m``, ``vertical_max_m``);
+  largest error against the planned curve (``xtrack_max_m``, ``vertical_max_m``: anywhere along
+  the flight, up or down, at any height above the ground);
+* what the vertical error is judged by: the 5th percentile over those runs of the least clearance
+  above the margin (``flown_min_clearance_m`` - the margin) and of the least gap below the
+  ceiling (the ceiling - ``flown_max_altitude_m``): a sink far above the terrain is a large
+  vertical error and no threat;
 * the run's CPU seconds (this process's children) and its robustness diagnosis, if any.
 """
 from __future__ import annotations
@@ -33,7 +38,8 @@ import pandas as pd
 
 ROOT = Path(__file__).resolve().parents[1]
 COLUMNS = ("scenario", "wind_mps", "turbulence", "navigation", "runs", "quick", "planner_feasible", "robust",
-           "robust_pct", "runs_ok", "runs_total", "xtrack_p95_m", "vertical_p95_m", "reasons", "cpu_s")
+           "robust_pct", "runs_ok", "runs_total", "xtrack_p95_m", "vertical_p95_m", "clearance_p05_m", "ceiling_gap_p05_m",
+           "reasons", "cpu_s")
 
 
 def with_sky(text: str, speed_mps: float, turbulence: str, runs: int, navigation: str) -> str:
@@ -77,11 +83,15 @@ def measure(name: str, speed: float, turbulence: str, args) -> dict:
     mc = mc[mc["label"].isin(set(c.loc[ok, "label"]))]
     flown = mc["flown_feasible"].astype(str).str.lower() == "true"
     reasons = Counter(r for rs in mc.loc[~flown, "flown_reasons"] for r in str(rs).split(";") if r)
+    flight = meta["limits"]["flight"]
+    clearance = mc["flown_min_clearance_m"].astype(float) - flight["clearance_margin_m"]
+    ceiling_gap = flight["ceiling_m"] - mc["flown_max_altitude_m"].astype(float)
     return {"scenario": name, "wind_mps": speed, "turbulence": turbulence, "navigation": args.navigation,
             "runs": args.runs, "quick": args.quick, "planner_feasible": int(ok.sum()), "robust": robust,
             "robust_pct": 100.0 * robust / ok.sum() if ok.sum() else np.nan, "runs_ok": int(flown.sum()),
             "runs_total": len(mc), "xtrack_p95_m": float(np.percentile(mc["xtrack_max_m"].astype(float), 95)),
             "vertical_p95_m": float(np.percentile(mc["vertical_max_m"].astype(float), 95)),
+            "clearance_p05_m": float(np.percentile(clearance, 5)), "ceiling_gap_p05_m": float(np.percentile(ceiling_gap, 5)),
             "reasons": " ".join(f"{k}:{v}" for k, v in reasons.most_common()), "cpu_s": cpu,
             "diagnosis": meta.get("robustness_diagnosis", "")}
 
