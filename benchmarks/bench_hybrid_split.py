@@ -5,9 +5,9 @@ the reference front that ``benchmarks/bench_moea.py --save`` kept for a scenario
     python benchmarks/bench_hybrid_split.py p2.pkl --seeds 3             # the hybrid's variants
 
 Per seed (the scenario's seed + 0, 1, ...) the hybrid runs as plan-then-fly runs it and in
-variants: NSGA-II given 25 % or 75 % of the same total budget (``HybridSettings.nsga2_share``;
-the default gives NSGA-II ``pop_size x generations`` evaluations and the local search as many)
-and the default at 3x the generations.  Each variant's candidates, its archive (every feasible
+variants: NSGA-II given 10 %, 50 % (the paper's split) or 75 % of the same total budget
+(``HybridSettings.nsga2_share``; the default gives it 25 % and the local search the rest) and the
+default at 3x the generations.  Each variant's candidates, its archive (every feasible
 non-dominated path it evaluated) whole and the best n of it (n = its number of candidates,
 chosen exactly) are measured against the saved reference front, normalised by the ideal and nadir
 of the reference and the candidates (a stricter normalisation than bench_moea's, which also
@@ -34,7 +34,8 @@ def variants(scenario) -> dict:
     """Name -> (scenario, hybrid settings or None for the scenario's own)."""
     base, o = hybrid_settings(scenario), scenario.optimizer
     return {"default": (scenario, None),
-            "NSGA-II 25 % / local search 75 %": (scenario, dataclasses.replace(base, nsga2_share=0.25)),
+            "NSGA-II 10 % / local search 90 %": (scenario, dataclasses.replace(base, nsga2_share=0.1)),
+            "NSGA-II 50 % / local search 50 %": (scenario, dataclasses.replace(base, nsga2_share=0.5)),
             "NSGA-II 75 % / local search 25 %": (scenario, dataclasses.replace(base, nsga2_share=0.75)),
             "default at 3x the generations": (
                 dataclasses.replace(scenario, optimizer=dataclasses.replace(o, generations=3 * o.generations)), None)}

@@ -195,9 +195,9 @@ def write_docs(results: list[dict], folder: Path, command: str, algorithms) -> N
         "algorithm*: the largest HV of any compared algorithm's whole final front at the same budget.", "",
         *shortfall(results, algorithms), "",
         "`python benchmarks/bench_hybrid_split.py <scenario>.pkl` (a file `--save` wrote) runs the hybrid "
-        "again with NSGA-II given 25 % or 75 % of the same total budget and at 3x the generations, "
-        "against that scenario's reference front: whether the search falls short for its budget or for "
-        "its split.", "",
+        "again with NSGA-II given 10 %, 50 % or 75 % of the same total budget (the default: 25 %) and at "
+        "3x the generations, against that scenario's reference front: whether the search falls short for "
+        "its budget or for its split.", "",
         "![fronts](moea-benchmark.png)", "",
         "The figure: the first seed of every scenario; grey: the reference front; markers: each "
         "algorithm's final feasible front; black triangles: the hybrid's candidates.", ""]

@@ -7,17 +7,19 @@ labelled A, B, C, ... by increasing f1 (length).
 The default (``DEFAULT_HYBRID``) departs from the paper at the same budget; ``PAPER_HYBRID``
 (also ``[optimizer] candidates = "local"``) is the paper's procedure:
 
+* the budget split (``nsga2_share = 0.25``): NSGA-II gets a quarter of the paper's total
+  (2 x pop_size x generations), the local search the other three quarters;
 * two NSGA-II populations (``random_share = 0.75``, :func:`planner.optimize.nsga2.run_nsga2_pair`):
-  the seeded one runs the first quarter of the generations, one started at random (as stock
+  the seeded one runs the first quarter of NSGA-II's generations, one started at random (as stock
   NSGA2) the rest; the final population is the elitist survival of both;
 * pymoo NSGA2's operators (``operators = "pymoo"``: SBX 15 / 0.9, PM 20, duplicate elimination)
   in both populations; ``[optimizer] operators`` set in the file wins;
 * local search ``"hypervolume"`` (:func:`planner.select.hv_search.hypervolume_local_search`) from
   the archive's ``n_clusters`` hypervolume pick: moves that raise the set's hypervolume (ends:
   their own objective), Gaussian steps of adaptive size (first 10 % of each variable's range) on
-  one free control point at a time (``ls_points = 1``), or along the line to another member, for
-  the whole local-search budget; the clustering is still computed (``PlanResult.clustered``) but
-  starts nothing;
+  one free control point at a time (``ls_points = 1``), or (``ls_along = 0.1`` of them) along
+  the line to another member, for the whole local-search budget; the clustering is still
+  computed (``PlanResult.clustered``) but starts nothing;
 * candidates ``"archive-hv"``: the ``n_clusters`` paths picked greedily for hypervolume
   (:func:`planner.select.front.hypervolume_subset`) from every feasible non-dominated path
   evaluated (:class:`planner.optimize.archive.Archive`; ``"union-hv"``: from the final NSGA-II
@@ -204,10 +206,11 @@ class HybridSettings:
     (:func:`planner.optimize.nsga2.run_nsga2_pair`).  ``operators``: NSGA-II's when the scenario
     sets none (:func:`nsga2_settings`).  ``local_search``: ``"composite"`` (the paper's, from the
     clustered front) or ``"hypervolume"`` (:func:`planner.select.hv_search.hypervolume_local_search`
-    from the archive's hypervolume pick).  ``ls_step``, ``ls_points``: the hypervolume
-    search's first Gaussian step (share of each variable's range) and how many free control
-    points each Gaussian perturbation moves (0: every variable;
-    :class:`planner.select.hv_search.HypervolumeSearchSettings`).
+    from the archive's hypervolume pick).  ``ls_step``, ``ls_points``, ``ls_along``: the
+    hypervolume search's first Gaussian step (share of each variable's range), how many free
+    control points each Gaussian perturbation moves (0: every variable) and the share of its
+    perturbations taken along the line to another member instead
+    (:class:`planner.select.hv_search.HypervolumeSearchSettings`).
     """
 
     candidates: str = "local"
@@ -219,6 +222,7 @@ class HybridSettings:
     local_search: str = "composite"
     ls_step: float = 0.02
     ls_points: int = 0
+    ls_along: float = 0.3
 
     def __post_init__(self):
         if self.candidates not in CANDIDATE_RULES:
@@ -237,6 +241,8 @@ class HybridSettings:
             raise ValueError(f"ls_step must be in (0, {HypervolumeSearchSettings.max_step}], got {self.ls_step}")
         if self.ls_points < 0:
             raise ValueError(f"ls_points must be >= 0, got {self.ls_points}")
+        if not 0.0 <= self.ls_along <= 1.0:
+            raise ValueError(f"ls_along must be in [0, 1], got {self.ls_along}")
 
 
 def nsga2_settings(scenario: Scenario, hybrid: HybridSettings | None = None) -> NSGA2Settings:
@@ -389,8 +395,9 @@ def _candidates(ga: OptimizationResult, ls: LocalSearchResult, rule: str, k: int
 PAPER_HYBRID = HybridSettings()
 #: The default (module doc; measured against stock NSGA2 at the same total budget in
 #: docs/planner-measurements.md).
-DEFAULT_HYBRID = HybridSettings(candidates="archive-hv", random_share=0.75, operators="pymoo",
-                                local_search="hypervolume", ls_step=0.1, ls_points=1)
+DEFAULT_HYBRID = HybridSettings(candidates="archive-hv", nsga2_share=0.25, random_share=0.75,
+                                operators="pymoo", local_search="hypervolume", ls_step=0.1, ls_points=1,
+                                ls_along=0.1)
 
 
 def hybrid_settings(scenario: Scenario) -> HybridSettings:
@@ -481,7 +488,7 @@ def plan(scenario: Scenario, *, callback: ProgressCallback | None = None,
         i = hypervolume_subset(archive.F, hybrid.n_local_searches or scenario.n_clusters)
         hv_settings = HypervolumeSearchSettings(max_evaluations=ls_settings.max_evaluations,
                                                 batch=LOCAL_SEARCH_BATCH, step=hybrid.ls_step,
-                                                points=hybrid.ls_points)
+                                                points=hybrid.ls_points, along=hybrid.ls_along)
         ls = hypervolume_local_search(evaluate, enc.xl, enc.xu, archive.X[i], archive.F[i], archive.G[i],
                                       hv_settings, rng_ls)
     else:

@@ -53,7 +53,8 @@ def test_result_is_complete_and_consistent(result, small_p1):
     # the curve starts and ends at the scenario's end points
     np.testing.assert_allclose(r.samples[:, 0], np.tile(small_p1.path.start_m, (m, 1)), atol=1e-9)
     np.testing.assert_allclose(r.samples[:, -1], np.tile(small_p1.path.goal_m, (m, 1)), atol=1e-9)
-    assert r.n_evaluations_nsga2 == 40 * 25 and 0 < r.n_evaluations_local_search <= 40 * 25
+    # the default's split: NSGA-II a quarter of 2 x 40 x 25, the local search the rest (same total)
+    assert r.n_evaluations_nsga2 == 40 * 12 and r.n_evaluations_local_search == 2 * 40 * 25 - 40 * 12
     for t in (r.wall_time_nsga2_s, r.wall_time_clustering_s, r.wall_time_local_search_s):
         assert 0.0 <= t <= r.wall_time_total_s
 
@@ -131,7 +132,8 @@ def test_the_papers_procedure_stays_available(small_p1, result):
     assert np.any(r.local.composite_end < r.local.composite_start)
     # the paper's single seeded population: the default's second, random one changes NSGA-II
     assert not np.array_equal(r.nsga2.F, result.nsga2.F)
-    one = plan(small_p1, hybrid=dataclasses.replace(DEFAULT_HYBRID, random_share=0.0, operators="paper"))
+    one = plan(small_p1, hybrid=dataclasses.replace(DEFAULT_HYBRID, random_share=0.0, operators="paper",
+                                                 nsga2_share=None))
     np.testing.assert_array_equal(r.nsga2.F, one.nsga2.F)
     risky = plan(small_p1, hybrid=HybridSettings(risk_seeds=True))
     assert risky.seed_kinds.count("lattice") > r.seed_kinds.count("lattice")
@@ -145,7 +147,7 @@ def test_the_papers_procedure_stays_available(small_p1, result):
 
 def test_local_search_step_options_keep_the_budget(result, small_p1):
     # the default moves one control point per Gaussian step; every variable at once is an option
-    assert (DEFAULT_HYBRID.ls_points, DEFAULT_HYBRID.ls_step) == (1, 0.1)
+    assert (DEFAULT_HYBRID.ls_points, DEFAULT_HYBRID.ls_step, DEFAULT_HYBRID.ls_along) == (1, 0.1, 0.1)
     r = plan(small_p1, hybrid=dataclasses.replace(DEFAULT_HYBRID, ls_points=0, ls_step=0.02))
     assert r.success and r.n_evaluations_local_search == result.n_evaluations_local_search
     np.testing.assert_array_equal(r.nsga2.F, result.nsga2.F)  # NSGA-II untouched
@@ -154,6 +156,8 @@ def test_local_search_step_options_keep_the_budget(result, small_p1):
         HybridSettings(ls_points=-1)
     with pytest.raises(ValueError, match="ls_step"):
         HybridSettings(ls_step=0.0)
+    with pytest.raises(ValueError, match="ls_along"):
+        HybridSettings(ls_along=1.5)
 
 
 def test_local_search_keeps_feasibility_and_never_worsens(result, small_p1):
