@@ -54,9 +54,12 @@ GUST_GROUND_SPEED_SIGMA = 2.0
 #: whole missions (31-72 km, 900 m above the lowest terrain; gnss navigation; 5 candidates x 20
 #: runs each; per run flown / predicted in that run's own wind, the whole mission predicted):
 #: light at 5 m/s: median +6.7 %, p95 +16.7 %, largest +24 %; moderate at 10 m/s: +12 %, +24.6 %,
-#: +37 %; severe (10 m/s, 5 x 6 runs, --quick): see docs/limits.md.  Calm flights: -1.2 to -0.6 %
-#: (the prediction is above what is flown).  Re-measure when the autopilot or the power model changes.
-ENERGY_EXCESS = {"none": 0.0, "light": 0.17, "moderate": 0.25, "severe": 0.25}
+#: +37 %.  No built-in plans in severe turbulence: severe is the 8 km track of
+#: benchmarks/bench_energy_excess.py 900 m above the ground in 10 m/s (6 of 10 runs reached the goal:
+#: median +25 %, p95 +61 %, largest +68 %; moderate there: +1.2 %, +31 %, +37 %).  No turbulence:
+#: the same track in a steady 10 m/s at 300 m, -0.4 %, +4.5 %, +4.6 % (the whole missions' calm
+#: flights -1.2 to -0.6 %).  Re-measure when the autopilot or the power model changes.
+ENERGY_EXCESS = {"none": 0.05, "light": 0.17, "moderate": 0.25, "severe": 0.6}
 #: The goal capture cylinder a flight is judged against with ideal navigation (m): within this
 #: radius horizontally and half-height vertically of the goal (flightcheck.flight.FlightConfig's
 #: defaults, held equal by tests/test_limits.py).  With a navigation model the autopilot arrives

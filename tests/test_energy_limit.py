@@ -36,9 +36,10 @@ def tiny(battery, **constraints):
 
 
 def test_the_limit_is_usable_less_reserve_less_the_turbulence_excess(tmp_path):
-    # tiny is calm: no excess; (10 - 2) Wh
+    # tiny declares no turbulence: (10 - 2) Wh / 1.05
     s = tiny(BatteryInputs(10.0, 2.0))
-    assert s.limits.planned.max_energy_wh == pytest.approx(8.0)
+    assert ENERGY_EXCESS["none"] == 0.05
+    assert s.limits.planned.max_energy_wh == pytest.approx(8.0 / 1.05)
     text = s.limits.explain("max_energy_wh")
     assert "usable energy" in text and "reserve left at the end" in text and "none turbulence" in text
     # paper-p1 declares 5 m/s and light turbulence: the Aerosonde's 666 Wh, 90 % usable, 20 % reserve
