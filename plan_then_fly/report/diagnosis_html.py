@@ -23,6 +23,9 @@ MEANING = {
     "climb_angle": "steepest climb",
     "descent_angle": "steepest descent",
     "end_turn": "greatest distance outside the flyable area less the corridor of the loiter circle at the goal",
+    "airspace": "deepest penetration of a no-fly volume widened by the corridor and the tracking allowance",
+    "energy": "predicted energy: the worst steady case of the declared wind (the limit from the battery) or "
+              "its mean (max_energy_wh given)",
 }
 
 

@@ -39,7 +39,8 @@ def _masked(values: np.ndarray, mask: np.ndarray) -> np.ndarray:
 WORST = {"clearance": "least clearance", "ceiling": "highest altitude", "extent": "farthest outside",
          "turn_angle": "least segment angle", "turn_radius": "least turn radius",
          "climb_angle": "steepest climb", "descent_angle": "steepest descent",
-         "end_turn": "goal's loiter circle farthest outside"}
+         "end_turn": "goal's loiter circle farthest outside", "airspace": "deepest into a volume",
+         "energy": "predicted energy"}
 
 
 def _worst_text(check) -> str:
