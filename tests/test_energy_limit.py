@@ -143,3 +143,20 @@ def test_a_track_is_cut_where_it_enters_the_capture_radius_for_the_last_time():
     length = np.sum(np.hypot(*np.diff(cut[:, :2], axis=0).T))
     # 1,000 m in + the turn less the last 30 m of chord (an arc of 2 asin(0.15) x 100 m)
     assert length == pytest.approx(1000.0 + 100.0 * (2 * math.pi - 2 * math.asin(0.15)), abs=0.1)
+
+
+def test_the_violations_of_a_path_report_its_exact_energy_and_airspace(tmp_path):
+    from plan_then_fly.report.violations import find_violations
+
+    straight_wh = level_w(300.0) * 1600.0 / 25.0 / 3600.0
+    f = tmp_path / "zone.toml"
+    f.write_text(TINY.read_text() + '\n[[airspace]]\nname = "zone"\nshape = "circle"\n'
+                 'centre_m = [1000.0, 1000.0]\nradius_m = 150.0\n')
+    s = load_scenario(f).with_power_model(MODEL, BatteryInputs(0.5 * straight_wh + 1.0, 1.0))
+    ev = Evaluator(s)
+    X = ev.encoding.straight_line_seed(100.0)
+    checks = {c.name: c for c in find_violations(s, X).checks}
+    exact, _ = energy_and_time(ev.encoding.sample(X[None]), MODEL)      # calm: the worst case is the one
+    assert checks["energy"].worst == pytest.approx(exact[0], rel=1e-12)
+    assert checks["energy"].limit == pytest.approx(0.5 * straight_wh / 1.05) and checks["energy"].g > 0
+    assert checks["airspace"].worst > 0 and checks["airspace"].g > 0      # the straight line crosses the zone
