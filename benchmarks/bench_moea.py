@@ -201,8 +201,10 @@ def warm_up(algorithms=ALGORITHMS) -> None:
 
 
 def bench_scenario(path: Path, seeds: int, factor: float, quick: bool, algorithms=ALGORITHMS,
-                   log=print) -> dict:
-    """Every seed's runs of one scenario, then the reference front and every seed's ratios."""
+                   log=print, saved=None) -> dict:
+    """Every seed's runs of one scenario, then the reference front and every seed's ratios.
+    ``saved``: ``(front, factor)`` of a reference front another run saved for this scenario,
+    merged into this one's (the best known front only grows)."""
     runs = []
     if len(load(path, 0, quick).optimizer.objectives) != 2:
         raise SystemExit(f"{path.stem}: bench_moea compares two-objective plans (length, risk) only")
@@ -223,10 +225,13 @@ def bench_scenario(path: Path, seeds: int, factor: float, quick: bool, algorithm
         archives.append(r["archive"])
         long_wall[a] = r["wall_s"]
         log(f"  {path.stem} reference: {a} {long_eval} evaluations, {r['wall_s']:.1f} s")
+    if saved is not None:
+        archives.append(saved[0])
     every = np.vstack([F for F in archives if len(F)])
     reference = every[non_dominated_2d(every)]
     rows = [dict(seed=s, **seed_row(h, al, reference)) for s, h, al in runs]
     return {"name": path.stem, "seeds": seeds, "factor": factor, "quick": quick,
+            "saved_factor": None if saved is None else saved[1],
             "rows": rows, "reference": reference, "long_eval": long_eval,
             "long_wall_s": long_wall, "fronts": {"hybrid": first["front"],
                                                   **{a: r["front"] for a, r in runs[0][2].items()}}}
@@ -258,6 +263,25 @@ def _command(argv) -> str:
     return " ".join(["python benchmarks/bench_moea.py", *map(str, sys.argv[1:] if argv is None else argv)])
 
 
+def _saved_references(files, quick: bool) -> dict:
+    """Scenario name -> (reference front, its reference factor) from ``--save`` files; a front saved
+    with its own saved front merged keeps the larger factor."""
+    import pickle
+
+    out = {}
+    for path in files:
+        for r in pickle.loads(Path(path).read_bytes()):
+            if r["quick"] != quick:
+                raise SystemExit(f"{path}: {r['name']} was run {'with' if r['quick'] else 'without'} --quick")
+            factor = max(r["factor"], r.get("saved_factor") or 0.0)
+            if r["name"] in out:
+                front = np.vstack([out[r["name"]][0], r["reference"]])
+                out[r["name"]] = (front[non_dominated_2d(front)], max(factor, out[r["name"]][1]))
+            else:
+                out[r["name"]] = (r["reference"], factor)
+    return out
+
+
 def main(argv=None) -> list[dict]:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("scenarios", nargs="*", help="built-in names or .toml paths (default: every built-in)")
@@ -268,6 +292,8 @@ def main(argv=None) -> list[dict]:
     parser.add_argument("--algorithms", nargs="+", default=list(ALGORITHMS), choices=ALGORITHMS)
     parser.add_argument("--docs", type=Path, help="write moea-benchmark.md and .png into this folder")
     parser.add_argument("--save", type=Path, help="also pickle the results here (for --merge)")
+    parser.add_argument("--reference-from", type=Path, nargs="+", default=[],
+                        help="merge the reference fronts these --save files hold (same scenarios) into this run's")
     parser.add_argument("--merge", type=Path, nargs="+",
                         help="run nothing: tabulate the results --save wrote (scenarios run apart)")
     args = parser.parse_args(argv)
@@ -280,10 +306,11 @@ def main(argv=None) -> list[dict]:
             sorted(SCENARIOS.glob("*.toml"))
         code = code_version()   # the modules are imported now: later edits do not reach this run
         warm_up(args.algorithms)
-        results = []
+        results, saved = [], _saved_references(args.reference_from, args.quick)
         for p in paths:   # saved after each scenario: a run stopped early keeps what it finished
             results.append(dict(bench_scenario(p, args.seeds, args.reference_factor, args.quick,
-                                               args.algorithms, log=_log), command=_command(argv), code=code))
+                                               args.algorithms, log=_log, saved=saved.get(p.stem)),
+                                command=_command(argv), code=code))
             if args.save is not None:
                 import pickle
 

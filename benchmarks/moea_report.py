@@ -57,7 +57,7 @@ def shortfall(results: list[dict], algorithms) -> list[str]:
         m = medians(res, algorithms)
         if "refn_ref" not in m:
             continue
-        lines.append(f"| {res['name']} | {res['factor']:g}x | {m['n_candidates']:.0f} | {m['hyb_ref']:.3f} | "
+        lines.append(f"| {res['name']} | {reference_label(res)} | {m['n_candidates']:.0f} | {m['hyb_ref']:.3f} | "
                      f"{m['refn_ref']:.3f} | {m['arch_ref']:.3f} | {m['archn_ref']:.3f} | {m['other_ref']:.3f} |")
     return lines + [""] + [f"- {res['name']}: {reading(medians(res, algorithms))}" for res in results
                            if "refn_ref" in medians(res, algorithms)]
@@ -150,6 +150,13 @@ def runnable(command: str) -> str:
     return " ".join(out)
 
 
+def reference_label(res: dict) -> str:
+    """How a scenario's reference front was made: ``"10x"``, or ``"1x + saved 10x"`` when a front
+    saved by another run (``--reference-from``) was merged in."""
+    saved = res.get("saved_factor")
+    return f"{res['factor']:g}x" + (f" + saved {saved:g}x" if saved else "")
+
+
 def write_docs(results: list[dict], folder: Path, command: str, algorithms) -> None:
     """docs/moea-benchmark.md and its figure."""
     from datetime import datetime, timezone
@@ -181,7 +188,11 @@ def write_docs(results: list[dict], folder: Path, command: str, algorithms) -> N
         "feasible points, both objectives minimised, normalised per seed by the ideal and nadir of every "
         "front of that seed and the reference front, reference point (1.1, 1.1). The reference front is "
         f"the best known: every algorithm run again at {factor} the budget, merged with the archive "
-        "(every feasible non-dominated path evaluated) of every run of every seed.", "",
+        "(every feasible non-dominated path evaluated) of every run of every seed"
+        + (" and, where the last table says *saved*, with the reference front another run of this script "
+           "saved for that scenario (`--reference-from`; its factor given; those paths were evaluated by the "
+           "code of that run, named on the page it wrote)" if any(r.get("saved_factor") for r in results)
+           else "") + ".", "",
         "## Hypervolume ratios (median over seeds)", "",
         f"Each algorithm's cell: HV(hybrid candidates) / HV(its whole final front) / HV(its best {BEST_K} "
         "points of that front, chosen exactly); above 1: the candidates cover more.", "",

@@ -112,3 +112,21 @@ def test_the_hybrid_split_script_runs_against_a_saved_reference(bench, reduced):
     (default,), (tenth,), (half,), (three_quarters,), (longer,) = rows.values()
     assert default[4] == tenth[4] == half[4] == three_quarters[4]      # one total budget, split apart
     assert longer[4] > 2.5 * default[4]
+
+
+def test_a_saved_reference_front_is_merged_into_the_reference(bench, reduced):
+    import moea_report
+
+    results, out = reduced
+    saved = bench._saved_references([out / "tiny.pkl"], quick=True)
+    np.testing.assert_array_equal(saved["tiny"][0], results[0]["reference"])
+    assert saved["tiny"][1] == 1.5
+    with pytest.raises(SystemExit, match="--quick"):
+        bench._saved_references([out / "tiny.pkl"], quick=False)
+    # a saved front below every path of this run's: it becomes the whole reference front
+    better = results[0]["reference"] - np.abs(results[0]["reference"]).max(axis=0)
+    tiny = ROOT / "tests" / "scenarios" / "tiny.toml"
+    res = bench.bench_scenario(tiny, 1, 1.0, True, ("GDE3",), log=lambda _: None, saved=(better, 10.0))
+    np.testing.assert_array_equal(np.sort(res["reference"], axis=0), np.sort(better, axis=0))
+    assert moea_report.reference_label(res) == "1x + saved 10x"
+    assert moea_report.reference_label(results[0]) == "1.5x"
