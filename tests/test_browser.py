@@ -64,15 +64,16 @@ def browser():
     driver.quit()
 
 
-def _viewport(browser, width_px: int, height_px: int) -> None:
+def _viewport(browser, width_px: int, height_px: int, mobile: bool | None = None) -> None:
     # the exact CSS width (a desktop window has a minimum size); below 600 px as a phone, where
-    # the page's viewport tag decides the layout width
+    # the page's viewport tag decides the layout width, unless ``mobile`` says otherwise
     browser.execute_cdp_cmd("Emulation.setDeviceMetricsOverride", {
-        "width": width_px, "height": height_px, "deviceScaleFactor": 1, "mobile": width_px < 600})
+        "width": width_px, "height": height_px, "deviceScaleFactor": 1,
+        "mobile": width_px < 600 if mobile is None else mobile})
 
 
-def _show(browser, page: Path, width_px: int) -> None:
-    _viewport(browser, width_px, 900)
+def _show(browser, page: Path, width_px: int, mobile: bool | None = None) -> None:
+    _viewport(browser, width_px, 900, mobile)
     browser.get(page.as_uri())
     # open the collapsible sections: their tables must not overflow the page either
     browser.execute_script("document.querySelectorAll('details').forEach(d => d.open = true)")
@@ -107,6 +108,9 @@ def test_page_fits_loads_its_images_and_links(reports, browser, tmp_path, page, 
     assert "<NA>" not in browser.page_source and "nan" not in browser.find_element(
         "tag name", "body").text.split()
     _screenshot(browser, tmp_path / f"{page.replace('/', '-')}-{width_px}.png", width_px)
+    if width_px < 600:   # a desktop window as narrow, less its vertical scrollbar (15 px)
+        _show(browser, reports / page, width_px - 15, mobile=False)
+        assert _overflow_px(browser) <= 0, f"{page} is wider than a {width_px} px desktop window"
 
 
 def test_decision_summary_names_the_recommended_candidate(reports, browser, tmp_path):
@@ -188,6 +192,14 @@ def test_3d_view_renders_from_the_shared_plotly_without_the_network(reports, bro
     assert (reports / plotly_js_name()).is_file() and not list(reports.glob("*/*.js"))
     size = (reports / page).stat().st_size
     assert size <= 1_500_000, f"{page} weighs {size} bytes with its data"
+    # each plot's legend clear of plotly's toolbar above it (both top right)
+    overlaps = browser.execute_script("""
+        return ['ptf-3d', 'ptf-map', 'ptf-profile'].map(id => {
+          const el = document.getElementById(id), m = el.querySelector('.modebar'), l = el.querySelector('.legend');
+          const a = m.getBoundingClientRect(), b = l.getBoundingClientRect();
+          return [id, Math.max(0, Math.min(a.right, b.right) - Math.max(a.left, b.left)) *
+                      Math.max(0, Math.min(a.bottom, b.bottom) - Math.max(a.top, b.top))]; });""")
+    assert all(area == 0 for _, area in overlaps), overlaps
     _screenshot(browser, tmp_path / f"{page.replace('/', '-')}-views.png", 1400)
 
 

@@ -29,7 +29,11 @@ IDS = {"views": "ptf-views", "data": "ptf-scene", "plot3d": "ptf-3d", "map": "pt
        "profile": "ptf-profile"}
 STYLE = ("<style>.views .plot3d{width:100%;height:min(80vh,640px);min-height:340px}"
          ".views .plot2d{width:100%;height:min(70vh,520px);min-height:300px}"
-         ".views label{margin-right:1.2em;white-space:nowrap}.views h3{margin:0.8em 0 0.2em;font-size:1em}"
+         ".views label{margin-right:1.2em;white-space:nowrap}"
+         # on a phone each control on its own line: a range input and its label in one unbroken
+         # line, with the margin, are wider than a 390 px window less its scrollbar
+         "@media (max-width:600px){.views label{display:block;margin-right:0}}"
+         ".views h3{margin:0.8em 0 0.2em;font-size:1em}"
          "@media (max-width:600px){.views .plot3d{height:620px}}"
          "tr[data-candidate]{cursor:pointer}tr.sel>td{outline:2px solid #1f5fbf;outline-offset:-2px}"
          "@media print{.views{display:none}}</style>")

@@ -9,6 +9,9 @@
   root.hidden = false;
   var narrow = window.innerWidth < 600;
   var CONFIG = {responsive: true, displaylogo: false, displayModeBar: !narrow};
+  // plotly's toolbar sits at the top right of each plot: a top margin that holds it keeps the
+  // legend (top right, beside the plot) from running under it
+  var TOP = narrow ? 10 : 36;
   var T = S.terrain, K = 0.001;
   var byLabel = {};
   S.candidates.forEach(function (c) { byLabel[c.label] = c; });
@@ -103,7 +106,7 @@
 
   var legend = narrow ? {orientation: "h", y: -0.05, groupclick: "toggleitem", font: {size: 10}}
                       : {groupclick: "toggleitem", font: {size: 11}};
-  var layout3d = {margin: {l: 0, r: 0, t: 10, b: 0}, legend: legend, uirevision: "keep",
+  var layout3d = {margin: {l: 0, r: 0, t: TOP, b: 0}, legend: legend, uirevision: "keep",
     scene: {aspectmode: "manual", aspectratio: aspect(), camera: {eye: {x: -1.3, y: -1.6, z: 0.9}},
       xaxis: {title: {text: narrow ? "" : "x east (km)"}}, yaxis: {title: {text: narrow ? "" : "y north (km)"}},
       zaxis: {title: {text: narrow ? "" : "altitude (m)"}, range: [zMin, zMax]}}};
@@ -149,7 +152,7 @@
       y: [p.xyz_m[1] * K], marker: {symbol: m[0], color: m[1], size: 12, line: {color: "#000", width: 1}},
       showlegend: false, hovertemplate: p.name + "<extra></extra>"});
   });
-  var layoutMap = {margin: {l: 50, r: 10, t: 10, b: 40}, uirevision: "keep",
+  var layoutMap = {margin: {l: 50, r: 10, t: TOP, b: 40}, uirevision: "keep",
     legend: Object.assign({}, legend, narrow ? {y: -0.2} : {x: 1.14}),
     xaxis: {title: {text: "x east (km)"}, constrain: "domain", zeroline: false},
     yaxis: {title: {text: "y north (km)"}, scaleanchor: "x", constrain: "domain", zeroline: false}};
@@ -197,7 +200,7 @@
     var head = document.getElementById("ptf-profile-title");
     head.textContent = "Altitude profile of candidate " + name(c);
     head.style.color = c.colour;
-    var lay = {margin: {l: 55, r: 10, t: 10, b: 40}, hovermode: "closest",
+    var lay = {margin: {l: 55, r: 10, t: TOP, b: 40}, hovermode: "closest",
       legend: narrow ? {orientation: "h", y: -0.2, font: {size: 10}} : {font: {size: 11}},
       xaxis: {title: {text: "along track (km)"}}, yaxis: {title: {text: "altitude (m ASL)"},
       range: [base, roof]}};
