@@ -161,3 +161,18 @@ def test_workflow_writes_the_same_montecarlo_csv_for_any_worker_count(tmp_path):
         assert c.mc_runs == 2
         assert c.mc_success_fraction == pytest.approx(mine.flown_feasible.mean())
         assert c.mc_vertical_p95_m == pytest.approx(np.percentile(mine.vertical_max_m, 95), abs=2e-6)
+
+
+def test_altitude_band_reads_a_whole_missions_runs_along_the_planned_path():
+    # The runs' along-track starts 300 m earlier on the planned path (offset 300 m): the band's
+    # grid covers only where the shifted runs are, and each point's height is the run's there.
+    from plan_then_fly.montecarlo import MonteCarloRun
+    from plan_then_fly.report.dispersion import altitude_band
+
+    along = np.array([0.0, 300.0, 700.0])
+    z = np.array([100.0, 400.0, 800.0])          # climbs 1 m per metre along its own track
+    r = MonteCarloRun("A", 0, None, True, (), {}, np.c_[along, 0 * along, z], along, 0.0)
+    s, lo, hi = altitude_band([r], 600.0, offset_m=300.0)
+    assert s[0] == 0.0 and s[-1] == pytest.approx(400.0)   # 700 - 300: the run ends there
+    np.testing.assert_allclose(lo, 400.0 + s)               # planned 0 m = the run's 300 m
+    np.testing.assert_allclose(hi, lo)

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.lines import Line2D
 
+from plan_then_fly.report.phases import along_offsets_m
 from plan_then_fly.report.figures import KM, colours, figure, horizontal_distance_m, save_png
 from plan_then_fly.report.terrain_map import ends, no_fly, terrain_image
 
@@ -23,16 +24,18 @@ BAND = (5.0, 95.0)       # percentiles of the flown altitude over the runs
 GRID_M = 20.0            # along-track spacing of the band
 
 
-def altitude_band(runs, length_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def altitude_band(runs, length_m: float, offset_m: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(along-track grid, low, high) of the flown altitude over `runs` (BAND percentiles of the
     runs' altitudes interpolated onto a GRID_M grid over [0, length_m]), each run only up to
     where it ended: held beyond, a capture 30 m before the goal read as a climb of metres above
-    the plan's final descent.  Grid points beyond every run's end are left out."""
+    the plan's final descent.  Grid points beyond every run's end are left out.  ``offset_m``:
+    the runs' along-track less the planned path's (a whole mission, :func:`.phases.along_offset_m`)."""
     s = np.arange(0.0, length_m + GRID_M, GRID_M)
     z = []
+    left = np.nan if offset_m else None     # a climb-out before the path: no band there
     for r in runs:
         order = np.argsort(r.track_along_m, kind="stable")
-        z.append(np.interp(s, r.track_along_m[order], r.track_xyz_m[order, 2], right=np.nan))
+        z.append(np.interp(s, r.track_along_m[order] - offset_m, r.track_xyz_m[order, 2], left=left, right=np.nan))
     z = np.array(z)
     flown = ~np.isnan(z).all(axis=0)
     lo, hi = np.nanpercentile(z[:, flown], BAND, axis=0)
@@ -47,6 +50,7 @@ def write(outcome, folder: Path) -> str:
     # opaque 60 % tints, kept exact in the palette: a translucent fill was dithered into dots
     tint = {lab: tuple(0.6 * np.asarray(c[:3]) + 0.4) for lab, c in colour_of.items()}
     by_label = {label: [r for r in outcome.montecarlo if r.label == label] for label in labels}
+    offsets = along_offsets_m(outcome)
     n = len(labels)
     fig = figure(9.0, 4.0 + 1.6 * n)
     grid = fig.add_gridspec(n + 2, 1)
@@ -64,7 +68,7 @@ def write(outcome, folder: Path) -> str:
         ax.axhline(0.0, color="black", lw=0.8, label="planned", zorder=3)   # over the band
         runs, span = by_label[label], 10.0
         if runs:
-            g, lo, hi = altitude_band(runs, along[-1])
+            g, lo, hi = altitude_band(runs, along[-1], offsets.get(label, 0.0))
             z_plan = np.interp(g, along, track[:, 2])
             ax.fill_between(g / KM, lo - z_plan, hi - z_plan, color=tint[label], lw=0,
                             label="flown 5-95 %")

@@ -118,6 +118,17 @@ def point_at(xyz: np.ndarray, along_m: float) -> np.ndarray:
     return np.array([np.interp(along_m, s, xyz[:, k]) for k in range(3)])
 
 
+def along_projected_m(xyz: np.ndarray, point) -> float:
+    """Horizontal along-track distance of ``point``'s (x, y) foot on the polyline ``(n, 3)``:
+    the nearest point of its nearest segment."""
+    a, d = xyz[:-1, :2], np.diff(xyz[:, :2], axis=0)
+    n2 = np.einsum("ij,ij->i", d, d)
+    q = np.asarray(point, float)[:2]
+    u = np.clip(np.einsum("ij,ij->i", q - a, d) / np.where(n2 > 0.0, n2, 1.0), 0.0, 1.0)
+    k = int(np.argmin(np.hypot(*(a + u[:, None] * d - q).T)))
+    return float(horizontal_distance_m(xyz)[k] + u[k] * np.sqrt(n2[k]))
+
+
 def along_of(xyz: np.ndarray, point) -> float:
     """Horizontal along-track distance of the polyline vertex nearest to ``point`` (x, y)."""
     k = int(np.argmin(np.hypot(xyz[:, 0] - point[0], xyz[:, 1] - point[1])))

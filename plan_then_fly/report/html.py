@@ -60,7 +60,8 @@ CAPTIONS = {
     "paths3d.png": "Paths in 3-D over the terrain (vertical exaggeration stated in the plot).",
     "profiles.png": "Altitude against along-track distance: planned, flown, terrain under the "
                     "planned path, terrain + clearance margin, ceiling, via points and the closest "
-                    "approach en route.",
+                    "approach en route.  A whole mission's flight is drawn along the planned path: "
+                    "its climb-out before the point where it joins it, its end beyond the goal.",
     "tracking.png": "Tracking error of each flight: the vertical error against the tracking "
                     "allowance the planner kept (grey band), the cross-track error against the "
                     "flight check's corridor (dotted): one panel per candidate.",

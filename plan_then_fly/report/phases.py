@@ -12,6 +12,7 @@ none of them).
 
 from __future__ import annotations
 
+import numpy as np
 import pandas as pd
 
 PHASE_COLUMNS = ("label", "phase", "start_s", "end_s", "min_clearance_m", "max_altitude_m", "max_xtrack_m",
@@ -75,6 +76,32 @@ def phase_reasons(phases: pd.DataFrame, flight_reasons: str) -> str:
     parts = [f"{p.phase}: {p.reasons or 'none'}" for p in phases.itertuples()
              if set(filter(None, p.reasons.split(";"))) != whole]
     return "; ".join(parts)
+
+
+def along_offset_m(mission, planned_xyz) -> float:
+    """What to subtract from a flight's ``along_track_m`` (on ``mission``'s reference) to read it
+    along the planned curve ``planned_xyz (n, 3)``: the reference's length before its en-route
+    phase less where that phase joins the planned curve.  En route the two then agree; the
+    climb-out comes before the join (below 0 when it is longer than the path before it), the
+    end after the goal.  0 for a mission that starts en route."""
+    from plan_then_fly.report.figures import along_projected_m
+
+    i = mission.phase_names.index("enroute")
+    if i == 0:
+        return 0.0
+    join = mission.phases[i].reference_xyz_m[0]
+    return float(mission.phase_start_along_m[i] - along_projected_m(np.asarray(planned_xyz, float), join))
+
+
+def along_offsets_m(outcome) -> dict:
+    """label -> :func:`along_offset_m` of each candidate whose whole mission was flown (none: {})."""
+    from plan_then_fly.pipeline import flies_whole
+
+    stage = getattr(outcome, "plan_stage", None)     # None: a stand-in outcome (figures alone)
+    if stage is None or not getattr(outcome.plan, "success", True) or not flies_whole(stage):
+        return {}
+    samples = dict(zip(outcome.plan.labels, outcome.plan.samples))
+    return {m.label: along_offset_m(m, samples[m.label]) for m in outcome.plan_stage.missions if m.label in samples}
 
 
 def phase_of_rows(tables: dict, missions: dict) -> dict:

@@ -203,6 +203,7 @@ def write_plots(outcome, tables: dict, folder: Path, candidates=None, violations
     ``violations`` (:class:`.violations.Violations` of the least-violating path) is drawn when
     the plan has no feasible path."""
     from plan_then_fly.report.decision import recommended_label
+    from plan_then_fly.report.phases import along_offsets_m
 
     folder = Path(folder)
     s, p = outcome.scenario, outcome.plan
@@ -217,7 +218,7 @@ def write_plots(outcome, tables: dict, folder: Path, candidates=None, violations
     paths3d_plot(s, labels, samples, tables, folder / "paths3d.png", colour_of, rec)
     store = outcome.flights[0].flight.energy_store if outcome.flights else None
     profiles.profiles_plot(s, labels, samples, tables, folder / "profiles.png", colour_of, rec,
-                           _closest(candidates), store=store)
+                           _closest(candidates), store=store, offsets_m=along_offsets_m(outcome))
     names = ["pareto.png", "map.png", "paths3d.png", "profiles.png"]
     if p.F.shape[1] == 3:       # a three-objective run: its front in 3-D and projected
         from plan_then_fly.report.front3 import front3_plot

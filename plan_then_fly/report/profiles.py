@@ -41,8 +41,9 @@ def _panel_title(ax, label, colour, recommended, extra: str = "", size: float = 
     ax.set_title(f"{word}{label}{star}{extra}", color=colour, fontsize=size, weight="bold")
 
 
-def _profile_panel(ax, scenario, label, xyz, s, ground, base, colour, big, flown, at) -> None:
-    """One candidate's profile (see :func:`profiles_plot`); ``at``: closest approach, m along."""
+def _profile_panel(ax, scenario, label, xyz, s, ground, base, colour, big, flown, at, offset_m=0.0) -> None:
+    """One candidate's profile (see :func:`profiles_plot`); ``at``: closest approach, m along;
+    ``offset_m``: the flight's along-track less the planned curve's (:func:`.phases.along_offset_m`)."""
     c = scenario.constraints
     ax.fill_between(s / KM, base, ground, color="tan", alpha=0.8, lw=0, label="terrain")
     ax.plot(s / KM, ground + c.clearance_margin_m, "--", color="saddlebrown", lw=1,
@@ -50,7 +51,7 @@ def _profile_panel(ax, scenario, label, xyz, s, ground, base, colour, big, flown
     along = horizontal_distance_m(xyz)
     ax.plot(along / KM, xyz[:, 2], "-", color=colour, lw=3 if big else 2, label="planned", zorder=3)
     if flown is not None:
-        ax.plot(flown["along_track_m"] / KM, flown["z_m"], "--", color="k", lw=0.9, dashes=(3, 2),
+        ax.plot((flown["along_track_m"] - offset_m) / KM, flown["z_m"], "--", color="k", lw=0.9, dashes=(3, 2),
                 label="flown (JSBSim)", zorder=4)
     # the ceiling on top of everything: paths that fly at it must not hide it
     ax.axhline(c.ceiling_m, color="crimson", lw=1.6, zorder=5, label=f"ceiling {c.ceiling_m:.0f} m")
@@ -65,11 +66,11 @@ def _profile_panel(ax, scenario, label, xyz, s, ground, base, colour, big, flown
     ax.set_ylim(base, c.ceiling_m + 0.08 * (c.ceiling_m - base))
 
 
-def _charge_axis(ax, flown, store) -> None:
+def _charge_axis(ax, flown, store, offset_m: float = 0.0) -> None:
     """The flight's state of charge (%) against along-track distance on a twin axis of ``ax``."""
     soc = 100.0 * (1.0 - flown["energy_drawn_wh"] / store.capacity_wh)
     twin = ax.twinx()
-    twin.plot(flown["along_track_m"] / KM, soc, "-", color="seagreen", lw=1.2, label="state of charge (flown)")
+    twin.plot((flown["along_track_m"] - offset_m) / KM, soc, "-", color="seagreen", lw=1.2, label="state of charge (flown)")
     floor = 100.0 * (1.0 - store.usable_fraction + store.reserve_fraction)
     twin.axhline(floor, color="seagreen", ls=":", lw=1.2, label=f"lowest charge at the end ({floor:.0f} %)")
     twin.set_ylim(0.0, 105.0)
@@ -81,22 +82,27 @@ def _charge_axis(ax, flown, store) -> None:
 
 
 def profiles_plot(scenario, labels, samples, tables: dict, path: Path, colour_of: dict,
-                  recommended=None, closest: dict | None = None, title: str = "", store=None) -> None:
+                  recommended=None, closest: dict | None = None, title: str = "", store=None,
+                  offsets_m: dict | None = None) -> None:
     """Per path: planned and flown altitude, terrain under the planned path (one baseline for all
     panels), terrain + margin, the ceiling drawn above the paths, via points and the closest
     terrain approach en route, against along-track distance in km; with a finite energy
     ``store`` (flightcheck.energy.EnergyStore) the flight's state of charge on a right-hand axis
-    (100 % x (1 - energy drawn / capacity)) and the lowest it may end at (unusable + reserve)."""
+    (100 % x (1 - energy drawn / capacity)) and the lowest it may end at (unusable + reserve).
+    ``offsets_m`` (label -> m, :func:`.phases.along_offsets_m`) puts a whole mission's flight on the
+    planned curve's distance: the climb-out before the join, the end beyond the goal."""
+    offsets_m = offsets_m or {}
     grounds = [(s, scenario.terrain.height_m(d[:, 0], d[:, 1])) for d, s in map(densify, samples)]
     base = min((g.min() for _, g in grounds), default=0.0) - 20.0
     fig, axes = _panels(len(labels), 4.4, 2.7)
     for ax, label, xyz, (s, ground) in zip(axes, labels, samples, grounds):
         _profile_panel(ax, scenario, label, xyz, s, ground, base, colour_of[label],
-                       label == recommended, tables.get(label), (closest or {}).get(label, math.nan))
+                       label == recommended, tables.get(label), (closest or {}).get(label, math.nan),
+                       offsets_m.get(label, 0.0))
         airspace.profile_marks(ax, scenario, xyz)
         _panel_title(ax, label, colour_of[label], recommended)
         if store is not None and math.isfinite(store.capacity_wh) and label in tables:
-            _charge_axis(ax, tables[label], store)
+            _charge_axis(ax, tables[label], store, offsets_m.get(label, 0.0))
     for ax in list(axes)[:len(labels)]:
         ax.set_xlabel("along track (km)")
         ax.set_ylabel("altitude (m ASL)")
