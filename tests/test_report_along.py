@@ -41,3 +41,16 @@ def test_the_offset_is_the_climb_out_less_the_path_before_the_join():
 def test_a_mission_that_starts_en_route_is_not_shifted():
     planned = np.c_[np.linspace(0.0, 5000.0, 51), np.zeros(51), np.full(51, 500.0)]
     assert along_offset_m(Mission.enroute_only("A", planned, planned), planned) == 0.0
+
+
+def test_the_profile_reads_a_whole_missions_rows_along_the_planned_path():
+    import pandas as pd
+
+    from plan_then_fly.report.scene import flown_data
+
+    n = 50
+    table = pd.DataFrame({"t_s": np.arange(n) * 0.1, "x_m": np.arange(n) * 2.5, "y_m": 0.0, "z_m": 500.0,
+                          "along_track_m": 1000.0 + np.arange(n) * 2.5, "agl_m": 80.0, "roll_deg": 0.0})
+    plain, shifted = flown_data(table), flown_data(table, offset_m=1500.0)
+    assert "p_km" not in plain and shifted["s_km"] == plain["s_km"]      # the hover keeps the CSV's
+    np.testing.assert_allclose(shifted["p_km"], np.asarray(plain["s_km"]) - 1.5, atol=1e-9)

@@ -136,10 +136,12 @@ def obstacles(scenario) -> list[dict]:
     return out
 
 
-def scene(scenario, labels, samples, tables: dict, runs=(), recommended=None) -> dict:
+def scene(scenario, labels, samples, tables: dict, runs=(), recommended=None, offsets_m=None) -> dict:
     """Everything the three views draw (see :mod:`.scene`): ``samples`` the planned curves (as
     paths/<label>.csv), ``tables`` label -> flight table (flights/<label>.csv), ``runs`` the
-    Monte Carlo runs (any order)."""
+    Monte Carlo runs (any order), ``offsets_m`` label -> a whole mission's flight's along-track
+    less the planned path's (:func:`.phases.along_offsets_m`)."""
+    offsets_m = offsets_m or {}
     from plan_then_fly.export import area_vertices_m
     from plan_then_fly.report.figures import colours
 
@@ -158,7 +160,8 @@ def scene(scenario, labels, samples, tables: dict, runs=(), recommended=None) ->
                for v in scenario.path.via_points_m]
         cands.append({"label": str(label), "colour": _hex(colour_of[label]),
                       "planned": sc.planned_data(xyz, t, speed), "ground": sc.ground_data(xyz, t),
-                      "flown": sc.flown_data(tables[label], flown_points) if label in tables else None,
+                      "flown": (sc.flown_data(tables[label], flown_points, offsets_m.get(label, 0.0))
+                                if label in tables else None),
                       "montecarlo": sc.montecarlo_data([r for r in runs if r.label == label], mc_points),
                       "airspace": sc.airspace_profile(getattr(scenario, "airspace", ()) or (), xyz, t),
                       "via_s_km": sc._r(via, 3),
@@ -237,4 +240,7 @@ def report_section(outcome, tables: dict, candidates, violations=None) -> str:
     else:
         return ""
     rec = recommended_label(candidates) if len(candidates) else None
-    return section(scene(outcome.scenario, labels, samples, tables, outcome.montecarlo, rec))
+    from plan_then_fly.report.phases import along_offsets_m
+
+    return section(scene(outcome.scenario, labels, samples, tables, outcome.montecarlo, rec,
+                         along_offsets_m(outcome) if p.success else None))

@@ -93,12 +93,17 @@ def flown_rows(table, points: int = FLOWN_POINTS) -> np.ndarray:
     return np.unique(np.r_[np.arange(0, n, k), n - 1, extremes])
 
 
-def flown_data(table, points: int = FLOWN_POINTS) -> dict:
-    """A flown track: rows of its flight CSV (``flight_table``), values as the CSV has them."""
+def flown_data(table, points: int = FLOWN_POINTS, offset_m: float = 0.0) -> dict:
+    """A flown track: rows of its flight CSV (``flight_table``), values as the CSV has them; with
+    ``offset_m`` (a whole mission: :func:`.phases.along_offset_m`) also ``p_km``, where the
+    profile draws each row along the planned path."""
     t = table.iloc[flown_rows(table, points)]
-    return {"x_km": _r(t["x_m"] / KM, 4), "y_km": _r(t["y_m"] / KM, 4), "z_m": _r(t["z_m"], 1),
-            "s_km": _r(t["along_track_m"] / KM, 3), "clear_m": _r(t["agl_m"], 1),
-            "bank_deg": _r(t["roll_deg"], 1), "t_s": _r(t["t_s"], 2)}   # rows 0.05 s apart
+    out = {"x_km": _r(t["x_m"] / KM, 4), "y_km": _r(t["y_m"] / KM, 4), "z_m": _r(t["z_m"], 1),
+           "s_km": _r(t["along_track_m"] / KM, 3), "clear_m": _r(t["agl_m"], 1),
+           "bank_deg": _r(t["roll_deg"], 1), "t_s": _r(t["t_s"], 2)}   # rows 0.05 s apart
+    if offset_m:
+        out["p_km"] = _r((t["along_track_m"] - offset_m) / KM, 3)
+    return out
 
 
 def montecarlo_data(runs, points: int = MC_POINTS) -> dict | None:

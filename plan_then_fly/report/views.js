@@ -174,7 +174,8 @@
       {type: "scatter", mode: "lines", x: c.planned.s_km, y: c.planned.z_m, customdata: rows(c.planned),
         hovertemplate: hover(c, PLANNED), line: {color: c.colour, width: 3}, name: "planned"}];
     if (c.flown) {
-      ts.push({type: "scatter", mode: "lines", x: c.flown.s_km, y: c.flown.z_m, customdata: rows(c.flown),
+      // a whole mission's rows along the planned path (p_km); the hover keeps the CSV's along-track
+      ts.push({type: "scatter", mode: "lines", x: c.flown.p_km || c.flown.s_km, y: c.flown.z_m, customdata: rows(c.flown),
         hovertemplate: hover(c, FLOWN), line: {color: "#111", width: 1.2, dash: "dash"}, name: "flown",
         meta: "flown"});
     }
