@@ -30,12 +30,13 @@ def medians(result: dict, algorithms) -> dict:
 def table(results: list[dict], algorithms) -> list[str]:
     """Markdown: per scenario the medians of hybrid/algorithm (whole front / best 10), the
     hybrid against the reference front, and the wall times."""
-    head = ("| scenario | evaluations | hybrid / reference | " + " | ".join(algorithms) + " |")
-    lines = [head, "|" + "---|" * (3 + len(algorithms))]
+    head = ("| scenario | seeds | evaluations | hybrid / reference | " + " | ".join(algorithms) + " |")
+    lines = [head, "|" + "---|" * (4 + len(algorithms))]
     for res in results:
         m = medians(res, algorithms)
         cells = [f"{_cell(m[f'ratio_{a}'])} / {_cell(m[f'ratio10_{a}'])}" for a in algorithms]
-        lines.append(f"| {res['name']} | {m['n_eval']:.0f} | {m['hyb_ref']:.3f} | " + " | ".join(cells) + " |")
+        lines.append(f"| {res['name']} | {res['seeds']} | {m['n_eval']:.0f} | {m['hyb_ref']:.3f} | "
+                     + " | ".join(cells) + " |")
     lines += ["", "Time per run, median over seeds: CPU seconds of this process (wall seconds).", "",
               "| scenario | hybrid | " + " | ".join(algorithms) + " | reference runs (all, wall) |",
               "|" + "---|" * (3 + len(algorithms))]
@@ -161,9 +162,12 @@ def write_docs(results: list[dict], folder: Path, command: str, algorithms) -> N
     """docs/moea-benchmark.md and its figure."""
     from datetime import datetime, timezone
 
-    seeds, quick = results[0]["seeds"], results[0]["quick"]
-    if any((r["seeds"], r["quick"]) != (seeds, quick) for r in results):
-        raise SystemExit("the merged results were run with different --seeds / --quick")
+    quick = results[0]["quick"]
+    if any(r["quick"] != quick for r in results):
+        raise SystemExit("the merged results were run with and without --quick")
+    counts = sorted({r["seeds"] for r in results})
+    seeds = (f"{counts[0]} seed(s) per scenario" if len(counts) == 1
+             else "seeds per scenario as the first table says")
     factors = sorted({r["factor"] for r in results})
     factor = " or ".join(f"{f:g}x" for f in factors) + ("" if len(factors) == 1 else " (each scenario's in the last table)")
 
@@ -177,7 +181,7 @@ def write_docs(results: list[dict], folder: Path, command: str, algorithms) -> N
         + ", ".join(f"`{runnable(c)}` (code at {v})" for c, v in
                     dict.fromkeys((r.get("command", command), r.get("code", "a commit not recorded"))
                                   for r in results))
-        + (f", tabulated by `{runnable(command)}`" if "--merge" in command else "") + f" ({seeds} seed(s) per scenario"
+        + (f", tabulated by `{runnable(command)}`" if "--merge" in command else "") + f" ({seeds}"
         + (", the reduced `--quick` budget" if quick else ", each scenario's own budget")
         + f", reference runs at {factor}). The machine was shared with other work: wall times are "
         "indicative only.", "",
