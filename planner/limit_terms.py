@@ -178,7 +178,8 @@ def energy_limit(battery, wind) -> tuple[float, list]:
     terms = [Term(name, "usable energy (capacity x usable fraction)", battery.usable_wh, "Wh"),
              Term(name, "reserve left at the end (capacity x reserve fraction)", battery.reserve_wh, "Wh"),
              Term(name, f"{wind.turbulence} turbulence's energy beyond the prediction (p95 flown / predicted - 1)",
-                  excess, "")]
+                  excess, ""),
+             Term(name, "held against the worst case in the strongest mean wind", wind.speed_range_mps[1], "m/s")]
     return (battery.usable_wh - battery.reserve_wh) / (1.0 + excess), terms
 
 

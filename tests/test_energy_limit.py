@@ -46,7 +46,7 @@ def test_the_limit_is_usable_less_reserve_less_the_turbulence_excess(tmp_path):
     p1 = load_scenario(P1).with_power_model(MODEL, BatteryInputs(666.0 * 0.9, 666.0 * 0.2))
     assert ENERGY_EXCESS["light"] == 0.17
     assert p1.limits.planned.max_energy_wh == pytest.approx((599.4 - 133.2) / 1.17)
-    assert [t.value for t in p1.limits.terms if t.limit == "max_energy_wh"] == pytest.approx([599.4, 133.2, 0.17])
+    assert [t.value for t in p1.limits.terms if t.limit == "max_energy_wh"] == pytest.approx([599.4, 133.2, 0.17, 5.0])
     # no power model to predict with, or no battery: no limit
     assert load_scenario(TINY).limits.planned.max_energy_wh == 0.0
     assert dataclasses.replace(s, power_model=None).limits.planned.max_energy_wh == 0.0
@@ -100,6 +100,14 @@ def test_a_route_too_long_for_the_battery_is_infeasible():
     column = ok.G[:, ev.constraint_names.index("energy")]
     assert np.all(column <= 0.0)
     assert np.all((column + 1.0) * ample.limits.planned.max_energy_wh >= worst - 1e-9)   # a bound or exact
+
+
+def test_a_declared_headwind_faster_than_cruise_leaves_no_path_and_says_so(tmp_path):
+    f = tmp_path / "gale.toml"
+    f.write_text(TINY.read_text() + '\n[wind]\nspeed_mps = 28.0\nfrom_deg = 90.0\n')
+    result = plan(load_scenario(f).with_power_model(MODEL, BatteryInputs(599.4, 133.2)))
+    assert not result.success and "energy" in result.never_satisfied
+    assert "held against the worst case in the strongest mean wind 28 m/s" in result.message
 
 
 def test_max_energy_wh_in_the_file_wins_and_holds_the_mean():

@@ -96,8 +96,10 @@ def test_the_reasons_mapped_are_verdict_reasons():
 def test_a_declared_wind_stronger_than_cruise_is_diagnosed_in_run_json_and_on_stderr(tmp_path, capsys):
     from plan_then_fly.cli import main
 
-    # 28 m/s from the east against a 25 m/s cruise eastwards: every run loses ground and fails
-    f = tiny(tmp_path, "speed_mps = 28.0\nfrom_deg = 90.0\nruns = 2")
+    # 28 m/s from the east against a 25 m/s cruise eastwards: every run loses ground and fails.  The
+    # planner's energy limit refuses such paths (tests/test_energy_limit.py); a battery large enough
+    # to let them through leaves the failing to the flights, whose diagnosis is tested here
+    f = tiny(tmp_path, "speed_mps = 28.0\nfrom_deg = 90.0\nruns = 2\n[aircraft]\nbattery_wh = 1e9")
     assert main([str(f), "--out", str(tmp_path / "out"), "--workers", "1"]) == 0
     meta = json.loads((tmp_path / "out" / "tiny" / "run.json").read_text())
     d = meta["robustness_diagnosis"]
