@@ -53,8 +53,9 @@ def fingerprint(scenario, options, extra: tuple = ()) -> str:
     return h.hexdigest()
 
 
-#: The packages whose files a flight's result depends on (code, and the aircraft models' data).
-SOURCE_PACKAGES = ("planner", "flightcheck", "plan_then_fly", "aircraft")
+#: The packages whose files a flight's result depends on (code, and the aircraft models' data:
+#: the repo's top-level aircraft/ is installed as ``flightcheck.aircraft``, pyproject's package-dir).
+SOURCE_PACKAGES = ("planner", "flightcheck", "flightcheck.aircraft", "plan_then_fly")
 
 
 def source_digest(packages=SOURCE_PACKAGES) -> str:
@@ -67,6 +68,9 @@ def source_digest(packages=SOURCE_PACKAGES) -> str:
     h = hashlib.sha256()
     for name in packages:
         spec = importlib.util.find_spec(name)
+        if spec is None:                # not installed: say so in the digest rather than fail
+            h.update(f"{name}\0missing\0".encode())
+            continue
         for root in sorted(spec.submodule_search_locations or ()):
             base = Path(root)
             for path in sorted(p for p in base.rglob("*") if p.is_file() and "__pycache__" not in p.parts

@@ -168,3 +168,20 @@ def test_the_source_digest_follows_an_edit_of_the_code_not_its_compiled_caches(t
     (package / "sub" / "model.xml").write_text("<model/>\n")
     assert journal.source_digest(("probe_pkg",)) == before
     assert journal.source_digest() == journal.source_digest() and journal.SOURCE_PACKAGES[0] == "planner"
+
+
+def test_the_source_digest_holds_the_aircraft_models_from_any_folder(tmp_path):
+    # Installed, the repo's aircraft/ is the package flightcheck.aircraft: there is no top-level
+    # "aircraft" outside the repo's folder, and the digest (every run that flies) must still work
+    # there and follow an aircraft file.
+    import subprocess
+    import sys
+
+    code = ("import importlib.util, pathlib; from plan_then_fly import journal; "
+            "d = journal.source_digest(); "
+            "root = pathlib.Path(importlib.util.find_spec('flightcheck.aircraft').submodule_search_locations[0]); "
+            "print(d, (root / 'aerosonde' / 'aerosonde.xml').is_file())")
+    out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, check=True)
+    digest, found = out.stdout.split()
+    assert len(digest) == 64 and found == "True"
+    assert "flightcheck.aircraft" in journal.SOURCE_PACKAGES
