@@ -183,10 +183,6 @@ def mission_extras(scenario) -> tuple[np.ndarray, ...]:
         ring = circle(np.r_[home[:2], goal[2]], r, goal[:2], 1.0, goal[2], goal[2], POINTS_PER_TURN)
         end = np.vstack([goal, ring])
     else:
-        land = np.asarray(s.landing_xyz_m, float)
-        u = np.array([math.sin(math.radians(s.landing_heading_deg)), math.cos(math.radians(s.landing_heading_deg))])
-        decision = np.r_[land[:2], land[2] + s.decision_height_agl_m]
-        approach = np.r_[decision[:2] - s.approach_length_m * u,
-                         decision[2] + s.approach_length_m * math.tan(math.radians(s.glide_angle_deg))]
+        approach, decision = s.landing_approach()
         end = np.array([goal, approach, decision])
     return climb, end

@@ -63,6 +63,16 @@ class MissionPlanSettings:
     #: from which the climb-out keeps the planned clearance
     launch_auto: bool = False
 
+    def landing_approach(self) -> tuple[np.ndarray, np.ndarray]:
+        """(where the approach starts, the decision point) of a ``land`` end, (3,) each: the
+        decision point ``decision_height_agl_m`` over the landing point, the approach
+        ``approach_length_m`` before it on the landing heading, up the glide angle."""
+        land = np.asarray(self.landing_xyz_m, float)
+        u = np.array([math.sin(math.radians(self.landing_heading_deg)), math.cos(math.radians(self.landing_heading_deg))])
+        decision = np.r_[land[:2], land[2] + self.decision_height_agl_m]
+        return np.r_[decision[:2] - self.approach_length_m * u,
+                     decision[2] + self.approach_length_m * math.tan(math.radians(self.glide_angle_deg))], decision
+
 
 @dataclass(frozen=True)
 class Item:
@@ -325,11 +335,7 @@ def end_phase(path_xyz, terrain, lim: LatticeLimits, s: MissionPlanSettings, hea
         z_r = _ring_height(home, goal[2], terrain, lim, s)     # the autopilot holds its altitude
         target = np.r_[home[:2], z_r]
     else:
-        land = np.asarray(s.landing_xyz_m, float)
-        u = np.array([math.sin(math.radians(s.landing_heading_deg)), math.cos(math.radians(s.landing_heading_deg))])
-        decision = np.r_[land[:2], land[2] + s.decision_height_agl_m]
-        target = np.r_[decision[:2] - s.approach_length_m * u,
-                       decision[2] + s.approach_length_m * math.tan(math.radians(s.glide_angle_deg))]
+        target, decision = s.landing_approach()
     arc = _goal_arc(goal, heading, target, s.loiter_radius_m)
     way, note, problems = _straight_or_planned(arc[-1], target, terrain, lim, "return" if s.end == "rtl" else
                                                "way to the approach")
@@ -351,7 +357,7 @@ def end_phase(path_xyz, terrain, lim: LatticeLimits, s: MissionPlanSettings, hea
     problems += _problems("end: approach", xyz[-2:], terrain, lim)
     # DO_LAND_START at the goal: where the landing sequence (the end phase) begins
     return xyz, (Item(189, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0)),) + _arc_items(arc[1:]) + _arc_items(way[1:]) + \
-        (Item(21, tuple(land), (0.0, 0.0, 0.0, None)),), \
+        (Item(21, tuple(np.asarray(s.landing_xyz_m, float)), (0.0, 0.0, 0.0, None)),), \
         problems, note + f"; approach {s.approach_length_m:g} m at {s.glide_angle_deg:g} deg to " \
         f"{s.decision_height_agl_m:g} m over the landing point"
 
