@@ -96,21 +96,6 @@ def inverse_square_sums(points, xg, yg, z, r_min2):
     return out
 
 
-@nb.njit(cache=True)
-def _window(grid, lo, hi, v, r):
-    """``[lo, hi)`` = the grid indices with v - r <= grid <= v + r (searchsorted left and right),
-    found by stepping from the previous point's window (consecutive curve points are close)."""
-    n = grid.shape[0]
-    while lo > 0 and grid[lo - 1] >= v - r:
-        lo -= 1
-    while lo < n and grid[lo] < v - r:
-        lo += 1
-    while hi < n and grid[hi] <= v + r:
-        hi += 1
-    while hi > 0 and grid[hi - 1] > v + r:
-        hi -= 1
-    return lo, hi
-
 
 def inverse_square_sums_within(points, xg, yg, z, r_min2, radius_m):
     """:func:`_sums_within_narrow`, or on a grid fine against ``radius_m``
@@ -141,8 +126,8 @@ def _sums_within_narrow(points, xg, yg, z, r_min2, radius_m):
             if s == 0:
                 i0, i1 = np.searchsorted(xg, px - radius_m), np.searchsorted(xg, px + radius_m, side="right")
                 j0, j1 = np.searchsorted(yg, py - radius_m), np.searchsorted(yg, py + radius_m, side="right")
-            i0, i1 = _window(xg, i0, i1, px, radius_m)
-            j0, j1 = _window(yg, j0, j1, py, radius_m)
+            i0, i1 = risk_wide.step_window(xg, i0, i1, px, radius_m)
+            j0, j1 = risk_wide.step_window(yg, j0, j1, py, radius_m)
             acc = 0.0
             for j in range(j0, j1):
                 ay = (py - yg[j]) ** 2

@@ -27,8 +27,10 @@ WIDE_WINDOW_NODES = 48
 
 
 @nb.njit(cache=True)
-def _step_window(grid, lo, hi, v, r):
-    """``[lo, hi)`` = the indices with v - r <= grid <= v + r, stepped from the previous window."""
+def step_window(grid, lo, hi, v, r):
+    """``[lo, hi)`` = the grid indices with v - r <= grid <= v + r (searchsorted left and right),
+    found by stepping from the previous point's window (consecutive curve points are close); the
+    per-node kernel of :mod:`planner.evaluate.kernels` steps its window so too."""
     n = grid.shape[0]
     while lo > 0 and grid[lo - 1] >= v - r:
         lo -= 1
@@ -106,8 +108,8 @@ def inverse_square_sums_within_wide(points, xg, yg, z, r_min2, radius_m):
             if s == 0:
                 i0, i1 = np.searchsorted(xg, px - radius_m), np.searchsorted(xg, px + radius_m, side="right")
                 j0, j1 = np.searchsorted(yg, py - radius_m), np.searchsorted(yg, py + radius_m, side="right")
-            i0, i1 = _step_window(xg, i0, i1, px, radius_m)
-            j0, j1 = _step_window(yg, j0, j1, py, radius_m)
+            i0, i1 = step_window(xg, i0, i1, px, radius_m)
+            j0, j1 = step_window(yg, j0, j1, py, radius_m)
             out[p, s] = _disc_sum(px, py, pz, xg, yg, z, i0, i1, j0, j1, r2, r_min2)
     return out
 
