@@ -105,8 +105,9 @@ def test_scattered_terrain_flies_the_same_progress_reaches_the_client_reports_st
         here = [mc_stage("A", i, c, path, terrain, config, env) for i, c in enumerate(conds)]
         assert [f.result().metrics for f in flown] == [r.metrics for r in here]
         assert planned.result().plan.labels
-        generations, seen, deadline = scenario.optimizer.generations, set(), time.monotonic() + 30
-        while ("tiny", "plan", generations, generations) not in seen or not any(
+        # NSGA-II's own generation count (the hybrid gives it a share of the budget): its last one
+        seen, deadline = set(), time.monotonic() + 30
+        while not any(m[:2] == ("tiny", "plan") and m[2] == m[3] > 0 for m in seen) or not any(
                 m[1] == "local search" for m in seen):
             assert time.monotonic() < deadline, seen
             try:
