@@ -111,13 +111,17 @@ class _MeteredEvaluator(Evaluator):
 
 def plan_stage(scenario: Scenario, progress: Progress | None = None) -> PlanStage:
     """Run the planner; ``progress`` hears every NSGA-II generation and every local-search batch
-    (against its budget: at most as many evaluations as NSGA-II used)."""
+    (against its budget: :func:`planner.plan.local_search_budget` once NSGA-II has ended)."""
+    from planner.plan import hybrid_settings, local_search_budget, nsga2_settings
+
     t0 = time.perf_counter()
-    name, o = scenario.name, scenario.optimizer
-    budget = o.pop_size * o.generations if o.local_search_h > 0 else 0
+    name = scenario.name
+    hybrid = hybrid_settings(scenario)
+    ga = nsga2_settings(scenario, hybrid)
+    budget = [0]
 
     def local(rows: int) -> None:
-        progress(name, "local search", min(rows, budget), budget)
+        progress(name, "local search", min(rows, budget[0]), budget[0])
 
     evaluator = _MeteredEvaluator(scenario, local if progress is not None else None)
 
@@ -126,13 +130,15 @@ def plan_stage(scenario: Scenario, progress: Progress | None = None) -> PlanStag
             progress(name, "plan", generation, n_generations)
         if generation == n_generations:
             evaluator.local = True
+            budget[0] = local_search_budget(scenario.local_search_h, hybrid.nsga2_share,
+                                            2 * ga.pop_size * ga.generations, n_evaluations)
             if progress is not None:
                 local(0)
 
     result = plan(scenario, callback=callback, evaluator=evaluator)
     planned = evaluator.evaluate(result.X) if len(result.X) else _empty_evaluation(evaluator)
     if progress is not None:
-        local(budget)
+        local(budget[0])
     waypoints = tuple(waypoints_for(track, scenario.terrain, scenario.limits.waypoint) for track in result.track)
     capture_m = flight_config(scenario).capture_radius_m
     plans = planned_missions(scenario, result.labels, waypoints, result.track)

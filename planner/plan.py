@@ -400,6 +400,15 @@ DEFAULT_HYBRID = HybridSettings(candidates="archive-hv", nsga2_share=0.25, rando
                                 ls_along=0.1)
 
 
+def local_search_budget(local_search_h: int, nsga2_share: float | None, total: int, nsga2_evaluations: int) -> int:
+    """The local search's evaluations once NSGA-II has used ``nsga2_evaluations``: none when
+    ``local_search_h`` <= 0; as many as NSGA-II used (the paper's split, ``nsga2_share`` None);
+    else what is left of the paper's ``total`` (2 x pop_size x generations)."""
+    if local_search_h <= 0:
+        return 0
+    return nsga2_evaluations if nsga2_share is None else total - nsga2_evaluations
+
+
 def hybrid_settings(scenario: Scenario) -> HybridSettings:
     """The scenario's hybrid: ``candidates = "local"`` is the paper's procedure (:data:`PAPER_HYBRID`),
     another rule the default with that rule; ``random_share``, when given, replaces the share."""
@@ -482,8 +491,8 @@ def plan(scenario: Scenario, *, callback: ProgressCallback | None = None,
     f_max = F_front.max(axis=0) if len(F_front) else np.ones(2)
     ls_settings = LocalSearchSettings(h_max=max(scenario.local_search_h, 1), batch=LOCAL_SEARCH_BATCH,
                                       p_mutation=scenario.optimizer.p_mutation,
-                                      max_evaluations=(0 if scenario.local_search_h <= 0 else ga.n_evaluations
-                                                       if hybrid.nsga2_share is None else total - ga.n_evaluations))
+                                      max_evaluations=local_search_budget(scenario.local_search_h, hybrid.nsga2_share,
+                                                                          total, ga.n_evaluations))
     if hybrid.local_search == "hypervolume" and len(archive.F):
         i = hypervolume_subset(archive.F, hybrid.n_local_searches or scenario.n_clusters)
         hv_settings = HypervolumeSearchSettings(max_evaluations=ls_settings.max_evaluations,

@@ -196,10 +196,14 @@ def test_plan_stage_reports_every_generation_and_local_search_batches():
     messages = []
     s = load_scenario(TINY)
     stage = plan_stage(s, lambda *m: messages.append(m))
-    gens = [m[2] for m in messages if m[1] == "plan"]
-    assert gens == list(range(1, s.optimizer.generations + 1))
+    plan = [m for m in messages if m[1] == "plan"]
+    gens = [m[2] for m in plan]
+    # the default hybrid's NSGA-II runs a quarter of the paper's budget: half its generations
+    assert gens == list(range(1, s.optimizer.generations // 2 + 1)) and {m[3] for m in plan} == {gens[-1]}
     local = [m for m in messages if m[1] == "local search"]
-    budget = s.optimizer.pop_size * s.optimizer.generations
+    # the local search gets the rest of the paper's total (2 x pop_size x generations): what it used
+    budget = stage.plan.n_evaluations_local_search
+    assert budget + stage.plan.n_evaluations_nsga2 <= 2 * s.optimizer.pop_size * s.optimizer.generations
     assert local[0][2:] == (0, budget) and local[-1][2:] == (budget, budget)
     done = [m[2] for m in local[1:-1]]
     assert done == sorted(done) and done[-1] == stage.plan.n_evaluations_local_search

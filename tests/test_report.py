@@ -76,7 +76,9 @@ def test_plan_only_report_folder(tmp_path, tiny):
     assert run == json.loads(json.dumps(meta))
     assert run["seed"] == 7 and run["plan_only"] and not run["quick"]
     assert run["settings"]["optimizer"]["pop_size"] == 16
-    assert run["n_evaluations"]["nsga2"] == 16 * 10
+    # the default hybrid: NSGA-II a quarter of the paper's total (2 x 16 x 10), the local search the rest
+    assert run["n_evaluations"]["nsga2"] == 16 * 5
+    assert run["n_evaluations"]["nsga2"] + run["n_evaluations"]["local_search"] <= 2 * 16 * 10
 
 
 def test_infeasible_scenario_is_a_result_not_an_error(tmp_path, walled):
