@@ -21,7 +21,7 @@ import pandas as pd
 import pytest
 
 from plan_then_fly.cli import main
-from test_faults import alive, cpu_s, descendants
+from test_faults import alive, cpu_s, default_sigint, descendants
 
 TINY = Path(__file__).parent / "scenarios" / "tiny.toml"
 # A second scenario with Monte Carlo flights (2 per candidate in light turbulence).
@@ -205,7 +205,7 @@ def test_ctrl_c_cancels_the_jobs_and_leaves_no_half_report(scenarios, tmp_path):
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "plan_then_fly.cli", *scenarios, "--out", str(out),
                              "--dask", "local", "--workers", "2"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=default_sigint)
     deadline = time.monotonic() + 120
     while not any(busy(p) for p in descendants(proc.pid)):  # a worker at work
         assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()

@@ -128,8 +128,15 @@ def start_run(tmp_path, names, generations=400, *extra):
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "plan_then_fly.cli", *files, "--out", str(out),
                              "--workers", "2", "--plan-only", *extra],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=default_sigint)
     return proc, out
+
+
+def default_sigint() -> None:
+    """In the child before it runs: SIGINT at its default.  A suite started in the background of a
+    non-interactive shell (``.ci/run &``) has SIGINT ignored, which every child inherits; Python
+    then keeps it ignored and a Ctrl-C test sees the run finish instead of stop."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def cpu_s(pid: int) -> float:
@@ -290,7 +297,7 @@ def test_a_signal_during_the_start_up_is_the_stop_line_without_a_traceback(tmp_p
     out = tmp_path / "out"
     proc = subprocess.Popen([console_script(), str(TINY), "--out", str(out), "--quick", "--plan-only",
                              "--workers", "1"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                            text=True, env=env)
+                            text=True, env=env, preexec_fn=default_sigint)
     lines, started = [], threading.Event()
 
     def read():
