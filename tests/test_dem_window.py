@@ -161,19 +161,25 @@ def test_memory_budget_refuses_with_one_line_naming_the_field(tmp_path, terrain)
 
 
 def test_long_route_gets_a_curve_point_per_risk_radius(tmp_path):
-    from planner.path.bspline import dense_sample_count, line_sample_count
+    from planner.path.bspline import DENSE_MIN_SPACING_M, dense_sample_count, line_sample_count
+    from planner.plan import TRACK_SPACING_M
     from planner.terrain.grid import flat_terrain
 
     # up to 99 risk radii: the paper's 100 points; a 100 km route at r = 200 m: 500 + 1
     assert line_sample_count(19_800.0, 200.0) == 100
     assert line_sample_count(100_000.0, 200.0) == 501
     assert line_sample_count(2e6, 200.0) == 5000
-    # dense samples: 3 per cell on twice the straight distance (+ a cell), 7.5 m cells, 100 km
+    # dense samples: 3 per cell on twice the straight distance (+ a cell) on cells of 30 m and
+    # more; 7.5 m cells, 100 km: no closer than 10 m, (200 km + 7.5 m) / 10 m
     grid = flat_terrain(0.0, 60_000.0, 16_001)  # 7.5 m spacing
-    assert dense_sample_count(grid, (-50_000.0, 0.0, 0.0), (50_000.0, 0.0, 0.0)) == 80_003
+    assert dense_sample_count(grid, (-50_000.0, 0.0, 0.0), (50_000.0, 0.0, 0.0)) == 20_001
     # through a via point the lines are longer than twice the straight distance (2 km):
-    # 10 km + hypot(10 km, 1 km) = 20,049.9 m, + 7.5 m, x 3 / 7.5 m = 8022.95
-    assert dense_sample_count(grid, (0.0, 0.0, 0.0), (0.0, 1000.0, 0.0), ((10_000.0, 0.0, 0.0),)) == 8023
+    # 10 km + hypot(10 km, 1 km) = 20,049.9 m, + 7.5 m, / 10 m = 2005.7
+    assert dense_sample_count(grid, (0.0, 0.0, 0.0), (0.0, 1000.0, 0.0), ((10_000.0, 0.0, 0.0),)) == 2006
+    coarse = flat_terrain(0.0, 60_000.0, 2401)  # 50 m spacing: 3 per cell, (200 km + 50 m) x 3 / 50 m
+    assert dense_sample_count(coarse, (-50_000.0, 0.0, 0.0), (50_000.0, 0.0, 0.0)) == 12_003
+    # the floor is the flown track's spacing
+    assert DENSE_MIN_SPACING_M == TRACK_SPACING_M == 10.0
     text = (Path(__file__).parent / "scenarios" / "tiny.toml").read_text()
     long = text.replace("extent_x_m = 2000.0", "extent_x_m = 102000.0").replace(
         "goal_m = [1800.0, 1000.0, 300.0]", "goal_m = [101800.0, 1000.0, 300.0]")

@@ -115,22 +115,29 @@ def _apply(basis: np.ndarray, P: np.ndarray) -> np.ndarray:
     return basis_apply(basis, np.ascontiguousarray(P))
 
 
-#: Most dense samples per path: 3 per cell on a 100 km route over a 7 m grid is 86,000 (the
+#: Most dense samples per path: a 100 km route at the 10 m floor is about 20,000 (the
 #: built-ins need at most 2522).
 MAX_DENSE_SAMPLES = 200_000
+#: Dense samples are never closer than this: the spacing of the track the flight check flies and
+#: measures its errors against (``planner.plan.TRACK_SPACING_M``).  The chord between two samples
+#: leaves the curve by at most kappa L^2 / 8: 0.25 m at a 50 m turn radius (every derived radius
+#: is larger), far inside any clearance margin, so a finer grid than 30 m gains nothing from more.
+DENSE_MIN_SPACING_M = 10.0
 #: ``path.n_line`` when the file leaves it out on a route of up to 99 risk radii (the paper's 100)
 DEFAULT_N_LINE = 100
 
 
 def dense_sample_count(terrain, start_m, goal_m, via_m=()) -> int:
-    """Dense samples for the clearance/envelope checks: ~1/3 cell per sample on a path twice the
-    straight distance, or as long as the lines through the via points ``via_m`` where those are
-    longer (the check is exact on the polyline; this bounds the chord error), so the count follows
-    the route length and the terrain cell."""
+    """Dense samples for the clearance/envelope checks: ~1/3 cell per sample, but no closer than
+    :data:`DENSE_MIN_SPACING_M`, on a path twice the straight distance, or as long as the lines
+    through the via points ``via_m`` where those are longer (the check is exact on the polyline;
+    this bounds the chord error), so the count follows the route length and the terrain cell."""
     points = np.array([start_m, *via_m, goal_m], float)[:, :2]
     route = float(np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1)))
-    span = max(2.0 * np.linalg.norm(np.subtract(goal_m, start_m)[:2]), route) + terrain.min_spacing_m
-    return int(np.clip(np.ceil(3.0 * span / terrain.min_spacing_m), 100, MAX_DENSE_SAMPLES))
+    cell = terrain.min_spacing_m
+    span = max(2.0 * np.linalg.norm(np.subtract(goal_m, start_m)[:2]), route) + cell
+    n = 3.0 * span / cell if cell >= 3.0 * DENSE_MIN_SPACING_M else span / DENSE_MIN_SPACING_M
+    return int(np.clip(np.ceil(n), 100, MAX_DENSE_SAMPLES))
 
 
 def line_sample_count(straight_length_m: float, risk_radius_m: float) -> int:
