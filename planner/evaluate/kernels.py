@@ -120,12 +120,9 @@ def _sums_within_narrow(points, xg, yg, z, r_min2, radius_m):
     r2 = radius_m * radius_m
     out = np.empty((n, m))
     for p in nb.prange(n):
-        i0 = i1 = j0 = j1 = 0
+        i0 = i1 = j0 = j1 = 0   # the first point's window is stepped to from the grid's start
         for s in range(m):
             px, py, pz = points[p, s, 0], points[p, s, 1], points[p, s, 2]
-            if s == 0:
-                i0, i1 = np.searchsorted(xg, px - radius_m), np.searchsorted(xg, px + radius_m, side="right")
-                j0, j1 = np.searchsorted(yg, py - radius_m), np.searchsorted(yg, py + radius_m, side="right")
             i0, i1 = risk_wide.step_window(xg, i0, i1, px, radius_m)
             j0, j1 = risk_wide.step_window(yg, j0, j1, py, radius_m)
             acc = 0.0
