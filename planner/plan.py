@@ -210,7 +210,9 @@ class HybridSettings:
     hypervolume search's first Gaussian step (share of each variable's range), how many free
     control points each Gaussian perturbation moves (0: every variable) and the share of its
     perturbations taken along the line to another member instead
-    (:class:`planner.select.hv_search.HypervolumeSearchSettings`).
+    (:class:`planner.select.hv_search.HypervolumeSearchSettings`).  ``ls_phases``: the hypervolume
+    search runs in that many equal parts of its budget, each started afresh (first step size, its
+    own two ends) from the archive's hypervolume pick at that moment (:func:`phased_hv_search`).
     """
 
     candidates: str = "local"
@@ -223,6 +225,7 @@ class HybridSettings:
     ls_step: float = 0.02
     ls_points: int = 0
     ls_along: float = 0.3
+    ls_phases: int = 1
 
     def __post_init__(self):
         if self.candidates not in CANDIDATE_RULES:
@@ -243,6 +246,8 @@ class HybridSettings:
             raise ValueError(f"ls_points must be >= 0, got {self.ls_points}")
         if not 0.0 <= self.ls_along <= 1.0:
             raise ValueError(f"ls_along must be in [0, 1], got {self.ls_along}")
+        if self.ls_phases < 1:
+            raise ValueError(f"ls_phases must be >= 1, got {self.ls_phases}")
 
 
 def nsga2_settings(scenario: Scenario, hybrid: HybridSettings | None = None) -> NSGA2Settings:
@@ -409,6 +414,24 @@ def local_search_budget(local_search_h: int, nsga2_share: float | None, total: i
     return nsga2_evaluations if nsga2_share is None else total - nsga2_evaluations
 
 
+def phased_hv_search(evaluate, xl: np.ndarray, xu: np.ndarray, archive: Archive, k: int,
+                     settings: HypervolumeSearchSettings, phases: int, rng: np.random.Generator) -> LocalSearchResult:
+    """:func:`planner.select.hv_search.hypervolume_local_search` in ``phases`` parts of
+    ``settings.max_evaluations`` (equal, the last takes the remainder), each from the ``k`` paths
+    of ``archive`` picked for hypervolume (:func:`planner.select.front.hypervolume_subset`) when
+    it starts: a part restarts the step sizes and re-picks the members and the two ends from
+    everything found so far, so a member stuck in a crowded or dominated spot is replaced.  The
+    result is the last part's, with every part's evaluations and wall time."""
+    total, n, wall = settings.max_evaluations, 0, 0.0
+    for p in range(phases):
+        i = hypervolume_subset(archive.F, k)
+        budget = total // phases if p < phases - 1 else total - n
+        ls = hypervolume_local_search(evaluate, xl, xu, archive.X[i], archive.F[i], archive.G[i],
+                                      dataclasses.replace(settings, max_evaluations=budget), rng)
+        n, wall = n + ls.n_evaluations, wall + ls.wall_time_s
+    return dataclasses.replace(ls, n_evaluations=n, wall_time_s=wall)
+
+
 def hybrid_settings(scenario: Scenario) -> HybridSettings:
     """The scenario's hybrid: ``candidates = "local"`` is the paper's procedure (:data:`PAPER_HYBRID`),
     another rule the default with that rule; ``random_share``, when given, replaces the share."""
@@ -494,12 +517,11 @@ def plan(scenario: Scenario, *, callback: ProgressCallback | None = None,
                                       max_evaluations=local_search_budget(scenario.local_search_h, hybrid.nsga2_share,
                                                                           total, ga.n_evaluations))
     if hybrid.local_search == "hypervolume" and len(archive.F):
-        i = hypervolume_subset(archive.F, hybrid.n_local_searches or scenario.n_clusters)
         hv_settings = HypervolumeSearchSettings(max_evaluations=ls_settings.max_evaluations,
                                                 batch=LOCAL_SEARCH_BATCH, step=hybrid.ls_step,
                                                 points=hybrid.ls_points, along=hybrid.ls_along)
-        ls = hypervolume_local_search(evaluate, enc.xl, enc.xu, archive.X[i], archive.F[i], archive.G[i],
-                                      hv_settings, rng_ls)
+        ls = phased_hv_search(evaluate, enc.xl, enc.xu, archive, hybrid.n_local_searches or scenario.n_clusters,
+                              hv_settings, hybrid.ls_phases, rng_ls)
     else:
         ls = local_search(evaluate, enc.xl, enc.xu, ga.X[clustered], ga.F[clustered], ga.G[clustered],
                           f_min, f_max, ls_settings, rng_ls)
