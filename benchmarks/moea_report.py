@@ -8,6 +8,9 @@ from pathlib import Path
 import numpy as np
 
 BEST_K = 10              # the size of an algorithm's best subset (the hybrid's candidates: <= 10)
+#: Bands of normalised f1 (length) over which the lost hypervolume is summed: the short end, the
+#: middle and the safe end of the front (the reference point is at 1.1).
+BANDS = (0.0, 0.1, 0.3, 0.6, 1.1)
 
 
 def medians(result: dict, algorithms) -> dict:
@@ -80,6 +83,45 @@ def reading(m: dict, target: float = 0.98) -> str:
                 f"({m['refn_ref']:.3f}): the shortfall is in the search, not in picking {n} candidates" + other)
     return (f"the hybrid's archive holds {n} paths reaching {m['archn_ref']:.3f}; its pick of {n} keeps "
             f"{m['hyb_ref']:.3f}: the shortfall is in the pick")
+
+
+def staircase_area(Z: np.ndarray, a: float, b: float, ref: float = 1.1) -> float:
+    """The area the normalised points ``Z (n, 2)`` (minimised) dominate below (ref, ref) with
+    ``a <= f1 < b``: at f1 = x the staircase stands at the least f2 of the points with f1 <= x."""
+    Z = np.asarray(Z, float).reshape(-1, 2)
+    Z = Z[np.all(Z < ref, axis=1)]
+    if not len(Z):
+        return 0.0
+    Z = Z[np.argsort(Z[:, 0], kind="stable")]
+    x = np.r_[Z[:, 0], ref]
+    return float(np.sum((np.clip(x[1:], a, b) - np.clip(x[:-1], a, b)) * (ref - np.minimum.accumulate(Z[:, 1]))))
+
+
+def where_lost(res: dict) -> dict:
+    """Where on the front the first seed's candidates lose hypervolume against the reference, in
+    that seed's normalisation (every front of the seed and the reference): ``bands`` the share of
+    the reference's HV lost in each :data:`BANDS` interval of f1 (their sum is 1 - candidates /
+    reference), ``short_m`` the shortest candidate's f1 above the reference's shortest (m),
+    ``safe`` the safest candidate's f2 over the reference's least f2."""
+    R, C = res["reference"], res["fronts"]["hybrid"]
+    every = np.vstack([F for F in [R, *res["fronts"].values()] if len(F)])
+    lo, span = every.min(axis=0), np.where(every.max(axis=0) > every.min(axis=0), np.ptp(every, axis=0), 1.0)
+    ZR, ZC = (R - lo) / span, (C - lo) / span
+    whole = staircase_area(ZR, 0.0, 1.1)
+    bands = [(staircase_area(ZR, a, b) - staircase_area(ZC, a, b)) / whole for a, b in zip(BANDS[:-1], BANDS[1:])]
+    return {"bands": bands, "short_m": float(C[:, 0].min() - R[:, 0].min()), "safe": float(C[:, 1].min() / R[:, 1].min())}
+
+
+def where_lost_table(results: list[dict]) -> list[str]:
+    """Markdown: :func:`where_lost` per scenario."""
+    names = [f"f1 {a:g}-{b:g}" for a, b in zip(BANDS[:-1], BANDS[1:])]
+    lines = ["| scenario | seed | lost, whole | " + " | ".join(names) + " | shortest candidate - shortest "
+             "of the reference | safest candidate's f2 / the reference's least |", "|" + "---|" * (5 + len(names))]
+    for res in results:
+        w = where_lost(res)
+        lines.append(f"| {res['name']} | {res['rows'][0]['seed']} | {sum(w['bands']):.3f} | "
+                     + " | ".join(f"{v:.3f}" for v in w["bands"]) + f" | {w['short_m']:.1f} m | {w['safe']:.3f} |")
+    return lines
 
 
 def _cell(ratio: float) -> str:
@@ -209,6 +251,11 @@ def write_docs(results: list[dict], folder: Path, command: str, algorithms) -> N
         "evaluated, whole and its best n (what a selection of n from what it found could keep). *Best other "
         "algorithm*: the largest HV of any compared algorithm's whole final front at the same budget.", "",
         *shortfall(results, algorithms), "",
+        "Where on the front, the first seed (the figure's): the share of the reference front's HV the "
+        "candidates miss in each band of normalised f1 (0: the reference's shortest path, 1: the longest "
+        "of every front; the bands sum to 1 - candidates / reference in that seed), and how far the "
+        "candidates' two ends fall short of the reference's.", "",
+        *where_lost_table(results), "",
         "`python benchmarks/bench_hybrid_split.py <scenario>.pkl` (a file `--save` wrote) runs the hybrid "
         "again with NSGA-II given 10 %, 50 % or 75 % of the same total budget (the default: 25 %) and at "
         "3x the generations, against that scenario's reference front: whether the search falls short for "

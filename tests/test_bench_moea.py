@@ -130,3 +130,27 @@ def test_a_saved_reference_front_is_merged_into_the_reference(bench, reduced):
     np.testing.assert_array_equal(np.sort(res["reference"], axis=0), np.sort(better, axis=0))
     assert moea_report.reference_label(res) == "1x + saved 10x"
     assert moea_report.reference_label(results[0]) == "1.5x"
+
+
+def test_where_lost_splits_the_missing_hypervolume_by_band_hand_worked(bench):
+    from moea_report import BANDS, staircase_area, where_lost
+
+    # reference (0, 1), (1, 0) under (1.1, 1.1): 0.1 x 1.1 + 1 x 0.1 = 0.21 in all
+    R = np.array([[0.0, 1.0], [1.0, 0.0]])
+    assert staircase_area(R, 0.0, 1.1) == pytest.approx(0.21)
+    assert staircase_area(R, 0.0, 0.5) == pytest.approx(0.05) and staircase_area(R, 1.0, 1.1) == pytest.approx(0.11)
+    assert staircase_area(R, 0.0, 1.1) == pytest.approx(bench.hv2d(R))
+    # the candidates hold only the short end: all of the safe end's 0.11 - 0.01 is lost in f1 0.6-1.1
+    res = {"reference": R * [1000.0, 10.0] + [3000.0, 200.0],
+           "fronts": {"hybrid": np.array([[3000.0, 210.0]]), "NSGA2": np.array([[3500.0, 205.0]])}}
+    w = where_lost(res)
+    assert BANDS[-1] == 1.1 and len(w["bands"]) == len(BANDS) - 1
+    np.testing.assert_allclose(w["bands"], [0.0, 0.0, 0.0, 0.10 / 0.21], atol=1e-12)
+    assert w["short_m"] == 0.0 and w["safe"] == pytest.approx(210.0 / 200.0)
+    rng = np.random.default_rng(0)
+    for _ in range(20):   # the bands always sum to 1 - HV(candidates) / HV(reference)
+        P = rng.random((12, 2))
+        res = {"reference": P, "fronts": {"hybrid": P[rng.choice(12, 4, replace=False)] + 0.05}}
+        every = np.vstack([P, res["fronts"]["hybrid"]])
+        Z = (every - every.min(0)) / np.ptp(every, 0)
+        assert sum(where_lost(res)["bands"]) == pytest.approx(1.0 - bench.hv2d(Z[12:]) / bench.hv2d(Z[:12]))
