@@ -257,9 +257,10 @@ def write_docs(results: list[dict], folder: Path, command: str, algorithms) -> N
         "candidates' two ends fall short of the reference's.", "",
         *where_lost_table(results), "",
         "`python benchmarks/bench_hybrid_split.py <scenario>.pkl` (a file `--save` wrote) runs the hybrid "
-        "again with NSGA-II given 10 %, 50 % or 75 % of the same total budget (the default: 25 %) and at "
+        "again with NSGA-II given 10 %, 50 % or 75 % of the same total budget (the default: 25 %), with its "
+        "local search in 5 or 10 parts that each re-pick their members from the archive (`ls_phases`), and at "
         "3x the generations, against that scenario's reference front: whether the search falls short for "
-        "its budget or for its split.", "",
+        "its budget, its split or its local search.", "",
         "![fronts](moea-benchmark.png)", "",
         "The figure: the first seed of every scenario; grey: the reference front; markers: each "
         "algorithm's final feasible front; black triangles: the hybrid's candidates.", ""]

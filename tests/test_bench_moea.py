@@ -109,8 +109,8 @@ def test_the_hybrid_split_script_runs_against_a_saved_reference(bench, reduced):
     for (cand, whole, best_n, ref_n, n_eval, _), in rows.values():
         assert 0.0 < cand <= best_n + 1e-12 <= whole + 2e-12          # n candidates within the archive
         assert 0.0 < ref_n <= 1.0 + 1e-12
-    (default,), (tenth,), (half,), (three_quarters,), (longer,) = rows.values()
-    assert default[4] == tenth[4] == half[4] == three_quarters[4]      # one total budget, split apart
+    (default,), (tenth,), (half,), (three_quarters,), (five,), (ten,), (longer,) = rows.values()
+    assert default[4] == tenth[4] == half[4] == three_quarters[4] == five[4] == ten[4]   # one total budget
     assert longer[4] > 2.5 * default[4]
 
 
