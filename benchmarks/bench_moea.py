@@ -30,6 +30,7 @@ and >= 0.98 x the reference front's.  Wall times are per run on a shared machine
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 from pathlib import Path
 
@@ -41,7 +42,7 @@ from plan_then_fly.options import RunOptions
 from plan_then_fly.pipeline import envelope, prepare, with_derived_limits
 from planner.evaluate.objectives import Evaluator
 from planner.optimize.archive import Archive
-from planner.plan import plan
+from planner.plan import hybrid_settings, plan
 from planner.scenario.load import load_scenario
 from planner.select.front import non_dominated_2d
 
@@ -107,13 +108,16 @@ def run_algorithm(name: str, scenario, evaluator, n_eval: int, seed: int) -> dic
     return {"front": feasible_front(pop.get("F"), pop.get("G")), "archive": archive.F, "wall_s": wall,
             "cpu_s": cpu}
 
-def run_hybrid(scenario) -> dict:
-    """The hybrid planner: its candidates, its archive, the rows it evaluated, wall time."""
+def run_hybrid(scenario, ls_phases: int | None = None) -> dict:
+    """The hybrid planner: its candidates, its archive, the rows it evaluated, wall time.
+    ``ls_phases``: the local search in that many parts (``HybridSettings.ls_phases``; None: the
+    scenario's hybrid as it is)."""
     ev = CountingEvaluator(scenario)
     ev(ev.encoding.straight_line_seed(0.0)[None])   # numba compile / cache load, not counted
     ev.rows = 0
+    hybrid = None if ls_phases is None else dataclasses.replace(hybrid_settings(scenario), ls_phases=ls_phases)
     t0, c0 = time.perf_counter(), time.process_time()
-    r = plan(scenario, evaluator=ev)
+    r = plan(scenario, evaluator=ev, hybrid=hybrid)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     cand = feasible_front(r.F, r.G)
     return {"front": cand, "archive": r.archive_F, "n_eval": ev.rows, "wall_s": wall, "cpu_s": cpu,
@@ -201,16 +205,16 @@ def warm_up(algorithms=ALGORITHMS) -> None:
 
 
 def bench_scenario(path: Path, seeds: int, factor: float, quick: bool, algorithms=ALGORITHMS,
-                   log=print, saved=None) -> dict:
+                   log=print, saved=None, ls_phases: int | None = None) -> dict:
     """Every seed's runs of one scenario, then the reference front and every seed's ratios.
     ``saved``: ``(front, factor)`` of a reference front another run saved for this scenario,
-    merged into this one's (the best known front only grows)."""
+    merged into this one's (the best known front only grows); ``ls_phases``: :func:`run_hybrid`'s."""
     runs = []
     if len(load(path, 0, quick).optimizer.objectives) != 2:
         raise SystemExit(f"{path.stem}: bench_moea compares two-objective plans (length, risk) only")
     for k in range(seeds):
         scenario = load(path, k, quick)
-        hyb = run_hybrid(scenario)
+        hyb = run_hybrid(scenario, ls_phases)
         algos = {a: run_algorithm(a, scenario, hyb["evaluator"], hyb["n_eval"], scenario.seed)
                  for a in algorithms}
         runs.append((scenario.seed, hyb, algos))
@@ -294,6 +298,8 @@ def main(argv=None) -> list[dict]:
     parser.add_argument("--save", type=Path, help="also pickle the results here (for --merge)")
     parser.add_argument("--reference-from", type=Path, nargs="+", default=[],
                         help="merge the reference fronts these --save files hold (same scenarios) into this run's")
+    parser.add_argument("--ls-phases", type=int, metavar="N",
+                        help="the hybrid's local search in N parts (HybridSettings.ls_phases; default: the default's)")
     parser.add_argument("--merge", type=Path, nargs="+",
                         help="run nothing: tabulate the results --save wrote (scenarios run apart)")
     args = parser.parse_args(argv)
@@ -309,7 +315,8 @@ def main(argv=None) -> list[dict]:
         results, saved = [], _saved_references(args.reference_from, args.quick)
         for p in paths:   # saved after each scenario: a run stopped early keeps what it finished
             results.append(dict(bench_scenario(p, args.seeds, args.reference_factor, args.quick,
-                                               args.algorithms, log=_log, saved=saved.get(p.stem)),
+                                               args.algorithms, log=_log, saved=saved.get(p.stem),
+                                               ls_phases=args.ls_phases),
                                 command=_command(argv), code=code))
             if args.save is not None:
                 import pickle

@@ -1,6 +1,7 @@
 """benchmarks/bench_moea.py: its hypervolumes against hand-worked values, pymoo and brute force,
 and the whole script on a reduced budget (the tiny test scenario, two algorithms; not its times)."""
 
+import dataclasses
 import importlib.util
 import itertools
 from pathlib import Path
@@ -154,3 +155,22 @@ def test_where_lost_splits_the_missing_hypervolume_by_band_hand_worked(bench):
         every = np.vstack([P, res["fronts"]["hybrid"]])
         Z = (every - every.min(0)) / np.ptp(every, 0)
         assert sum(where_lost(res)["bands"]) == pytest.approx(1.0 - bench.hv2d(Z[12:]) / bench.hv2d(Z[:12]))
+
+
+def test_ls_phases_reaches_the_hybrid(bench):
+    # --ls-phases N plans with the scenario's hybrid, its local search in N parts; one part is the
+    # default itself, bit for bit
+    from planner.plan import hybrid_settings
+
+    tiny = bench.load(ROOT / "tests" / "scenarios" / "tiny.toml", 0, True)
+    plain, one = bench.run_hybrid(tiny), bench.run_hybrid(tiny, 1)
+    np.testing.assert_array_equal(plain["front"], one["front"])
+    assert plain["n_eval"] == one["n_eval"]
+    seen = []
+    real = bench.plan
+    try:
+        bench.plan = lambda scenario, **kw: seen.append(kw["hybrid"]) or real(scenario, **kw)
+        bench.run_hybrid(tiny, 3)
+    finally:
+        bench.plan = real
+    assert seen == [dataclasses.replace(hybrid_settings(tiny), ls_phases=3)]
