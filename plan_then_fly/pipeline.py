@@ -117,7 +117,7 @@ def plan_stage(scenario: Scenario, progress: Progress | None = None) -> PlanStag
     t0 = time.perf_counter()
     name = scenario.name
     hybrid = hybrid_settings(scenario)
-    ga = nsga2_settings(scenario, hybrid)
+    paper = nsga2_settings(scenario, hybrid)
     budget = [0]
 
     def local(rows: int) -> None:
@@ -130,8 +130,7 @@ def plan_stage(scenario: Scenario, progress: Progress | None = None) -> PlanStag
             progress(name, "plan", generation, n_generations)
         if generation == n_generations:
             evaluator.local = True
-            budget[0] = local_search_budget(scenario.local_search_h, hybrid.nsga2_share,
-                                            2 * ga.pop_size * ga.generations, n_evaluations)
+            budget[0] = local_search_budget(scenario.local_search_h, hybrid.nsga2_share, paper, n_evaluations)
             if progress is not None:
                 local(0)
 

@@ -405,13 +405,15 @@ DEFAULT_HYBRID = HybridSettings(candidates="archive-hv", nsga2_share=0.25, rando
                                 ls_along=0.1)
 
 
-def local_search_budget(local_search_h: int, nsga2_share: float | None, total: int, nsga2_evaluations: int) -> int:
+def local_search_budget(local_search_h: int, nsga2_share: float | None, paper: NSGA2Settings,
+                        nsga2_evaluations: int) -> int:
     """The local search's evaluations once NSGA-II has used ``nsga2_evaluations``: none when
     ``local_search_h`` <= 0; as many as NSGA-II used (the paper's split, ``nsga2_share`` None);
-    else what is left of the paper's ``total`` (2 x pop_size x generations)."""
+    else what is left of the paper's total, 2 x pop_size x generations of ``paper`` (the NSGA-II
+    settings before the share is taken)."""
     if local_search_h <= 0:
         return 0
-    return nsga2_evaluations if nsga2_share is None else total - nsga2_evaluations
+    return nsga2_evaluations if nsga2_share is None else 2 * paper.pop_size * paper.generations - nsga2_evaluations
 
 
 def phased_hv_search(evaluate, xl: np.ndarray, xu: np.ndarray, archive: Archive, k: int,
@@ -495,8 +497,7 @@ def plan(scenario: Scenario, *, callback: ProgressCallback | None = None,
     rng_ga, rng_ls, rng_random = (np.random.default_rng(s) for s in np.random.SeedSequence(scenario.seed).spawn(3))
     problem = ArrayProblem(evaluate, enc.xl, enc.xu, ev.n_obj, ev.n_con)
     seeds, kinds, found = initial_seeds(scenario, ev, hybrid.risk_seeds)
-    settings = settings if settings is not None else nsga2_settings(scenario, hybrid)
-    total = 2 * settings.pop_size * settings.generations
+    settings = paper = settings if settings is not None else nsga2_settings(scenario, hybrid)
     if hybrid.nsga2_share is not None:
         settings = dataclasses.replace(settings, generations=max(
             settings.seed_generation, round(hybrid.nsga2_share * 2 * settings.generations)))
@@ -515,7 +516,7 @@ def plan(scenario: Scenario, *, callback: ProgressCallback | None = None,
     ls_settings = LocalSearchSettings(h_max=max(scenario.local_search_h, 1), batch=LOCAL_SEARCH_BATCH,
                                       p_mutation=scenario.optimizer.p_mutation,
                                       max_evaluations=local_search_budget(scenario.local_search_h, hybrid.nsga2_share,
-                                                                          total, ga.n_evaluations))
+                                                                          paper, ga.n_evaluations))
     if hybrid.local_search == "hypervolume" and len(archive.F):
         hv_settings = HypervolumeSearchSettings(max_evaluations=ls_settings.max_evaluations,
                                                 batch=LOCAL_SEARCH_BATCH, step=hybrid.ls_step,
