@@ -18,8 +18,10 @@ The default (``DEFAULT_HYBRID``) departs from the paper at the same budget; ``PA
   the archive's ``n_clusters`` hypervolume pick: moves that raise the set's hypervolume (ends:
   their own objective), Gaussian steps of adaptive size (first 10 % of each variable's range) on
   one free control point at a time (``ls_points = 1``), or (``ls_along = 0.1`` of them) along
-  the line to another member, for the whole local-search budget; the clustering is still
-  computed (``PlanResult.clustered``) but starts nothing;
+  the line to another member, for the whole local-search budget in five equal parts
+  (``ls_phases = 5``, :func:`phased_hv_search`), each re-picking its members and ends from the
+  archive and restarting its steps; the clustering is still computed (``PlanResult.clustered``)
+  but starts nothing;
 * candidates ``"archive-hv"``: the ``n_clusters`` paths picked greedily for hypervolume
   (:func:`planner.select.front.hypervolume_subset`) from every feasible non-dominated path
   evaluated (:class:`planner.optimize.archive.Archive`; ``"union-hv"``: from the final NSGA-II
@@ -402,7 +404,7 @@ PAPER_HYBRID = HybridSettings()
 #: docs/planner-measurements.md).
 DEFAULT_HYBRID = HybridSettings(candidates="archive-hv", nsga2_share=0.25, random_share=0.75,
                                 operators="pymoo", local_search="hypervolume", ls_step=0.1, ls_points=1,
-                                ls_along=0.1)
+                                ls_along=0.1, ls_phases=5)
 
 
 def local_search_budget(local_search_h: int, nsga2_share: float | None, paper: NSGA2Settings,

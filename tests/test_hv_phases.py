@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from planner.optimize.archive import Archive
-from planner.plan import DEFAULT_HYBRID, HybridSettings, phased_hv_search, plan
+from planner.plan import DEFAULT_HYBRID, PAPER_HYBRID, HybridSettings, phased_hv_search, plan
 from planner.scenario.load import load_scenario
 from planner.select.front import hypervolume_subset
 from planner.select.hv_search import HypervolumeSearchSettings, hypervolume_local_search
@@ -69,7 +69,7 @@ def test_one_phase_is_the_plain_hypervolume_search():
 
 def test_plan_honours_ls_phases():
     small = load_scenario(SCENARIOS / "paper-p1.toml").with_optimizer(pop_size=40, generations=25, local_search_h=20)
-    assert DEFAULT_HYBRID.ls_phases == 1 and HybridSettings().ls_phases == 1   # one run unless asked
+    assert DEFAULT_HYBRID.ls_phases == 5 and HybridSettings().ls_phases == PAPER_HYBRID.ls_phases == 1
     one = plan(small, hybrid=dataclasses.replace(DEFAULT_HYBRID, ls_phases=1))
     five = plan(small, hybrid=dataclasses.replace(DEFAULT_HYBRID, ls_phases=5))
     np.testing.assert_array_equal(one.nsga2.F, five.nsga2.F)                  # NSGA-II untouched
