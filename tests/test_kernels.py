@@ -6,7 +6,10 @@ import numpy as np
 import pytest
 
 from planner.evaluate import kernels
-from planner.evaluate.clearance import cell_bounds, min_clearance, min_clearance_bounded, segment_lower_bound
+from planner.evaluate import clearance
+from planner.evaluate.clearance import (
+    block_tops, cell_bounds, clearance_bounds, min_clearance, min_clearance_bounded, segment_lower_bound,
+)
 from kernels_reference import dense_evaluate_reference
 from planner.path.bspline import PathEncoding, sparse_basis
 from planner.terrain.grid import terrain_from_grid
@@ -20,6 +23,12 @@ def _ridged_terrain(rng):
     z[:, [4, 9, 15]] += rng.uniform(150.0, 250.0, (y.size, 3))
     z[7, :] += 200.0
     return terrain_from_grid(x, y, z)
+
+
+def _bounds(t, shift):
+    """:func:`clearance_bounds`' arguments with blocks of 2^shift cells (0: none)."""
+    top, slope = cell_bounds(t.x_m, t.y_m, t.z_m)
+    return top, slope, block_tops(top, shift), shift
 
 
 def _paths(rng, n, m, x1=2000.0, y1=1500.0):
@@ -65,27 +74,49 @@ def test_segment_lower_bound_is_below_every_exact_segment_minimum():
     assert np.all(bound <= exact + 1e-9)
 
 
+def test_block_tops_hand_worked():
+    # 3 x 5 cells in blocks of 2 x 2: the last block row and column are partial
+    top = np.arange(15.0).reshape(3, 5)
+    np.testing.assert_array_equal(block_tops(top, 1), [[6.0, 8.0, 9.0], [11.0, 13.0, 14.0]])
+    assert block_tops(top, 0) is top
+    assert block_tops(top, 3).tolist() == [[14.0]]
+
+
+def test_clearance_bounds_block_only_large_grids(monkeypatch):
+    t = _ridged_terrain(np.random.default_rng(1))          # 16 x 21 nodes
+    top, slope, block, shift = clearance_bounds(t.x_m, t.y_m, t.z_m)
+    assert shift == 0 and block is top                      # small grids: the per-cell check alone
+    monkeypatch.setattr(clearance, "BLOCKED_MIN_NODES", t.z_m.size)
+    top, slope, block, shift = clearance_bounds(t.x_m, t.y_m, t.z_m)
+    assert shift == clearance.BLOCK_SHIFT and block.shape == (2, 3) and block.max() == top.max()
+
+
+@pytest.mark.parametrize("shift", [0, 1, 3])
 @pytest.mark.parametrize("m", [2, 7, 40, 300])
-def test_branch_and_bound_clearance_is_the_exact_minimum(m):
+def test_branch_and_bound_clearance_is_the_exact_minimum(m, shift):
     # m = 7: samples ~300 m apart, ridges between them; m = 300: a few metres apart, most
     # segments ruled out by the bound
     rng = np.random.default_rng(m)
     t = _ridged_terrain(rng)
     paths = _paths(rng, 300, m)
     exact = min_clearance(paths, t.x_m, t.y_m, t.z_m)
-    got = min_clearance_bounded(paths, t.x_m, t.y_m, t.z_m, *cell_bounds(t.x_m, t.y_m, t.z_m))
+    got = min_clearance_bounded(paths, t.x_m, t.y_m, t.z_m, *_bounds(t, shift))
     np.testing.assert_allclose(got, exact, rtol=0, atol=1e-9)
     assert np.any(exact < 0) and np.any(exact > 0)
+    if shift == 0:   # what the evaluator uses on a small grid, bit for bit
+        np.testing.assert_array_equal(got, min_clearance_bounded(paths, t.x_m, t.y_m, t.z_m,
+                                                                 *clearance_bounds(t.x_m, t.y_m, t.z_m)))
 
 
-def test_branch_and_bound_finds_a_ridge_between_two_samples_high_above_the_ground():
+@pytest.mark.parametrize("shift", [0, 1, 2])
+def test_branch_and_bound_finds_a_ridge_between_two_samples_high_above_the_ground(shift):
     # flat 0 m ground, one 100 m ridge along x = 500 m; both samples 50 m up, the ridge between
     x = y = np.arange(0.0, 1001.0, 100.0)
     z = np.zeros((y.size, x.size))
     z[:, 5] = 100.0
-    top, slope = cell_bounds(x, y, z)
+    t = terrain_from_grid(x, y, z)
     path = np.array([[[450.0, 500.0, 50.0], [550.0, 500.0, 50.0]]])
-    assert min_clearance_bounded(path, x, y, z, top, slope)[0] == pytest.approx(-50.0, abs=1e-12)
+    assert min_clearance_bounded(path, x, y, z, *_bounds(t, shift))[0] == pytest.approx(-50.0, abs=1e-12)
 
 
 def _encoding(n_free, order, n_dense, rng):
@@ -94,8 +125,9 @@ def _encoding(n_free, order, n_dense, rng):
     return PathEncoding(start, goal, np.zeros((0, 3)), n_free, order, 20, n_dense, lo, hi)
 
 
+@pytest.mark.parametrize("shift", [0, 2])
 @pytest.mark.parametrize("n_free, order, n_dense", [(5, 5, 261), (7, 5, 60), (3, 2, 25), (6, 4, 500)])
-def test_dense_evaluate_matches_the_reference_kernel(n_free, order, n_dense):
+def test_dense_evaluate_matches_the_reference_kernel(n_free, order, n_dense, shift):
     rng = np.random.default_rng(n_free * 100 + n_dense)
     t = _ridged_terrain(rng)
     enc = _encoding(n_free, order, n_dense, rng)
@@ -109,7 +141,7 @@ def test_dense_evaluate_matches_the_reference_kernel(n_free, order, n_dense):
     ref = dense_evaluate_reference(P, enc.b_dense, enc.d1_dense, enc.d2_dense, t.x_m, t.y_m, t.z_m,
                                    slope, *box)
     got = kernels.dense_evaluate(P, enc.dense_first, enc.dense_weights, t.x_m, t.y_m, t.z_m,
-                                 *cell_bounds(t.x_m, t.y_m, t.z_m), *box)
+                                 *_bounds(t, shift), *box)
     np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-9)
     dense = enc.sample_dense(X)[0]
     np.testing.assert_allclose(got[:, 0], min_clearance(dense, t.x_m, t.y_m, t.z_m), rtol=0, atol=1e-9)
@@ -123,7 +155,7 @@ def test_dense_evaluate_is_deterministic_and_independent_of_the_batch():
     X = rng.uniform(enc.xl, enc.xu, (50, enc.n_var))
     P = np.ascontiguousarray(enc.control_points(X))
     args = (enc.dense_first, enc.dense_weights, t.x_m, t.y_m, t.z_m,
-            *cell_bounds(t.x_m, t.y_m, t.z_m), 0.0, 2000.0, 0.0, 1500.0)
+            *clearance_bounds(t.x_m, t.y_m, t.z_m), 0.0, 2000.0, 0.0, 1500.0)
     whole = kernels.dense_evaluate(P, *args)
     np.testing.assert_array_equal(kernels.dense_evaluate(P, *args), whole)
     for k in (0, 17, 49):

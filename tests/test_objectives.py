@@ -268,7 +268,7 @@ def test_bounded_clearance_is_the_exact_minimum():
     # The bounds only decide which segments are examined; the minimum is the exact kernel's, on
     # rough terrain and on paths that graze it (to rounding: a sample on a grid line may be
     # evaluated in either neighbouring cell).
-    from planner.evaluate.clearance import cell_bounds
+    from planner.evaluate.clearance import clearance_bounds
     from planner.evaluate.objectives import max_terrain_slope
     rng = np.random.default_rng(7)
     x, y = np.linspace(0, 900, 10), np.linspace(0, 700, 8)
@@ -280,12 +280,12 @@ def test_bounded_clearance_is_the_exact_minimum():
     a, b = rng.uniform([0, 0, 150], [900, 700, 260], (2, 40, 1, 3))
     paths = a + s * (b - a)  # straight lines, many through the terrain
     exact = kernels.min_clearance(paths, t.x_m, t.y_m, t.z_m)
-    got = kernels.min_clearance_bounded(paths, t.x_m, t.y_m, t.z_m, *cell_bounds(t.x_m, t.y_m, t.z_m))
+    got = kernels.min_clearance_bounded(paths, t.x_m, t.y_m, t.z_m, *clearance_bounds(t.x_m, t.y_m, t.z_m))
     np.testing.assert_allclose(got, exact, rtol=0, atol=1e-9)
     # a ridge between two samples is still found
     r = _ridge_terrain()
     path = np.array([[[450.0, 500.0, 50.0], [550.0, 500.0, 50.0]]])
-    got = kernels.min_clearance_bounded(path, r.x_m, r.y_m, r.z_m, *cell_bounds(r.x_m, r.y_m, r.z_m))
+    got = kernels.min_clearance_bounded(path, r.x_m, r.y_m, r.z_m, *clearance_bounds(r.x_m, r.y_m, r.z_m))
     assert got[0] == pytest.approx(-50.0)
 
 

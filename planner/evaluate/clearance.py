@@ -4,7 +4,10 @@ A straight segment is cut where it crosses grid lines; inside one cell the terra
 quadratic in the segment parameter, so its least clearance is at a cut or at the stationary point
 of that quadratic (:func:`min_clearance`, every segment).  :func:`path_clearance` gives the same
 value by branch and bound: per-cell highest nodes and slopes (:func:`cell_bounds`) rule out most
-segments unexamined, and only the segments that can hold the minimum are cut.
+segments unexamined, and only the segments that can hold the minimum are cut.  On a large grid
+(:data:`BLOCKED_MIN_NODES`) the highest node of each block of 2^k x 2^k cells (:func:`block_tops`)
+rules segments out first: a few MB that stay in cache, where the per-cell arrays of a lidar grid
+(100 MB each) cost a cache miss per sample.
 """
 
 from __future__ import annotations
@@ -129,6 +132,36 @@ def cell_bounds(xg: np.ndarray, yg: np.ndarray, z: np.ndarray) -> tuple[np.ndarr
     return np.ascontiguousarray(z_max), np.ascontiguousarray(slope)
 
 
+#: Grids of at least this many nodes get per-block tops (:func:`block_tops`) in the clearance
+#: check; smaller ones (every built-in scenario's) check the per-cell bounds only, bit for bit as
+#: before.  At a million nodes each per-cell array is 8 MB, past this machine's 1 MB L2 per core.
+BLOCKED_MIN_NODES = 1_000_000
+#: Blocks of 2^BLOCK_SHIFT cells a side (8 x 8: a 13.9M-node grid's tops are 1.7 MB).
+BLOCK_SHIFT = 3
+
+
+def block_tops(cell_z_max: np.ndarray, shift: int) -> np.ndarray:
+    """The highest of :func:`cell_bounds`' per-cell tops over blocks of 2^shift x 2^shift cells
+    (the last row and column of blocks partial), ``(ceil(ny-1 / 2^shift), ceil(nx-1 / 2^shift))``;
+    cell (j, i) is in block (j >> shift, i >> shift).  ``shift = 0``: the per-cell tops themselves."""
+    if shift == 0:
+        return cell_z_max
+    b = 1 << shift
+    ny, nx = cell_z_max.shape
+    pad = np.full((-(-ny // b) * b, -(-nx // b) * b), -np.inf)
+    pad[:ny, :nx] = cell_z_max
+    return np.ascontiguousarray(pad.reshape(pad.shape[0] // b, b, pad.shape[1] // b, b).max(axis=(1, 3)))
+
+
+def clearance_bounds(xg: np.ndarray, yg: np.ndarray, z: np.ndarray):
+    """``(cell_z_max, cell_slope, block_top, shift)``: :func:`cell_bounds` and, on a grid of at
+    least :data:`BLOCKED_MIN_NODES` nodes, :func:`block_tops` at :data:`BLOCK_SHIFT` (else the
+    per-cell tops and shift 0): the arguments :func:`path_clearance` takes after ``z``."""
+    top, slope = cell_bounds(xg, yg, z)
+    shift = BLOCK_SHIFT if z.size >= BLOCKED_MIN_NODES else 0
+    return top, slope, block_tops(top, shift), shift
+
+
 @nb.njit(cache=True)
 def segment_lower_bound(c0, c1, rise_m):
     """Least clearance a straight segment can have, given its end clearances ``c0``, ``c1`` and
@@ -147,26 +180,36 @@ def segment_lower_bound(c0, c1, rise_m):
 
 
 @nb.njit(cache=True)
-def path_clearance(path, ci, cj, xg, yg, z, cell_z_max, cell_slope, cuts):
+def path_clearance(path, ci, cj, xg, yg, z, cell_z_max, cell_slope, block_top, shift, cuts):
     """Exact least clearance of the polyline ``path (m, 3)`` whose points lie in cells
     ``(ci, cj)`` (:func:`_cell_index`): branch and bound, the value the same as
     :func:`min_clearance`'s.
 
-    The exact clearance at the sample that looks lowest is a first upper bound ``best``.  A
-    segment lies in the cells spanned by its end points' cells; under the highest node of those it
-    cannot be lower than min(end heights) - that node's height, and if that is not below ``best``
-    nothing in it is examined.  Otherwise its end clearances and the cells' slope bound give
-    :func:`segment_lower_bound`, and only a segment whose bound is below ``best`` is cut at the
-    grid lines and solved exactly.  ``cuts`` is scratch of size nx + ny + 2."""
+    The exact clearance at the sample that looks lowest (under ``block_top``) is a first upper
+    bound ``best``.  A segment lies in the cells spanned by its end points' cells; under the
+    highest node of those it cannot be lower than min(end heights) - that node's height, and if
+    that is not below ``best`` nothing in it is examined; with ``shift`` > 0 the same test is
+    made first against the blocks' tops (:func:`block_tops`, never below the cells' own), and
+    only a segment it keeps reads the per-cell arrays.  Otherwise its end clearances and the
+    cells' slope bound give :func:`segment_lower_bound`, and only a segment whose bound is below
+    ``best`` is cut at the grid lines and solved exactly.  ``cuts`` is scratch of size nx + ny + 2.
+    ``block_top`` = ``cell_z_max`` with ``shift`` 0 (:func:`clearance_bounds`)."""
     m = path.shape[0]
     s0, low = 0, np.inf
     for s in range(m):
-        v = path[s, 2] - cell_z_max[cj[s], ci[s]]
+        v = path[s, 2] - block_top[cj[s] >> shift, ci[s] >> shift]
         if v < low:
             s0, low = s, v
     best = path[s0, 2] - _bilinear_in_cell(xg, yg, z, ci[s0], cj[s0], path[s0, 0], path[s0, 1])
     for s in range(m - 1):
         a0, a1, b0, b1 = ci[s], ci[s + 1], cj[s], cj[s + 1]
+        if shift > 0:   # the blocks the segment's cells lie in (mostly one)
+            top = -np.inf
+            for j in range(min(b0, b1) >> shift, (max(b0, b1) >> shift) + 1):
+                for i in range(min(a0, a1) >> shift, (max(a0, a1) >> shift) + 1):
+                    top = max(top, block_top[j, i])
+            if min(path[s, 2], path[s + 1, 2]) - top >= best:
+                continue
         if a0 == a1 and b0 == b1:  # most segments (~1/3 cell long) stay in one cell
             top, slope = cell_z_max[b0, a0], cell_slope[b0, a0]
         else:
@@ -187,9 +230,9 @@ def path_clearance(path, ci, cj, xg, yg, z, cell_z_max, cell_slope, cuts):
 
 
 @nb.njit(parallel=True, cache=True)
-def min_clearance_bounded(paths, xg, yg, z, cell_z_max, cell_slope):
-    """:func:`min_clearance`, the same exact value, by :func:`path_clearance` (``cell_z_max``,
-    ``cell_slope`` from :func:`cell_bounds`)."""
+def min_clearance_bounded(paths, xg, yg, z, cell_z_max, cell_slope, block_top, shift):
+    """:func:`min_clearance`, the same exact value, by :func:`path_clearance` (the bounds from
+    :func:`clearance_bounds`)."""
     n, m = paths.shape[0], paths.shape[1]
     out = np.empty(n)
     for p in nb.prange(n):
@@ -199,5 +242,5 @@ def min_clearance_bounded(paths, xg, yg, z, cell_z_max, cell_slope):
         for s in range(m):
             i, j = _walk_index(xg, i, paths[p, s, 0]), _walk_index(yg, j, paths[p, s, 1])
             ci[s], cj[s] = i, j
-        out[p] = path_clearance(paths[p], ci, cj, xg, yg, z, cell_z_max, cell_slope, cuts)
+        out[p] = path_clearance(paths[p], ci, cj, xg, yg, z, cell_z_max, cell_slope, block_top, shift, cuts)
     return out

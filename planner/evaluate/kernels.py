@@ -22,7 +22,8 @@ import numpy as np  # noqa: E402
 from planner.evaluate import risk_wide  # noqa: E402
 # re-exported: the clearance kernels live in planner.evaluate.clearance
 from planner.evaluate.clearance import (  # noqa: E402, F401
-    _cell_index, _walk_index, cell_bounds, min_clearance, min_clearance_bounded, path_clearance,
+    _cell_index, _walk_index, cell_bounds, clearance_bounds, min_clearance, min_clearance_bounded,
+    path_clearance,
 )
 
 
@@ -231,7 +232,7 @@ def line_evaluate(P, basis, crossings):
 
 
 @nb.njit(cache=True)
-def _dense_path(P, first, W, xg, yg, z, cell_z_max, cell_slope, box, pts, ci, cj, cuts):
+def _dense_path(P, first, W, xg, yg, z, bounds, box, pts, ci, cj, cuts):
     """:func:`dense_evaluate` of one path of control points ``P (c, 3)``: one pass over the dense
     samples makes each point and its derivatives from the few non-zero basis weights, finds its
     terrain cell (stepping from the last one) and updates the running metrics; then
@@ -288,16 +289,17 @@ def _dense_path(P, first, W, xg, yg, z, cell_z_max, cell_slope, box, pts, ci, cj
                 if dot <= 0.0 or 2.0 * cross > kappa * dot * (la + lb):
                     kappa = max(kappa, 2.0 * np.arctan2(cross, dot) / (la + lb))
             ux, uy, la = bx, by, lb
-    best = path_clearance(pts, ci, cj, xg, yg, z, cell_z_max, cell_slope, cuts)
+    cell_z_max, cell_slope, block_top, shift = bounds
+    best = path_clearance(pts, ci, cj, xg, yg, z, cell_z_max, cell_slope, block_top, shift, cuts)
     return best, z_max, outside, kappa, np.arctan(climb), np.arctan(descent)
 
 
 @nb.njit(parallel=True, cache=True)
-def dense_evaluate(P, first, W, xg, yg, z, cell_z_max, cell_slope, x_lo, x_hi, y_lo, y_hi):
+def dense_evaluate(P, first, W, xg, yg, z, cell_z_max, cell_slope, block_top, shift, x_lo, x_hi, y_lo, y_hi):
     """Per path of control points ``P (n, c, 3)``, over its dense samples (``first``, ``W``: the
     sparse basis of :attr:`planner.path.bspline.PathEncoding.dense_first`): the exact least clearance
     above the bilinear terrain (:func:`planner.evaluate.clearance.path_clearance`; ``cell_z_max``,
-    ``cell_slope`` from :func:`planner.evaluate.clearance.cell_bounds`), max altitude, max distance outside
+    ``cell_slope``, ``block_top``, ``shift`` from :func:`planner.evaluate.clearance.clearance_bounds`), max altitude, max distance outside
     the x/y box, max ground-track curvature, steepest climb and descent angles (rad) -> ``(n, 6)``.
 
     The curvature is the larger of the analytic |x'y'' - y'x''| / (x'^2 + y'^2)^1.5 at the samples
@@ -312,5 +314,6 @@ def dense_evaluate(P, first, W, xg, yg, z, cell_z_max, cell_slope, x_lo, x_hi, y
     for p in nb.prange(n):
         pts, ci, cj = np.empty((m, 3)), np.empty(m, np.int64), np.empty(m, np.int64)
         cuts = np.empty(xg.shape[0] + yg.shape[0] + 2)
-        out[p] = _dense_path(P[p], first, W, xg, yg, z, cell_z_max, cell_slope, box, pts, ci, cj, cuts)
+        out[p] = _dense_path(P[p], first, W, xg, yg, z, (cell_z_max, cell_slope, block_top, shift), box, pts,
+                             ci, cj, cuts)
     return out

@@ -59,7 +59,7 @@ from planner.path import area, area_kernel
 from planner.path.airspace import Airspace
 
 from planner.evaluate import kernels
-from planner.evaluate.clearance import cell_bounds
+from planner.evaluate.clearance import cell_bounds, clearance_bounds
 from planner.evaluate.energy import energy_and_time, wind_cases
 from planner.evaluate.energy_limit import worst_energy
 from planner.path.bspline import PathEncoding
@@ -121,8 +121,9 @@ class Evaluator:
                              *area.bound_raster(v))
         self.max_slope = max_terrain_slope(self.terrain)
         self.airspace = Airspace.from_scenario(scenario)  # None: no volumes and no obstacles
-        # per-cell highest node and slope bound: the clearance check's branch and bound
-        self._cell_bounds = cell_bounds(self.terrain.x_m, self.terrain.y_m, self.terrain.z_m)
+        # per-cell highest node and slope bound (and on a large grid per-block tops): the
+        # clearance check's branch and bound
+        self._cell_bounds = clearance_bounds(self.terrain.x_m, self.terrain.y_m, self.terrain.z_m)
         self.length_scale_m = max(c.clearance_margin_m, 1.0)
         names = ["clearance", "turn_angle", "ceiling", "extent"]
         if not scenario.path.allow_loops:
