@@ -119,11 +119,11 @@ class Evaluator:
             v = np.asarray(polygon, float)
             self._polygon = (np.ascontiguousarray(v[:, 0]), np.ascontiguousarray(v[:, 1]), c.corridor_m,
                              *area.bound_raster(v))
-        self.max_slope = max_terrain_slope(self.terrain)
         self.airspace = Airspace.from_scenario(scenario)  # None: no volumes and no obstacles
         # per-cell highest node and slope bound (and on a large grid per-block tops): the
         # clearance check's branch and bound
         self._cell_bounds = clearance_bounds(self.terrain.x_m, self.terrain.y_m, self.terrain.z_m)
+        self.max_slope = float(self._cell_bounds[1].max())    # max_terrain_slope, not computed twice
         self.length_scale_m = max(c.clearance_margin_m, 1.0)
         names = ["clearance", "turn_angle", "ceiling", "extent"]
         if not scenario.path.allow_loops:
