@@ -7,8 +7,9 @@ the reference front that ``benchmarks/bench_moea.py --save`` kept for a scenario
 Per seed (the scenario's seed + 0, 1, ...) the hybrid runs as plan-then-fly runs it and in
 variants: NSGA-II given 10 %, 50 % (the paper's split) or 75 % of the same total budget
 (``HybridSettings.nsga2_share``; the default gives it 25 % and the local search the rest), the
-default's local search run in 5 or 10 parts of its budget, each re-picking its members from the
-archive (``HybridSettings.ls_phases``, :func:`planner.plan.phased_hv_search`), and the default at
+default's local search run in one part (the default until it took five) or 10 parts of its
+budget, each part re-picking its members from the archive (``HybridSettings.ls_phases``,
+:func:`planner.plan.phased_hv_search`), and the default at
 3x the generations.  Each variant's candidates, its archive (every feasible
 non-dominated path it evaluated) whole and the best n of it (n = its number of candidates,
 chosen exactly) are measured against the saved reference front, normalised by the ideal and nadir
@@ -39,7 +40,7 @@ def variants(scenario) -> dict:
             "NSGA-II 10 % / local search 90 %": (scenario, dataclasses.replace(base, nsga2_share=0.1)),
             "NSGA-II 50 % / local search 50 %": (scenario, dataclasses.replace(base, nsga2_share=0.5)),
             "NSGA-II 75 % / local search 25 %": (scenario, dataclasses.replace(base, nsga2_share=0.75)),
-            "local search in 5 parts": (scenario, dataclasses.replace(base, ls_phases=5)),
+            "local search in one part": (scenario, dataclasses.replace(base, ls_phases=1)),
             "local search in 10 parts": (scenario, dataclasses.replace(base, ls_phases=10)),
             "default at 3x the generations": (
                 dataclasses.replace(scenario, optimizer=dataclasses.replace(o, generations=3 * o.generations)), None)}

@@ -258,7 +258,8 @@ def write_docs(results: list[dict], folder: Path, command: str, algorithms) -> N
         *where_lost_table(results), "",
         "`python benchmarks/bench_hybrid_split.py <scenario>.pkl` (a file `--save` wrote) runs the hybrid "
         "again with NSGA-II given 10 %, 50 % or 75 % of the same total budget (the default: 25 %), with its "
-        "local search in 5 or 10 parts that each re-pick their members from the archive (`ls_phases`), and at "
+        "local search in one part or 10 (the default: 5, each re-picking its members from the archive, "
+        "`ls_phases`), and at "
         "3x the generations, against that scenario's reference front: whether the search falls short for "
         "its budget, its split or its local search.", "",
         "![fronts](moea-benchmark.png)", "",
