@@ -158,14 +158,16 @@ def test_where_lost_splits_the_missing_hypervolume_by_band_hand_worked(bench):
 
 
 def test_ls_phases_reaches_the_hybrid(bench):
-    # --ls-phases N plans with the scenario's hybrid, its local search in N parts; one part is the
-    # default itself, bit for bit
+    # --ls-phases N plans with the scenario's hybrid, its local search in N parts; the default's
+    # number of parts is the default itself, bit for bit
     from planner.plan import hybrid_settings
 
     tiny = bench.load(ROOT / "tests" / "scenarios" / "tiny.toml", 0, True)
-    plain, one = bench.run_hybrid(tiny), bench.run_hybrid(tiny, 1)
-    np.testing.assert_array_equal(plain["front"], one["front"])
-    assert plain["n_eval"] == one["n_eval"]
+    parts = hybrid_settings(tiny).ls_phases
+    plain, same = bench.run_hybrid(tiny), bench.run_hybrid(tiny, parts)
+    np.testing.assert_array_equal(plain["front"], same["front"])
+    assert plain["n_eval"] == same["n_eval"]
+    assert not np.array_equal(plain["front"], bench.run_hybrid(tiny, 1)["front"])
     seen = []
     real = bench.plan
     try:
