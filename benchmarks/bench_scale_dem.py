@@ -2,6 +2,9 @@
 
     python benchmarks/bench_scale_dem.py [factor ...]      (default: 1 4 10, then the 100 km route)
     python benchmarks/bench_scale_dem.py --tile              (a 1 x 1 degree lon/lat tile, read in part)
+    python benchmarks/bench_scale_dem.py --write DIR [factor ...]   (keep the cases' DEMs and .toml
+                                                              files in DIR, default factor 10: for
+                                                              benchmarks/profile_plan.py)
 
 The Jacksboro DEM as shipped (344 x 403 nodes, 74 x 92 m) and resampled ``factor`` times finer
 (scipy.ndimage.zoom, bilinear: 4x = 2.2M nodes, 10x = 13.9M nodes at 7 x 9 m) is written as a
@@ -172,23 +175,27 @@ def run_case(toml: Path, *flags: str) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+def write_cases(folder: Path, factors) -> list[tuple]:
+    """The DEMs and scenario files of :func:`main`'s cases in ``folder``: ``(label, toml, *flags)``."""
+    cases = []
+    for f in factors:
+        dem, t = write_dem(folder, f)
+        cases.append((f"crossing, {f}x finer" if f > 1 else "crossing, as shipped",
+                      scenario(folder, dem, t, f"x{f}", False)))
+        if f == max(factors):
+            if f > 1:
+                cases.append((f"{f}x finer, per-node f2", scenario(folder, dem, t, f"x{f}", False), "--narrow"))
+            cases.append((f"104 km route, {f}x finer", scenario(folder, dem, t, f"long{f}", True)))
+    return cases
+
+
 def main(factors=(1, 4, 10)) -> None:
     print("Jacksboro DEM, planned at full resolution from a GeoTIFF (plan only, 1 process, numba 2 threads)")
     print(f"{'case':28s} {'nodes':>10s} {'cell m':>11s} {'n_line':>6s} {'n_dense':>7s} {'load s':>7s} "
           f"{'plan s':>7s} {'x base':>6s} {'peak MB':>8s} {'before MB':>9s} {'found':>5s}")
     base = None
     with tempfile.TemporaryDirectory() as tmp:
-        folder = Path(tmp)
-        cases = []
-        for f in factors:
-            dem, t = write_dem(folder, f)
-            cases.append((f"crossing, {f}x finer" if f > 1 else "crossing, as shipped",
-                          scenario(folder, dem, t, f"x{f}", False)))
-            if f == max(factors):
-                if f > 1:
-                    cases.append((f"{f}x finer, per-node f2", scenario(folder, dem, t, f"x{f}", False), "--narrow"))
-                cases.append((f"104 km route, {f}x finer", scenario(folder, dem, t, f"long{f}", True)))
-        for label, toml, *flags in cases:
+        for label, toml, *flags in write_cases(Path(tmp), factors):
             r = run_case(toml, *flags)
             base = base or r["plan_s"]
             cell = f"{r['cell'][0]:.1f} x {r['cell'][1]:.1f}"
@@ -215,5 +222,10 @@ if __name__ == "__main__":
         child(sys.argv[2], narrow="--narrow" in sys.argv, load_only="--load-only" in sys.argv)
     elif sys.argv[1:2] == ["--tile"]:
         main_tile()
+    elif sys.argv[1:2] == ["--write"]:   # keep the DEMs and scenario files (for profile_plan.py)
+        out = Path(sys.argv[2])
+        out.mkdir(parents=True, exist_ok=True)
+        for toml in dict.fromkeys(c[1] for c in write_cases(out, tuple(int(a) for a in sys.argv[3:]) or (10,))):
+            print(toml)
     else:
         main(tuple(int(a) for a in sys.argv[1:]) or (1, 4, 10))
