@@ -180,11 +180,11 @@ def write_cases(folder: Path, factors) -> list[tuple]:
     cases = []
     for f in factors:
         dem, t = write_dem(folder, f)
-        cases.append((f"crossing, {f}x finer" if f > 1 else "crossing, as shipped",
-                      scenario(folder, dem, t, f"x{f}", False)))
+        crossing = scenario(folder, dem, t, f"x{f}", False)
+        cases.append((f"crossing, {f}x finer" if f > 1 else "crossing, as shipped", crossing))
         if f == max(factors):
             if f > 1:
-                cases.append((f"{f}x finer, per-node f2", scenario(folder, dem, t, f"x{f}", False), "--narrow"))
+                cases.append((f"{f}x finer, per-node f2", crossing, "--narrow"))
             cases.append((f"104 km route, {f}x finer", scenario(folder, dem, t, f"long{f}", True)))
     return cases
 
@@ -225,7 +225,8 @@ if __name__ == "__main__":
     elif sys.argv[1:2] == ["--write"]:   # keep the DEMs and scenario files (for profile_plan.py)
         out = Path(sys.argv[2])
         out.mkdir(parents=True, exist_ok=True)
-        for toml in dict.fromkeys(c[1] for c in write_cases(out, tuple(int(a) for a in sys.argv[3:]) or (10,))):
-            print(toml)
+        for label, toml, *flags in write_cases(out, tuple(int(a) for a in sys.argv[3:]) or (10,)):
+            if not flags:
+                print(toml)
     else:
         main(tuple(int(a) for a in sys.argv[1:]) or (1, 4, 10))
