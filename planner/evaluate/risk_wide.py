@@ -62,8 +62,10 @@ def _disc_sum(px, py, pz, xg, yg, z, i0, i1, j0, j1, r2, r_min2):
             k += rows
             continue
         half = np.sqrt(r2 - near)  # the columns the disc reaches in the nearest of the rows
-        c0 = i0 + np.searchsorted(xg[i0:i1], px - half)
-        c1 = i0 + np.searchsorted(xg[i0:i1], px + half, side="right")
+        # unsigned column indices: numba wraps a negative signed index around, a select per load
+        # that kept these loops from loading the rows' heights as contiguous vectors (1.5x)
+        c0 = np.uint64(i0 + np.searchsorted(xg[i0:i1], px - half))
+        c1 = np.uint64(i0 + np.searchsorted(xg[i0:i1], px + half, side="right"))
         if rows == 4:
             for i in range(c0, c1):
                 ax = (px - xg[i]) ** 2
