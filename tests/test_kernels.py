@@ -5,7 +5,7 @@ the samples."""
 import numpy as np
 import pytest
 
-from planner.evaluate import kernels
+from planner.evaluate import kernels, risk_wide
 from planner.evaluate import clearance
 from planner.evaluate.clearance import (
     block_tops, cell_bounds, clearance_bounds, min_clearance, min_clearance_bounded, segment_lower_bound,
@@ -186,16 +186,18 @@ def test_risk_within_a_radius_matches_the_reference_kernel(radius_m):
     curves[0, 10] = [x[4], y[7], z[7, 4]]  # on a node: 1 / r_min2
     got = kernels.inverse_square_sums_within(curves, x, y, z, 1e-6, radius_m)
     ref = inverse_square_sums_within_reference(curves.reshape(-1, 3), x, y, z, 1e-6, radius_m)
-    np.testing.assert_allclose(got, ref.reshape(40, 60), rtol=1e-12, atol=0)
-    assert got[0, 10] >= 1e6 and np.any(got == 0.0) == np.any(ref == 0.0)
+    # 5000 m on these 20-120 m cells is a fine grid: the single-precision sums (the next test)
+    rtol = 1e-5 if risk_wide.is_wide(x, y, radius_m) else 1e-12
+    np.testing.assert_allclose(got, ref.reshape(40, 60), rtol=rtol, atol=0)
+    assert got[0, 10] >= 1e6 * (1 - rtol) and np.any(got == 0.0) == np.any(ref == 0.0)
 
 
 @pytest.mark.parametrize("radius_m", [250.0, 420.0])
 def test_risk_within_a_radius_on_a_fine_grid_matches_the_reference_kernel(radius_m):
-    # the four-row kernel of fine grids: an uneven grid of 4-9 m cells (row counts in the window
-    # not a multiple of four), curves that wander off the map, a point on a node
+    # the four-row single-precision kernel of fine grids: an uneven grid of 4-9 m cells (row
+    # counts in the window not a multiple of four), curves that wander off the map, a point on a
+    # node; each point's sum within 1e-5 of the double-precision one, each curve's within 1e-6
     from kernels_reference import inverse_square_sums_within_reference
-    from planner.evaluate import risk_wide
     rng = np.random.default_rng(int(radius_m))
     x, y = np.cumsum(rng.uniform(4.0, 9.0, 260)), np.cumsum(rng.uniform(4.0, 9.0, 230))
     z = rng.uniform(0.0, 300.0, (y.size, x.size))
@@ -203,15 +205,45 @@ def test_risk_within_a_radius_on_a_fine_grid_matches_the_reference_kernel(radius
     curves[0, 10] = [x[40], y[70], z[70, 40]]
     assert risk_wide.is_wide(x, y, radius_m)
     got = kernels.inverse_square_sums_within(curves, x, y, z, 1e-6, radius_m)
-    ref = inverse_square_sums_within_reference(curves.reshape(-1, 3), x, y, z, 1e-6, radius_m)
-    np.testing.assert_allclose(got, ref.reshape(12, 30), rtol=1e-12, atol=0)
-    assert got[0, 10] >= 1e6 and np.any(got == 0.0) == np.any(ref == 0.0)
+    ref = inverse_square_sums_within_reference(curves.reshape(-1, 3), x, y, z, 1e-6, radius_m).reshape(12, 30)
+    np.testing.assert_allclose(got, ref, rtol=1e-5, atol=0)
+    np.testing.assert_allclose(got.sum(axis=1), ref.sum(axis=1), rtol=1e-6, atol=0)
+    assert not np.array_equal(got, kernels._sums_within_narrow(curves, x, y, z, 1e-6, radius_m))
+    assert got[0, 10] >= 1e6 * (1 - 1e-5) and np.any(got == 0.0) == np.any(ref == 0.0)
+    # the heights made once by an evaluator give the same sums as those made per call
+    wide = risk_wide.wide_heights(z)
+    assert wide[0].dtype == np.float32 and wide[2] == pytest.approx(np.ptp(z))
+    assert np.array_equal(kernels.inverse_square_sums_within(curves, x, y, z, 1e-6, radius_m, wide), got)
     # a coarse grid keeps the per-node kernel, bit for bit
     xc, yc = x[::12], y[::12]
     assert not risk_wide.is_wide(xc, yc, radius_m)
     zc = np.ascontiguousarray(z[::12, ::12])
     assert np.array_equal(kernels.inverse_square_sums_within(curves, xc, yc, zc, 1e-6, radius_m),
                           kernels._sums_within_narrow(curves, xc, yc, zc, 1e-6, radius_m))
+
+
+def test_single_precision_risk_near_high_terrain_and_its_double_precision_fallback():
+    # the hardest case for single precision: points 5-10 m above 5 m-grid nodes at 3500-4100 m,
+    # where the nearest node's term dominates the sum: each within 1e-5 (heights are offset by
+    # the middle of their range before rounding; the bound is about 6e-5 m / the height above
+    # the node, module docstring of planner.evaluate.risk_wide)
+    from kernels_reference import inverse_square_sums_within_reference
+    rng = np.random.default_rng(7)
+    x, y = np.arange(200) * 5.0, np.arange(180) * 5.0
+    z = 3500.0 + rng.uniform(0.0, 600.0, (y.size, x.size))
+    i, j = rng.integers(40, 160, 50), rng.integers(40, 140, 50)
+    pts = np.stack([x[i] + rng.uniform(-1, 1, 50), y[j] + rng.uniform(-1, 1, 50),
+                    z[j, i] + rng.uniform(5.0, 10.0, 50)], axis=1)[:, None, :].copy()
+    assert risk_wide.is_wide(x, y, 300.0)
+    got = kernels.inverse_square_sums_within(pts, x, y, z, 1e-6, 300.0)
+    ref = inverse_square_sums_within_reference(pts.reshape(-1, 3), x, y, z, 1e-6, 300.0).reshape(50, 1)
+    np.testing.assert_allclose(got, ref, rtol=1e-5, atol=0)
+    # points 40 km above the terrain: a product of four squared distances would overflow float32,
+    # so the sums are the double-precision per-node kernel's, bit for bit
+    pts[:, 0, 2] += 40_000.0
+    assert not risk_wide.fits_single(pts, *risk_wide.wide_heights(z)[1:], 300.0)
+    assert np.array_equal(kernels.inverse_square_sums_within(pts, x, y, z, 1e-6, 300.0),
+                          kernels._sums_within_narrow(pts, x, y, z, 1e-6, 300.0))
 
 
 def test_reference_signed_distance_of_an_l_shape_by_hand():

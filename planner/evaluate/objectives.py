@@ -58,7 +58,7 @@ import numpy as np
 from planner.path import area, area_kernel
 from planner.path.airspace import Airspace
 
-from planner.evaluate import kernels
+from planner.evaluate import kernels, risk_wide
 from planner.evaluate.clearance import cell_bounds, clearance_bounds
 from planner.evaluate.energy import energy_and_time, wind_cases
 from planner.evaluate.energy_limit import worst_energy
@@ -112,6 +112,10 @@ class Evaluator:
         self.encoding = PathEncoding.from_scenario(scenario)
         rt = scenario.risk_terrain()
         self._risk_grid = (rt.x_m, rt.y_m, rt.z_m)
+        # a fine grid's single-precision heights for f2 (planner.evaluate.risk_wide), made once
+        p = scenario.path
+        self._risk_wide = (risk_wide.wide_heights(rt.z_m) if p.risk_model == "radius"
+                           and risk_wide.is_wide(rt.x_m, rt.y_m, p.risk_radius_m) else None)
         self.flyable_extent_m = scenario.planned_extent_m   # less the corridor: see Scenario
         polygon = scenario.flyable_polygon_m
         self._polygon = None
@@ -187,7 +191,7 @@ class Evaluator:
         p = self.scenario.path
         if p.risk_model == "radius":
             sums = kernels.inverse_square_sums_within(np.ascontiguousarray(samples), *self._risk_grid,
-                                                      R_MIN2_M2, p.risk_radius_m)
+                                                      R_MIN2_M2, p.risk_radius_m, self._risk_wide)
         else:
             pts = np.ascontiguousarray(samples.reshape(n * m, 3))
             sums = kernels.inverse_square_sums(pts, *self._risk_grid, R_MIN2_M2).reshape(n, m)

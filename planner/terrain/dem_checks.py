@@ -26,8 +26,9 @@ MAX_DEM_FILE_BYTES = 256 * 2**20
 MAX_DEM_FILE_NODES = 16_000_000
 #: Bytes per terrain node the planner holds while planning: the heights, the clearance check's
 #: per-cell highest node and slope bound, the risk grid's arrays and the read's masked copies
-#: (float64 each).  Measured: 34 B/node (peak memory of planning the Jacksboro DEM at 139k and
-#: 2.2M nodes, benchmarks/bench_scale.py); 64 leaves room for the report's and flights' copies.
+#: (float64 each), and on a fine grid f2's float32 heights (4 B).  Measured: 34 B/node (peak
+#: memory of planning the Jacksboro DEM at 139k and 2.2M nodes, benchmarks/bench_scale.py); 64
+#: leaves room for the report's and flights' copies.
 PLAN_BYTES_PER_NODE = 64
 #: ``[terrain] max_memory_mb`` when the file leaves it out: 2048 MB = 33.5M nodes at 64 B/node
 #: (a 1 x 1 degree 1-arc-second tile is 13M, a 5 m lidar grid over 30 km x 25 km 30M).
