@@ -303,8 +303,9 @@ def dense_evaluate(P, first, W, xg, yg, z, cell_z_max, cell_slope, block_top, sh
     """Per path of control points ``P (n, c, 3)``, over its dense samples (``first``, ``W``: the
     sparse basis of :attr:`planner.path.bspline.PathEncoding.dense_first`): the exact least clearance
     above the bilinear terrain (:func:`planner.evaluate.clearance.path_clearance`; ``cell_z_max``,
-    ``cell_slope``, ``block_top``, ``shift`` from :func:`planner.evaluate.clearance.clearance_bounds`), max altitude, max distance outside
-    the x/y box, max ground-track curvature, steepest climb and descent angles (rad) -> ``(n, 6)``.
+    ``cell_slope``, ``block_top``, ``shift`` from :func:`planner.evaluate.clearance.clearance_bounds`),
+    max altitude, max distance outside the x/y box, max ground-track curvature, steepest climb and
+    descent angles (rad) -> ``(n, 6)``.
 
     The curvature is the larger of the analytic |x'y'' - y'x''| / (x'^2 + y'^2)^1.5 at the samples
     and the turning angle of the sampled ground track per unit length.  The second catches what
