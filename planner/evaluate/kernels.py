@@ -100,9 +100,9 @@ def inverse_square_sums(points, xg, yg, z, r_min2):
 
 def inverse_square_sums_within(points, xg, yg, z, r_min2, radius_m, wide=None):
     """:func:`_sums_within_narrow`, or on a grid fine against ``radius_m``
-    (:func:`planner.evaluate.risk_wide.is_wide`) the same sums to about 1e-6 relative by
-    :func:`planner.evaluate.risk_wide.inverse_square_sums_within_wide` (four nodes a division, in
-    single precision).  ``wide``: :func:`planner.evaluate.risk_wide.wide_heights` of ``z``, made
+    (:func:`planner.evaluate.risk_wide.is_wide`) the same sums in single precision by
+    :func:`planner.evaluate.risk_wide.inverse_square_sums_within_wide` (four nodes a division; a
+    curve's total within about 1e-6 relative, one point's within 1e-4: that module's docstring).  ``wide``: :func:`planner.evaluate.risk_wide.wide_heights` of ``z``, made
     here when not given (an evaluator makes it once)."""
     if risk_wide.is_wide(xg, yg, radius_m):
         z32, z_ref, relief_m = risk_wide.wide_heights(z) if wide is None else wide
