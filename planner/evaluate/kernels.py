@@ -102,9 +102,10 @@ def inverse_square_sums_within(points, xg, yg, z, r_min2, radius_m, wide=None):
     """:func:`_sums_within_narrow`, or on a grid fine against ``radius_m``
     (:func:`planner.evaluate.risk_wide.is_wide`) the same sums in single precision by
     :func:`planner.evaluate.risk_wide.inverse_square_sums_within_wide` (four nodes a division; a
-    curve's total within about 1e-6 relative, one point's within 1e-4: that module's docstring).  ``wide``: :func:`planner.evaluate.risk_wide.wide_heights` of ``z``, made
-    here when not given (an evaluator makes it once)."""
-    if risk_wide.is_wide(xg, yg, radius_m):
+    curve's total within about 1e-6 relative, one point's within 1e-4: that module's docstring).
+    ``wide``: :func:`planner.evaluate.risk_wide.wide_heights` of ``z`` from a caller that has
+    found the grid wide (an evaluator, once); without it both are done here."""
+    if wide is not None or risk_wide.is_wide(xg, yg, radius_m):
         z32, z_ref, relief_m = risk_wide.wide_heights(z) if wide is None else wide
         if risk_wide.fits_single(points, z_ref, relief_m, radius_m):
             return risk_wide.inverse_square_sums_within_wide(points, xg, yg, z32, z_ref, r_min2, radius_m)
