@@ -9,7 +9,7 @@ variants: NSGA-II given 10 %, 50 % (the paper's split) or 75 % of the same total
 (``HybridSettings.nsga2_share``; the default gives it 25 % and the local search the rest), the
 default's local search run in one part (the default until it took five) or 10 parts of its
 budget, each part re-picking its members from the archive (``HybridSettings.ls_phases``,
-:func:`planner.plan.phased_hv_search`), and the default at
+:func:`planner.select.hv_search.phased_hv_search`), and the default at
 3x the generations.  Each variant's candidates, its archive (every feasible
 non-dominated path it evaluated) whole and the best n of it (n = its number of candidates,
 chosen exactly) are measured against the saved reference front, normalised by the ideal and nadir
@@ -28,7 +28,8 @@ from pathlib import Path
 
 import numpy as np
 
-from planner.plan import hybrid_settings, plan
+from planner.hybrid import hybrid_settings
+from planner.plan import plan
 
 import bench_moea as bm   # benchmarks/bench_moea.py, beside this file
 

@@ -42,7 +42,8 @@ from plan_then_fly.options import RunOptions
 from plan_then_fly.pipeline import envelope, prepare, with_derived_limits
 from planner.evaluate.objectives import Evaluator
 from planner.optimize.archive import Archive
-from planner.plan import hybrid_settings, plan
+from planner.hybrid import hybrid_settings
+from planner.plan import plan
 from planner.scenario.load import load_scenario
 from planner.select.front import non_dominated_2d
 

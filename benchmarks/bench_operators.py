@@ -3,7 +3,7 @@
     python benchmarks/bench_operators.py paper-p1 paper-p4 --seeds 2
     python benchmarks/bench_operators.py paper-p1 --variants paper sbx-pm
 
-``hybrid-*`` variants compare :class:`planner.plan.HybridSettings` (the others run the paper's
+``hybrid-*`` variants compare :class:`planner.hybrid.HybridSettings` (the others run the paper's
 procedure, ``PAPER_HYBRID``, as before).  Per scenario and seed, stock NSGA2 (pymoo defaults, random start) runs once with twice the NSGA-II
 budget (what bench_plan gives it: NSGA-II + local search); each variant runs plan(). Printed per
 variant: HV of its NSGA-II front and of its candidates over stock's (one normalisation per
@@ -24,7 +24,8 @@ from bench_plan import SCENARIOS, hypervolumes, stock_front
 from plan_then_fly.pipeline import envelope, with_derived_limits
 from planner.evaluate.objectives import Evaluator
 import planner.plan
-from planner.plan import DEFAULT_HYBRID, PAPER_HYBRID, HybridSettings, nsga2_settings, plan
+from planner.hybrid import DEFAULT_HYBRID, PAPER_HYBRID, HybridSettings, nsga2_settings
+from planner.plan import plan
 import planner.optimize.lattice_seeds
 from planner.optimize.lattice_seeds import polygon_free_points
 from planner.select.local_search import LocalSearchSettings

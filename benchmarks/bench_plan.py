@@ -45,7 +45,8 @@ from plan_then_fly.pipeline import envelope, with_derived_limits
 from planner.optimize.archive import Archive
 from planner.evaluate.objectives import Evaluator
 from planner.optimize.nsga2 import feasible_front
-from planner.plan import DEFAULT_HYBRID, PAPER_HYBRID, feasible_seed_vectors, plan
+from planner.hybrid import DEFAULT_HYBRID, PAPER_HYBRID
+from planner.plan import feasible_seed_vectors, plan
 from planner.scenario.load import load_scenario
 from planner.select.front import non_dominated
 

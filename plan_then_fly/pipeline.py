@@ -111,8 +111,8 @@ class _MeteredEvaluator(Evaluator):
 
 def plan_stage(scenario: Scenario, progress: Progress | None = None) -> PlanStage:
     """Run the planner; ``progress`` hears every NSGA-II generation and every local-search batch
-    (against its budget: :func:`planner.plan.local_search_budget` once NSGA-II has ended)."""
-    from planner.plan import hybrid_settings, local_search_budget, nsga2_settings
+    (against its budget: :func:`planner.hybrid.local_search_budget` once NSGA-II has ended)."""
+    from planner.hybrid import hybrid_settings, local_search_budget, nsga2_settings
 
     t0 = time.perf_counter()
     name = scenario.name

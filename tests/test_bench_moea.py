@@ -160,7 +160,7 @@ def test_where_lost_splits_the_missing_hypervolume_by_band_hand_worked(bench):
 def test_ls_phases_reaches_the_hybrid(bench):
     # --ls-phases N plans with the scenario's hybrid, its local search in N parts; the default's
     # number of parts is the default itself, bit for bit
-    from planner.plan import hybrid_settings
+    from planner.hybrid import hybrid_settings
 
     tiny = bench.load(ROOT / "tests" / "scenarios" / "tiny.toml", 0, True)
     parts = hybrid_settings(tiny).ls_phases

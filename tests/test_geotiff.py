@@ -15,7 +15,8 @@ from affine import Affine
 from matplotlib import cbook
 
 from planner.terrain.geotiff import load_geotiff
-from planner.plan import HybridSettings, plan
+from planner.hybrid import HybridSettings
+from planner.plan import plan
 from planner.scenario.load import ScenarioError, scenario_from_dict
 from planner.terrain.grid import TerrainError
 

@@ -1,4 +1,4 @@
-"""The hypervolume local search in phases (planner.plan.phased_hv_search, HybridSettings.ls_phases)."""
+"""The hypervolume local search in phases (planner.select.hv_search.phased_hv_search, HybridSettings.ls_phases)."""
 
 import dataclasses
 from pathlib import Path
@@ -7,7 +7,9 @@ import numpy as np
 import pytest
 
 from planner.optimize.archive import Archive
-from planner.plan import DEFAULT_HYBRID, PAPER_HYBRID, HybridSettings, phased_hv_search, plan
+from planner.hybrid import DEFAULT_HYBRID, PAPER_HYBRID, HybridSettings
+from planner.plan import plan
+from planner.select.hv_search import phased_hv_search
 from planner.scenario.load import load_scenario
 from planner.select.front import hypervolume_subset
 from planner.select.hv_search import HypervolumeSearchSettings, hypervolume_local_search

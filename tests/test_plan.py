@@ -8,8 +8,9 @@ import pytest
 from pymoo.indicators.hv import HV
 
 from planner.evaluate.objectives import Evaluator
-from planner.plan import (DEFAULT_HYBRID, PAPER_HYBRID, HybridSettings, PlanResult, candidate_labels,
-                          hybrid_settings, lowest_crossing_m, nsga2_settings, plan)
+from planner.diagnosis import lowest_crossing_m
+from planner.hybrid import DEFAULT_HYBRID, PAPER_HYBRID, HybridSettings, hybrid_settings, nsga2_settings
+from planner.plan import PlanResult, candidate_labels, plan
 from planner.scenario.load import load_scenario
 from planner.select.front import non_dominated
 from planner.terrain.grid import terrain_from_grid
@@ -220,7 +221,7 @@ def test_type_ii_candidates_pass_through_the_via_point():
 
 
 def test_recorder_finds_the_pairs_never_satisfied_together_and_the_least_violating_path():
-    from planner.plan import _never_together, _Recorder
+    from planner.diagnosis import never_together, ConstraintRecorder
 
     class Fake:  # three constraints a, b, c; each row's G is given
         n_con, n_var = 3, 2
@@ -228,11 +229,11 @@ def test_recorder_finds_the_pairs_never_satisfied_together_and_the_least_violati
         def __call__(self, X):
             return np.zeros((len(X), 2)), X[:, 2:]
 
-    rec = _Recorder(Fake())
+    rec = ConstraintRecorder(Fake())
     # a and c are met together (row 0), b only alone (row 1); row 2 violates least in total
     rec(np.array([[0.0, 0.0, -1.0, 3.0, -1.0], [1.0, 1.0, 2.0, -1.0, 2.0], [2.0, 2.0, 0.5, 0.5, -1.0]]))
     assert rec.ever_satisfied.tolist() == [True, True, True]
-    assert _never_together(("a", "b", "c"), rec.together) == (("a", "b"), ("b", "c"))
+    assert never_together(("a", "b", "c"), rec.together) == (("a", "b"), ("b", "c"))
     np.testing.assert_array_equal(rec.best_G, [0.5, 0.5, -1.0])
     np.testing.assert_array_equal(rec.best_X[:2], [2.0, 2.0])
 

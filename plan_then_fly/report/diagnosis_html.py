@@ -10,7 +10,7 @@ from html import escape as esc
 
 from plan_then_fly.report.fmt import number
 # the planner's own sentence, so that the page and the planner's message say the same
-from planner.plan import ceiling_conflict
+from planner.diagnosis import ceiling_conflict
 
 #: planner constraint -> what its worst value is, in words
 MEANING = {

@@ -450,12 +450,12 @@ class OptimizerSettings:
     parameters: SBX eta 15 / 0.9, polynomial mutation eta 20 at 1 / n_var, duplicate elimination;
     then ``p_crossover``, ``eta_crossover``, ``mutation_b`` and ``p_mutation`` are not used for
     NSGA-II); None: ``"paper"`` with ``candidates = "local"``, else
-    :data:`planner.plan.DEFAULT_HYBRID`'s (``"pymoo"``).  ``candidates``: ``"archive-hv"`` (picked
+    :data:`planner.hybrid.DEFAULT_HYBRID`'s (``"pymoo"``).  ``candidates``: ``"archive-hv"`` (picked
     for hypervolume from every feasible non-dominated path evaluated), ``"union-hv"`` (from the
     NSGA-II front and the local-search results) or ``"local"`` (the paper: the local-search
     results, and the paper's whole procedure); ``random_share``: the share of NSGA-II's
     generations run by a second population started at random (None: 0 with ``"local"``, else
-    :data:`planner.plan.DEFAULT_HYBRID`'s); :class:`planner.plan.HybridSettings`."""
+    :data:`planner.hybrid.DEFAULT_HYBRID`'s); :class:`planner.hybrid.HybridSettings`."""
 
     pop_size: int = 100
     generations: int = 150

@@ -2,19 +2,25 @@
 
 The default hybrid's local search is :func:`hypervolume_local_search` instead of the paper's:
 every start moves to raise the hypervolume of the set as a whole (the two ends along their own
-objective), for the whole budget.
+objective), for the whole budget; :func:`phased_hv_search` runs it in parts, each re-picking
+its members.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from planner.select.front import contributions, non_dominated, normalise
+from planner.select.front import contributions, hypervolume_subset, non_dominated, normalise
 from planner.evaluate.objectives import feasible
 from planner.select.steps import Evaluate, LocalSearchResult, evaluated, trim_to_budget
+
+if TYPE_CHECKING:
+    from planner.optimize.archive import Archive
 
 
 @dataclass(frozen=True)
@@ -166,3 +172,22 @@ def _adapted(step, moved, settings):
 def _exclusive(Z: np.ndarray, ref: np.ndarray) -> np.ndarray:
     """Each row's exclusive hypervolume contribution to the set ``Z (k, 2)``."""
     return np.array([contributions(np.delete(Z, i, axis=0), Z[i:i + 1], ref)[0] for i in range(len(Z))])
+
+
+def phased_hv_search(evaluate, xl: np.ndarray, xu: np.ndarray, archive: Archive, k: int,
+                     settings: HypervolumeSearchSettings, phases: int, rng: np.random.Generator) -> LocalSearchResult:
+    """:func:`hypervolume_local_search` in ``phases`` parts of
+    ``settings.max_evaluations`` (equal, the last takes the remainder), each from the ``k`` paths
+    of ``archive`` picked for hypervolume (:func:`planner.select.front.hypervolume_subset`) when
+    it starts: a part restarts the step sizes and re-picks the members and the two ends from
+    everything found so far, so a member stuck in a crowded or dominated spot is replaced.  The
+    result is the last part's, with every part's evaluations and wall time."""
+    total, n, wall = settings.max_evaluations, 0, 0.0
+    for p in range(phases):
+        i = hypervolume_subset(archive.F, k)
+        budget = total // phases if p < phases - 1 else total - n
+        ls = hypervolume_local_search(evaluate, xl, xu, archive.X[i], archive.F[i], archive.G[i],
+                                      dataclasses.replace(settings, max_evaluations=budget), rng)
+        n, wall = n + ls.n_evaluations, wall + ls.wall_time_s
+    return dataclasses.replace(ls, n_evaluations=n, wall_time_s=wall)
+
