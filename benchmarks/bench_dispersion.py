@@ -28,7 +28,8 @@ from flightcheck.turbulence import scales
 from flightcheck.wind import TURBULENCE_MODELS
 from plan_then_fly.montecarlo import conditions
 from planner.limits import SkyInputs, planned_limits
-from planner.scenario.tables import AircraftSpec, ConstraintSpec, WindSpec
+from planner.scenario.sky_tables import AircraftSpec, WindSpec
+from planner.scenario.tables import ConstraintSpec
 from planner.terrain.grid import flat_terrain
 
 sys.path.insert(0, str(Path(__file__).parent))

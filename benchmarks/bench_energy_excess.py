@@ -26,7 +26,7 @@ from flightcheck.power import measure_power_model
 from flightcheck.sensors import flight_settings
 from plan_then_fly.montecarlo import conditions
 from planner.evaluate.energy import predict_energy_wh
-from planner.scenario.tables import NavigationSpec, WindSpec
+from planner.scenario.sky_tables import NavigationSpec, WindSpec
 from planner.terrain.grid import flat_terrain
 
 

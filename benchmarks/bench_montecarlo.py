@@ -24,7 +24,7 @@ import numpy as np
 from flightcheck import FlightConfig, flight_envelope, fly
 from flightcheck.flight import prepare_start
 from plan_then_fly.montecarlo import conditions
-from planner.scenario.tables import WindSpec
+from planner.scenario.sky_tables import WindSpec
 from planner.terrain.grid import flat_terrain
 
 sys.path.insert(0, str(Path(__file__).parent))

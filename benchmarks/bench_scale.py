@@ -32,7 +32,7 @@ from plan_then_fly.workers import _worker_init
 from plan_then_fly.dask_executor import connect, job_costs_s
 from plan_then_fly.executor import RetryingPool
 from plan_then_fly.montecarlo import MAX_OVERHEAD_FRACTION, conditions, mc_batch, mc_stage, runs_per_job
-from planner.scenario.tables import WindSpec
+from planner.scenario.sky_tables import WindSpec
 from planner.terrain.dem import jacksboro_terrain
 
 

@@ -224,7 +224,7 @@ def nav_vertical_p95_m(preset: str, duration_s: float = NAV_SHORT_FLIGHT_S) -> f
 
 def flight_settings(spec) -> dict:
     """FlightConfig's ``navigation`` and ``servo`` from a scenario's ``[navigation]`` table (a
-    planner.scenario.tables.NavigationSpec): None where the table asks for the ideal loop."""
+    planner.scenario.sky_tables.NavigationSpec): None where the table asks for the ideal loop."""
     from flightcheck.servo import ServoModel
 
     model = navigation_model(spec.preset, spec.outage_s, spec.outage_start_s)

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from planner.scenario.tables import WindSpec
+from planner.scenario.sky_tables import WindSpec
 
 #: per-run flight metrics kept in montecarlo.csv
 RUN_METRICS = ("reached_goal", "xtrack_rms_m", "xtrack_max_m", "vertical_rms_m", "vertical_max_m",

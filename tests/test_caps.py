@@ -13,7 +13,9 @@ from flightcheck import FlightConfig
 from plan_then_fly import flight_csv_cap
 from plan_then_fly.cli import main
 from planner.scenario import caps
-from planner.scenario.tables import OptimizerSettings, PathSpec, ScenarioError, WindSpec
+from planner.scenario.run_tables import OptimizerSettings
+from planner.scenario.sky_tables import WindSpec
+from planner.scenario.tables import PathSpec, ScenarioError
 from planner.terrain.grid import Terrain
 
 TINY = Path(__file__).parent / "scenarios" / "tiny.toml"

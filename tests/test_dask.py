@@ -87,7 +87,7 @@ def test_scattered_terrain_flies_the_same_progress_reaches_the_client_reports_st
     from plan_then_fly.dask_executor import connect
     from plan_then_fly.montecarlo import conditions, mc_stage
     from plan_then_fly.pipeline import RunOptions, plan_stage, prepare
-    from planner.scenario.tables import WindSpec
+    from planner.scenario.sky_tables import WindSpec
     from planner.scenario.load import load_scenario
     from planner.terrain.grid import flat_terrain
 

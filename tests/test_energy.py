@@ -203,7 +203,7 @@ def test_the_decision_line_shows_energy_used_and_the_headroom_to_the_reserve():
 
 def test_the_robust_verdict_counts_the_runs_short_of_the_reserve(flat, envelope):
     from plan_then_fly.montecarlo import conditions, mc_stage, summary
-    from planner.scenario.tables import WindSpec
+    from planner.scenario.sky_tables import WindSpec
 
     path = straight(LENGTH_M, Z0_M)
     # 8 Wh: at most 8 x (0.9 - 0.2) = 5.6 Wh may be drawn; a 3 m/s tailwind still needs ~6 Wh

@@ -62,7 +62,7 @@ def test_calm_flight_of_a_mission_tracks_the_planned_curve(envelope, flat):
     # legs and 150 m turns.  The chords at the former 2.5 m default fail it (1.6 m, as the
     # built-ins did): the legs' own distance from the curve was most of the error.
     from flightcheck import FlightConfig, fly
-    from planner.scenario.tables import ExportSpec
+    from planner.scenario.run_tables import ExportSpec
     from planner.limits import WaypointLimits
     from planner.path.waypoints import legs_within, waypoints_for
 

@@ -13,7 +13,9 @@ from planner.limit_terms import (BANK_GUARD_DEG, G0_MPS2, GUST_CLIMB_RESERVE_SIG
                                  bank_guard_deg, commanded_turn_radius_m, ground_angle_deg, reserved_angle_deg)
 from planner.limits import EnvelopeInputs, PlannedLimits, SkyInputs, planned_limits, waypoint_limits
 from planner.scenario.load import load_scenario
-from planner.scenario.tables import AircraftSpec, ConstraintSpec, ExportSpec, WindSpec
+from planner.scenario.run_tables import ExportSpec
+from planner.scenario.sky_tables import AircraftSpec, WindSpec
+from planner.scenario.tables import ConstraintSpec
 
 P1 = Path(__file__).parent.parent / "scenarios" / "paper-p1.toml"
 #: the Aerosonde's measured envelope at 25 m/s and 40 deg, rounded (flightcheck.envelope)

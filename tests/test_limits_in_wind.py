@@ -10,7 +10,8 @@ import pytest
 from flightcheck.flight import FlightConfig, fly
 from flightcheck.wind import WindCondition
 from planner.limits import planned_limits
-from planner.scenario.tables import AircraftSpec, ConstraintSpec, WindSpec
+from planner.scenario.sky_tables import AircraftSpec, WindSpec
+from planner.scenario.tables import ConstraintSpec
 
 
 def test_a_crosswind_turn_at_the_derived_radius_stays_inside_the_bank_limit(flat, envelope):

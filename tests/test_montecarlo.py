@@ -8,7 +8,7 @@ import pytest
 
 from plan_then_fly.montecarlo import MC_COLUMNS, RUN_COLUMNS, conditions, mc_stage, runs_table, summary, \
     wilson_lower95
-from planner.scenario.tables import WindSpec
+from planner.scenario.sky_tables import WindSpec
 
 
 def test_conditions_are_seeded_per_scenario_candidate_and_run():

@@ -14,7 +14,8 @@ from plan_then_fly.montecarlo import MonteCarloRun, conditions, decided, next_ba
 from plan_then_fly.pipeline import RunOptions, plan_stage
 from plan_then_fly.progress import Bars
 from planner.scenario.load import load_scenario
-from planner.scenario.tables import ScenarioError, WindSpec
+from planner.scenario.sky_tables import WindSpec
+from planner.scenario.tables import ScenarioError
 
 TINY = Path(__file__).parent / "scenarios" / "tiny.toml"
 

@@ -7,7 +7,7 @@ import pytest
 from flightcheck.sensors import NAV_ERROR_P95_M, PRESETS, flight_settings
 from flightcheck.servo import Servos
 from planner.scenario.load import ScenarioError, load_scenario
-from planner.scenario.tables import NAVIGATION_PRESETS, NavigationSpec
+from planner.scenario.sky_tables import NAVIGATION_PRESETS, NavigationSpec
 from plan_then_fly.pipeline import flight_config
 
 SCENARIO = """

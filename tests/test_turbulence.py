@@ -9,7 +9,8 @@ import pytest
 from flightcheck import FlightCheckError
 from flightcheck.turbulence import DrydenGusts, gusts_for, scales
 from flightcheck.wind import WindCondition
-from planner.scenario.tables import ScenarioError, WindSpec
+from planner.scenario.sky_tables import WindSpec
+from planner.scenario.tables import ScenarioError
 
 FT = 0.3048
 W20_LIGHT_FPS = 15.0 * 1852.0 / 3600.0 / FT      # 15 kt = 25.318 ft/s

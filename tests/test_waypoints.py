@@ -120,7 +120,9 @@ def test_legs_keep_the_autopilots_share_of_the_allowance():
     from types import SimpleNamespace
 
     from planner.limits import planned_limits, waypoint_limits
-    from planner.scenario.tables import AircraftSpec, ConstraintSpec, ExportSpec, WindSpec
+    from planner.scenario.run_tables import ExportSpec
+    from planner.scenario.sky_tables import AircraftSpec, WindSpec
+    from planner.scenario.tables import ConstraintSpec
 
     def limits(c):
         flat = SimpleNamespace(z_min_m=0.0, z_max_m=100.0)

@@ -15,10 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
-from planner.scenario.tables import (
-    AircraftSpec, ConstraintSpec, OptimizerSettings, PathSpec, ScenarioError, SelectionSpec, TerrainSpec,
-    WindSpec, ExportSpec, NavigationSpec,
-)
+from planner.scenario.run_tables import OptimizerSettings, SelectionSpec, ExportSpec
+from planner.scenario.sky_tables import AircraftSpec, WindSpec, NavigationSpec
+from planner.scenario.tables import ConstraintSpec, PathSpec, ScenarioError, TerrainSpec
 from planner.limits import BatteryInputs, EnvelopeInputs, Limits, PlannedLimits, SkyInputs, derive_limits, planned_limits
 from planner.path.area import bounds_m, closed_open, point_signed_distance_m
 from planner.scenario.fields import build as _build, coerce as _coerce
