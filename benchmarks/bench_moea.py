@@ -19,9 +19,9 @@ Hypervolume (two objectives minimised, feasible points only) of the hybrid's can
 and against its best subset of as many points as the hybrid has candidates (exact, by dynamic
 programming over the sorted front), in one normalisation per seed: the ideal and nadir of all
 fronts of that seed and of the reference front, reference point (1.1, 1.1).  The reference front,
-the best known, is per scenario: every algorithm run once more at ``--reference-factor`` times
-the budget of the scenario's first seed, merged with every archive of every run (each run's
-every feasible non-dominated evaluated path) of the hybrid and the algorithms.
+the best known, is per scenario: the hybrid and every algorithm run once more at
+``--reference-factor`` times the budget of the scenario's first seed, merged with every archive of
+every run (each run's every feasible non-dominated evaluated path) of the hybrid and the algorithms.
 
 Targets: the candidates' HV >= 1.00 x every algorithm's on every scenario (median over seeds)
 and >= 0.98 x the reference front's.  Wall times are per run on a shared machine: ratios only.
@@ -195,6 +195,13 @@ def load(path: Path, seed_offset: int, quick: bool):
     scenario = with_derived_limits(scenario, envelope(scenario))
     return prepare(scenario, RunOptions(seed=scenario.seed + seed_offset, quick=quick))
 
+def long_hybrid_scenario(scenario, factor: float):
+    """The scenario with ``factor`` times its generations: the hybrid's budget (2 x pop_size x
+    generations, NSGA-II's share and the local search's alike) times ``factor``."""
+    o = scenario.optimizer
+    return dataclasses.replace(scenario, optimizer=dataclasses.replace(
+        o, generations=max(1, int(round(factor * o.generations)))))
+
 def warm_up(algorithms=ALGORITHMS) -> None:
     """Compile what the algorithms compile (AGE-MOEA2's numba kernels) before anything is timed:
     a few generations on pymoo's ZDT1 (a full front every generation) and BNH (constrained)."""
@@ -230,6 +237,10 @@ def bench_scenario(path: Path, seeds: int, factor: float, quick: bool, algorithm
         archives.append(r["archive"])
         long_wall[a] = r["wall_s"]
         log(f"  {path.stem} reference: {a} {long_eval} evaluations, {r['wall_s']:.1f} s")
+    r = run_hybrid(long_hybrid_scenario(load(path, 1000, quick), factor), ls_phases)   # the hybrid too
+    archives.append(r["archive"])
+    long_wall["hybrid"] = r["wall_s"]
+    log(f"  {path.stem} reference: hybrid {r['n_eval']} evaluations, {r['wall_s']:.1f} s")
     if saved is not None:
         archives.append(saved[0])
     every = np.vstack([F for F in archives if len(F)])

@@ -233,7 +233,7 @@ def write_docs(results: list[dict], folder: Path, command: str, algorithms) -> N
         "defaults otherwise (MOEA/D is left out: pymoo's MOEA/D refuses constraints). Hypervolume of "
         "feasible points, both objectives minimised, normalised per seed by the ideal and nadir of every "
         "front of that seed and the reference front, reference point (1.1, 1.1). The reference front is "
-        f"the best known: every algorithm run again at {factor} the budget, merged with the archive "
+        f"the best known: the hybrid and every algorithm run again at {factor} the budget, merged with the archive "
         "(every feasible non-dominated path evaluated) of every run of every seed"
         + (" and, where the last table says *saved*, with the reference front another run of this script "
            "saved for that scenario (`--reference-from`; its factor given; those paths were evaluated by the "
