@@ -81,8 +81,13 @@ def reading(m: dict, target: float = 0.98) -> str:
         return (f"the hybrid's archive holds no {n} paths that reach {target:g} (its best {n}: "
                 f"{m['archn_ref']:.3f}, whole {m['arch_ref']:.3f}) while {n} points of the reference do "
                 f"({m['refn_ref']:.3f}): the shortfall is in the search, not in picking {n} candidates" + other)
-    return (f"the hybrid's archive holds {n} paths reaching {m['archn_ref']:.3f}; its pick of {n} keeps "
-            f"{m['hyb_ref']:.3f}: the shortfall is in the pick")
+    return (f"the hybrid's archive holds {n} paths reaching {m['archn_ref']:.4f}; its pick of {n} keeps "
+            f"{below(m['hyb_ref'], target)}: the shortfall is in the pick")
+
+
+def below(value: float, target: float) -> str:
+    """``value`` (< ``target``) to 3 decimals, or to 4 where 3 would round it up to the target."""
+    return f"{value:.3f}" if round(value, 3) < target else f"{value:.4f}"
 
 
 def staircase_area(Z: np.ndarray, a: float, b: float, ref: float = 1.1) -> float:
@@ -144,7 +149,7 @@ def verdicts(results: list[dict], algorithms) -> list[str]:
             + ("met on every scenario" if not short10 else f"missed ({say(short10)})"),
             "- candidates >= 0.98 x the reference front: "
             + ("met on every scenario" if not ref else
-               "missed (" + "; ".join(f"{n}: {v:.3f}" for n, v in ref) + ")")]
+               "missed (" + "; ".join(f"{n}: {below(v, 0.98)}" for n, v in ref) + ")")]
 
 def plot(results: list[dict], path: Path, algorithms) -> None:
     """The first seed's fronts of every scenario over the reference front (objective units)."""

@@ -98,6 +98,14 @@ def test_the_shortfall_reading_names_where_the_hypervolume_is_lost(bench):
     assert "in the pick" in reading(dict(row, archn_ref=0.985))
     assert "needs more than 10 candidates" in reading(dict(row, refn_ref=0.975))
     assert reading(dict(row, hyb_ref=0.981)) == "met (0.981)"
+    # a miss that rounds up to the target shows a fourth decimal, never "0.980" as missed
+    assert "keeps 0.9797:" in reading(dict(row, hyb_ref=0.9797, archn_ref=0.9811))
+
+
+def test_a_missed_target_never_reads_as_the_target(bench):
+    from moea_report import below
+
+    assert below(0.9797, 0.98) == "0.9797" and below(0.964, 0.98) == "0.964" and below(0.97949, 0.98) == "0.979"
 
 
 def test_the_hybrid_split_script_runs_against_a_saved_reference(bench, reduced):
