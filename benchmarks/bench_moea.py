@@ -91,8 +91,11 @@ class _Problem(Problem):
         out["F"], out["G"] = self._f(np.asarray(X, float))
 
 def feasible_front(F: np.ndarray, G: np.ndarray) -> np.ndarray:
-    """The non-dominated feasible rows of ``F`` (by increasing f1)."""
-    F, G = np.asarray(F, float), np.asarray(G, float).reshape(len(F), -1)
+    """The non-dominated feasible rows of ``F`` (by increasing f1); none of none."""
+    F = np.asarray(F, float).reshape(-1, 2)
+    if not len(F):
+        return F
+    G = np.asarray(G, float).reshape(len(F), -1)
     ok = np.flatnonzero(np.all(G <= 0.0, axis=1))
     return F[ok[non_dominated_2d(F[ok])]]
 

@@ -36,6 +36,14 @@ def test_hypervolume_hand_worked_and_against_pymoo(bench):
         assert bench.hv2d(F) == pytest.approx(HV(ref_point=np.array([1.1, 1.1]))(F), abs=1e-12)
 
 
+def test_feasible_front_keeps_feasible_non_dominated_rows_and_takes_an_empty_plan(bench):
+    F = np.array([[3.0, 3.0], [2.0, 1.0], [1.0, 2.0], [0.5, 0.5]])
+    G = np.array([[0.0, -1.0], [-2.0, 0.0], [-1.0, -1.0], [0.1, -1.0]])   # the last breaks a constraint
+    assert np.array_equal(bench.feasible_front(F, G), [[1.0, 2.0], [2.0, 1.0]])
+    # a plan without a feasible path has no candidates at all: no rows, not an error
+    assert bench.feasible_front(np.zeros((0, 2)), np.zeros((0, 8))).shape == (0, 2)
+
+
 def test_best_subset_is_the_exact_optimum(bench):
     rng = np.random.default_rng(4)
     for n, k in ((8, 3), (10, 4), (6, 6), (9, 1)):
