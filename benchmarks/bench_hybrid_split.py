@@ -36,15 +36,14 @@ import bench_moea as bm   # benchmarks/bench_moea.py, beside this file
 
 def variants(scenario) -> dict:
     """Name -> (scenario, hybrid settings or None for the scenario's own)."""
-    base, o = hybrid_settings(scenario), scenario.optimizer
+    base = hybrid_settings(scenario)
     return {"default": (scenario, None),
             "NSGA-II 10 % / local search 90 %": (scenario, dataclasses.replace(base, nsga2_share=0.1)),
             "NSGA-II 50 % / local search 50 %": (scenario, dataclasses.replace(base, nsga2_share=0.5)),
             "NSGA-II 75 % / local search 25 %": (scenario, dataclasses.replace(base, nsga2_share=0.75)),
             "local search in one part": (scenario, dataclasses.replace(base, ls_phases=1)),
             "local search in 10 parts": (scenario, dataclasses.replace(base, ls_phases=10)),
-            "default at 3x the generations": (
-                dataclasses.replace(scenario, optimizer=dataclasses.replace(o, generations=3 * o.generations)), None)}
+            "default at 3x the generations": (bm.long_hybrid_scenario(scenario, 3), None)}
 
 
 def measure(scenario, hybrid, reference: np.ndarray) -> list[float]:
